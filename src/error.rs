@@ -1,0 +1,91 @@
+//! The crate's one error type. Every variant names where the problem is (file, line,
+//! column, key, stylus, group) and what is wrong, so the message alone lets a user fix it.
+//!
+//! Exit codes (see `main.rs`): every variant here is exit status 2 ("bad input or data
+//! that cannot be calibrated"); a failed accuracy gate is not an error and exits 1.
+
+use std::path::PathBuf;
+
+/// Everything that can go wrong in tcpcal.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// A file could not be read or written. Check the path and permissions.
+    #[error("{path}: {action}: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// What was being done ("cannot read", "cannot write", …).
+        action: &'static str,
+        /// The operating system's error.
+        #[source]
+        source: std::io::Error,
+    },
+
+    /// A touch-log CSV (or another table) is malformed at a line, optionally a column.
+    #[error("{}:{line}{}: {message}", file.display(), column.as_ref().map(|c| format!(": column `{c}`")).unwrap_or_default())]
+    Table {
+        /// The file (or `<input>` for text without a file).
+        file: PathBuf,
+        /// 1-based line number in the file.
+        line: u64,
+        /// The column concerned, when there is one.
+        column: Option<String>,
+        /// What is wrong.
+        message: String,
+    },
+
+    /// A configuration file (scenario, tool, URDF) has a bad or unknown key or value.
+    #[error("{}{}: {message}", file.display(), key.as_ref().map(|k| format!(": key `{k}`")).unwrap_or_default())]
+    Config {
+        /// The file.
+        file: PathBuf,
+        /// The key (dotted path) concerned, when there is one.
+        key: Option<String>,
+        /// What is wrong, with the line when known.
+        message: String,
+    },
+
+    /// A command-line value is invalid.
+    #[error("{flag}: {message}")]
+    Usage {
+        /// The flag or argument.
+        flag: String,
+        /// What is wrong.
+        message: String,
+    },
+
+    /// The data cannot determine the result: too few touches, degenerate orientations,
+    /// a singular system. Collect more or better-spread data.
+    #[error("stylus `{stylus}`: {message}")]
+    Degenerate {
+        /// The stylus concerned (or `*` for all).
+        stylus: String,
+        /// What is degenerate, with numbers.
+        message: String,
+    },
+
+    /// An iterative solver did not converge (for example the paper's Jacobi iteration on
+    /// a matrix that is not diagonally dominant). Use a direct solver instead.
+    #[error("{what} did not converge after {iterations} iterations: {message}")]
+    NotConverged {
+        /// The solver and the problem ("Jacobi iteration, group 2 of `main`").
+        what: String,
+        /// Iterations spent.
+        iterations: usize,
+        /// The last change or residual, and a hint.
+        message: String,
+    },
+}
+
+/// The crate's result type.
+pub type Result<T, E = Error> = std::result::Result<T, E>;
+
+impl Error {
+    /// A `Degenerate` error for a stylus.
+    pub fn degenerate(stylus: impl Into<String>, message: impl Into<String>) -> Self {
+        Error::Degenerate {
+            stylus: stylus.into(),
+            message: message.into(),
+        }
+    }
+}

@@ -1,0 +1,2 @@
+//! The `tcpcal` command line: parse, call the library, map errors to exit codes.
+fn main() {}

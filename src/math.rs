@@ -1,0 +1,195 @@
+//! The one place that picks precision and holds the math aliases and rotation conventions.
+//!
+//! Everything inside tcpcal is SI (metres, radians) in `f64`. Files use millimetres and
+//! degrees; the conversion constants live here too.
+//!
+//! Rotation conventions (see `shared/design.md`):
+//! - KUKA `A, B, C`: `R = Rz(A)·Ry(B)·Rx(C)` (the paper's eq. 22), the default;
+//! - fixed-axis roll–pitch–yaw: `R = Rz(yaw)·Ry(pitch)·Rx(roll)` (the same matrix with
+//!   `A = yaw, B = pitch, C = roll`);
+//! - unit quaternion, scalar first (ABB's q1..q4);
+//! - rotation vector (UR's rx, ry, rz): angle `|r|`, axis `r/|r|`.
+
+use nalgebra::{Matrix3, Quaternion, Rotation3, UnitQuaternion, Vector3};
+
+/// The scalar type of the whole crate.
+pub type Real = f64;
+/// A 3-vector (a point or a direction), metres when it is a position.
+pub type Vec3 = Vector3<f64>;
+/// A 3×3 matrix; as a rotation it is orthonormal with determinant +1.
+pub type Mat3 = Matrix3<f64>;
+
+/// Metres per millimetre.
+pub const M_PER_MM: f64 = 1e-3;
+/// Millimetres per metre.
+pub const MM_PER_M: f64 = 1e3;
+
+/// Converts millimetres to metres.
+#[inline]
+pub fn mm(value_mm: f64) -> f64 {
+    value_mm * M_PER_MM
+}
+
+/// Converts metres to millimetres.
+#[inline]
+pub fn to_mm(value_m: f64) -> f64 {
+    value_m * MM_PER_M
+}
+
+/// Converts a vector in millimetres to metres.
+#[inline]
+pub fn vec_mm(x_mm: f64, y_mm: f64, z_mm: f64) -> Vec3 {
+    Vec3::new(x_mm, y_mm, z_mm) * M_PER_MM
+}
+
+/// Rotation about x by `angle` radians.
+#[inline]
+pub fn rot_x(angle: f64) -> Mat3 {
+    let (s, c) = angle.sin_cos();
+    Mat3::new(1.0, 0.0, 0.0, 0.0, c, -s, 0.0, s, c)
+}
+
+/// Rotation about y by `angle` radians.
+#[inline]
+pub fn rot_y(angle: f64) -> Mat3 {
+    let (s, c) = angle.sin_cos();
+    Mat3::new(c, 0.0, s, 0.0, 1.0, 0.0, -s, 0.0, c)
+}
+
+/// Rotation about z by `angle` radians.
+#[inline]
+pub fn rot_z(angle: f64) -> Mat3 {
+    let (s, c) = angle.sin_cos();
+    Mat3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0)
+}
+
+/// KUKA `A, B, C` (radians) to a rotation matrix: `R = Rz(A)·Ry(B)·Rx(C)` (paper eq. 22).
+///
+/// ```
+/// use tcpcal::math::{abc_to_matrix, matrix_to_abc};
+/// let r = abc_to_matrix(0.3, -0.2, 1.1);
+/// let (a, b, c) = matrix_to_abc(&r);
+/// assert!((a - 0.3).abs() < 1e-12 && (b + 0.2).abs() < 1e-12 && (c - 1.1).abs() < 1e-12);
+/// ```
+#[inline]
+pub fn abc_to_matrix(a: f64, b: f64, c: f64) -> Mat3 {
+    let (sa, ca) = a.sin_cos();
+    let (sb, cb) = b.sin_cos();
+    let (sc, cc) = c.sin_cos();
+    Mat3::new(
+        ca * cb,
+        ca * sb * sc - sa * cc,
+        ca * sb * cc + sa * sc,
+        sa * cb,
+        sa * sb * sc + ca * cc,
+        sa * sb * cc - ca * sc,
+        -sb,
+        cb * sc,
+        cb * cc,
+    )
+}
+
+/// A rotation matrix to KUKA `A, B, C` (radians), each in `(−π, π]`, `B` in `[−π/2, π/2]`.
+///
+/// At the gimbal lock (`B = ±90°`) only `A ∓ C` is defined; this returns `C = 0` and puts
+/// the whole angle in `A`, which reproduces the matrix exactly.
+pub fn matrix_to_abc(r: &Mat3) -> (f64, f64, f64) {
+    let r31 = r[(2, 0)];
+    let cb = (r[(0, 0)] * r[(0, 0)] + r[(1, 0)] * r[(1, 0)]).sqrt();
+    let b = (-r31).atan2(cb);
+    if cb > 1e-9 {
+        let a = r[(1, 0)].atan2(r[(0, 0)]);
+        let c = r[(2, 1)].atan2(r[(2, 2)]);
+        (a, b, c)
+    } else {
+        // Gimbal lock: B = ±90°. With C = 0, R = Rz(A)·Ry(±90°):
+        // r12 = −sin A, r22 = cos A.
+        let a = (-r[(0, 1)]).atan2(r[(1, 1)]);
+        (a, b, 0.0)
+    }
+}
+
+/// Fixed-axis roll, pitch, yaw (radians) to a matrix: `R = Rz(yaw)·Ry(pitch)·Rx(roll)`.
+#[inline]
+pub fn rpy_to_matrix(roll: f64, pitch: f64, yaw: f64) -> Mat3 {
+    abc_to_matrix(yaw, pitch, roll)
+}
+
+/// A rotation matrix to fixed-axis `(roll, pitch, yaw)` in radians.
+pub fn matrix_to_rpy(r: &Mat3) -> (f64, f64, f64) {
+    let (a, b, c) = matrix_to_abc(r);
+    (c, b, a)
+}
+
+/// A quaternion `(w, x, y, z)` to a rotation matrix. The quaternion is normalised first;
+/// returns `None` when its norm is not within 1e-4 of one or not finite.
+pub fn quaternion_to_matrix(w: f64, x: f64, y: f64, z: f64) -> Option<Mat3> {
+    let q = Quaternion::new(w, x, y, z);
+    let n = q.norm();
+    if !n.is_finite() || (n - 1.0).abs() > 1e-4 {
+        return None;
+    }
+    let u = UnitQuaternion::from_quaternion(q);
+    Some(*u.to_rotation_matrix().matrix())
+}
+
+/// A rotation matrix to a unit quaternion `(w, x, y, z)` with `w ≥ 0`.
+pub fn matrix_to_quaternion(r: &Mat3) -> (f64, f64, f64, f64) {
+    let u = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(*r));
+    let q = u.quaternion();
+    let s = if q.w < 0.0 { -1.0 } else { 1.0 };
+    (s * q.w, s * q.i, s * q.j, s * q.k)
+}
+
+/// A rotation vector (axis × angle, radians) to a rotation matrix (Rodrigues).
+pub fn rotvec_to_matrix(v: &Vec3) -> Mat3 {
+    *Rotation3::new(*v).matrix()
+}
+
+/// A rotation matrix to a rotation vector with angle in `[0, π]`.
+pub fn matrix_to_rotvec(r: &Mat3) -> Vec3 {
+    let u = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(*r));
+    u.scaled_axis()
+}
+
+/// The angle (radians, in `[0, π]`) of the relative rotation between two rotation matrices.
+#[inline]
+pub fn rotation_angle_between(a: &Mat3, b: &Mat3) -> f64 {
+    // Robust for small angles: use the Frobenius distance, |A − B|_F = 2√2·sin(θ/2).
+    let d = (a - b).norm();
+    2.0 * (d / (2.0 * std::f64::consts::SQRT_2)).min(1.0).asin()
+}
+
+/// Projects a nearly orthonormal matrix onto the nearest rotation (polar decomposition
+/// by SVD). Used to average several recorded orientations of one group.
+pub fn nearest_rotation(m: &Mat3) -> Mat3 {
+    let svd = m.svd(true, true);
+    match (svd.u, svd.v_t) {
+        (Some(u), Some(v_t)) => {
+            let mut d = Mat3::identity();
+            if (u * v_t).determinant() < 0.0 {
+                d[(2, 2)] = -1.0;
+            }
+            u * d * v_t
+        }
+        _ => *m,
+    }
+}
+
+/// Degrees to radians.
+#[inline]
+pub fn deg(value_deg: f64) -> f64 {
+    value_deg.to_radians()
+}
+
+#[cfg(test)]
+mod unit_tests {
+    use super::*;
+
+    #[test]
+    fn abc_matches_eq22_product() {
+        let (a, b, c) = (0.7, -0.4, 2.1);
+        let r = rot_z(a) * rot_y(b) * rot_x(c);
+        assert!((abc_to_matrix(a, b, c) - r).norm() < 1e-15);
+    }
+}
