@@ -19,9 +19,12 @@
 //! Inside the crate every quantity is SI (metres, radians) in `f64` ([`math`]); files use
 //! millimetres and degrees with the unit in every key.
 
+pub mod calibration;
+pub mod commands;
 pub mod error;
 pub mod math;
 pub mod report;
+pub mod stats;
 pub mod touchlog;
 
 pub use error::{Error, Result};

@@ -63,8 +63,8 @@ pub fn minimize<const N: usize>(
         let candidate = x + step;
         let next = normal_at(&candidate);
         if next.cost <= current.cost {
-            let converged = step.amax() <= 1e-15 * scale
-                || current.cost - next.cost <= 1e-30 * scale * scale;
+            let converged =
+                step.amax() <= 1e-15 * scale || current.cost - next.cost <= 1e-30 * scale * scale;
             x = candidate;
             current = next;
             lambda = (lambda * 0.1).max(1e-12);
@@ -97,12 +97,10 @@ fn finish<const N: usize>(
     })
 }
 
-/// The condition number of a symmetric positive semi-definite matrix.
-pub fn condition<const N: usize>(m: &SMatrix<f64, N, N>) -> f64 {
-    let e = m.symmetric_eigenvalues();
-    if e.min() > 0.0 {
-        e.max() / e.min()
-    } else {
-        f64::INFINITY
-    }
+/// The condition number of a symmetric positive semi-definite matrix from its
+/// eigenvalues (infinite when one is not positive).
+pub fn condition(eigenvalues: &[f64]) -> f64 {
+    let lo = eigenvalues.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = eigenvalues.iter().copied().fold(0.0, f64::max);
+    if lo > 0.0 { hi / lo } else { f64::INFINITY }
 }

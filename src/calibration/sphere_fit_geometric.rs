@@ -78,7 +78,7 @@ pub fn fit_geometric(points: &[Vec3]) -> Result<GeometricFit> {
             radius: x[3],
         },
         iterations: solution.iterations,
-        condition: condition(&solution.normal.jtj),
+        condition: condition(solution.normal.jtj.symmetric_eigenvalues().as_slice()),
     })
 }
 
@@ -111,6 +111,6 @@ pub fn fit_known_radius(points: &[Vec3], radius: f64) -> Result<GeometricFit> {
             radius,
         },
         iterations: solution.iterations,
-        condition: condition(&solution.normal.jtj),
+        condition: condition(solution.normal.jtj.symmetric_eigenvalues().as_slice()),
     })
 }

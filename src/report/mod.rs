@@ -1,6 +1,9 @@
 //! Reports: what tcpcal writes for people and for other tools, and how files are written
 //! (always atomically: a temporary file renamed into place, never a half-written result).
 
+pub mod calibration_json;
+pub mod calibration_text;
+
 use crate::error::{Error, Result};
 use std::path::Path;
 

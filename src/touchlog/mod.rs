@@ -9,6 +9,7 @@ mod comments;
 mod read;
 mod write;
 
+pub use comments::parse_positive_mm;
 pub use read::{parse_touch_log, read_touch_log};
 pub use write::{format_touch_log, write_touch_log};
 

@@ -1,0 +1,169 @@
+//! Checks of the data before and after a solve: group sizes, orientation spread within a
+//! group, cap coverage and coplanarity, the pose design, and outliers. Problems that make
+//! a result meaningless are errors; the rest are warnings with numbers.
+
+use super::StylusCalibration;
+use super::group_fit::{cap_half_angle, out_of_plane_ratio};
+use super::pose_design::{PoseDesign, WEAK_SINGULAR_VALUE};
+use super::sphere_fit_algebraic::fit_algebraic;
+use crate::error::{Error, Result};
+use crate::math::Mat3;
+use crate::touchlog::{Group, TouchKind, TouchLog};
+
+/// A group whose touches cover a cap of a smaller half-angle gets a warning (degrees).
+pub const SMALL_CAP_DEG: f64 = 25.0;
+/// A group whose scatter is flatter than this ratio gets a coplanarity warning.
+pub const COPLANAR_RATIO: f64 = 0.1;
+/// Orientations within a group that differ by more than this get a warning (degrees).
+pub const GROUP_ROTATION_SPREAD_DEG: f64 = 0.05;
+/// A residual beyond this many robust standard deviations is an outlier.
+pub const OUTLIER_SIGMAS: f64 = 5.0;
+/// Residuals below this never count as outliers (metres; 1 µm), so that round-off on
+/// noise-free data is not flagged.
+pub const OUTLIER_FLOOR_M: f64 = 1e-6;
+
+/// Checks every group of one stylus: size (error), orientation spread, cap and
+/// coplanarity (warnings).
+///
+/// # Errors
+/// [`Error::Table`] naming the first line of a sphere group with fewer than 4 touches.
+pub fn check_groups(
+    log: &TouchLog,
+    groups: &[&Group],
+    kind: TouchKind,
+    warnings: &mut Vec<String>,
+) -> Result<()> {
+    for g in groups {
+        let name = &log.styli[g.stylus].name;
+        let line = log.group_line(g);
+        if kind == TouchKind::Sphere && g.len() < 4 {
+            return Err(Error::Table {
+                file: log.source.clone(),
+                line,
+                column: Some("group".into()),
+                message: format!(
+                    "group `{}` of stylus `{name}` has {} touches; a sphere fit needs at least 4 (5 or more to estimate the noise)",
+                    g.label,
+                    g.len()
+                ),
+            });
+        }
+        if kind == TouchKind::Sphere && g.rotation_spread.to_degrees() > GROUP_ROTATION_SPREAD_DEG {
+            warnings.push(format!(
+                "stylus `{name}`, group `{}` (line {line}): the recorded orientations differ by up to {:.3}° within the group; the mean orientation is used by the two-step methods",
+                g.label,
+                g.rotation_spread.to_degrees()
+            ));
+        }
+        if kind == TouchKind::Sphere {
+            let points = log.group_positions(g);
+            if let Ok(sphere) = fit_algebraic(points) {
+                let cap = cap_half_angle(points, &sphere.center).to_degrees();
+                if cap < SMALL_CAP_DEG {
+                    warnings.push(format!(
+                        "stylus `{name}`, group `{}` (line {line}): the touches cover a cap of half-angle {cap:.1}° (< {SMALL_CAP_DEG}°): the radius and the centre along the cap's axis are poorly determined and an algebraic fit is biased",
+                        g.label
+                    ));
+                }
+            }
+            let ratio = out_of_plane_ratio(points);
+            if ratio < COPLANAR_RATIO {
+                warnings.push(format!(
+                    "stylus `{name}`, group `{}` (line {line}): the touches are nearly coplanar (out-of-plane spread {ratio:.3} of the in-plane spread): the sphere is poorly determined",
+                    g.label
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Analyses the orientations (one per group, or one per row for `point` data).
+///
+/// # Errors
+/// [`Error::Degenerate`] when they cannot determine every TCP component.
+pub fn check_design(
+    stylus: &str,
+    rotations: &[Mat3],
+    labels: &[String],
+    warnings: &mut Vec<String>,
+) -> Result<PoseDesign> {
+    let design = PoseDesign::analyse(rotations);
+    if design.distinct_orientations < 2 {
+        return Err(Error::degenerate(
+            stylus,
+            format!(
+                "all {} orientations are the same: the TCP cannot be determined; rotate the flange between groups",
+                rotations.len()
+            ),
+        ));
+    }
+    let d = design.weakest_direction;
+    if !design.is_observable() {
+        return Err(Error::degenerate(
+            stylus,
+            format!(
+                "all {} orientations rotate about one common axis: the TCP component along flange direction [{:.3}, {:.3}, {:.3}] cannot be determined (smallest singular value {:.2e}); add an orientation tilted about another axis",
+                rotations.len(),
+                d.x,
+                d.y,
+                d.z,
+                design.singular_values[2]
+            ),
+        ));
+    }
+    for &(i, j, angle) in &design.close_pairs {
+        if angle < super::pose_design::DUPLICATE_ANGLE {
+            warnings.push(format!(
+                "stylus `{stylus}`: {} and {} have the same orientation ({:.4}° apart): they add no information about the TCP; {} distinct orientations remain",
+                labels[i],
+                labels[j],
+                angle.to_degrees(),
+                design.distinct_orientations
+            ));
+        } else {
+            warnings.push(format!(
+                "stylus `{stylus}`: {} and {} have nearly the same orientation ({:.2}° apart)",
+                labels[i],
+                labels[j],
+                angle.to_degrees()
+            ));
+        }
+    }
+    if design.singular_values[2] < WEAK_SINGULAR_VALUE {
+        warnings.push(format!(
+            "stylus `{stylus}`: the TCP is weakly determined along flange direction [{:.3}, {:.3}, {:.3}]: smallest singular value {:.3} of the pose design (noise amplified about {:.0}×); add orientations tilted about another axis",
+            d.x,
+            d.y,
+            d.z,
+            design.singular_values[2],
+            1.0 / design.singular_values[2]
+        ));
+    }
+    Ok(design)
+}
+
+/// Warns about touches whose residual is far beyond the robust scale of the others.
+pub fn outlier_warnings(result: &StylusCalibration, warnings: &mut Vec<String>) {
+    let mut abs: Vec<f64> = result.residuals.iter().map(|r| r.residual.abs()).collect();
+    if abs.len() < 5 {
+        return;
+    }
+    abs.sort_by(f64::total_cmp);
+    let median = abs[abs.len() / 2];
+    let sigma = 1.4826 * median;
+    for r in &result.residuals {
+        let a = r.residual.abs();
+        if a > OUTLIER_FLOOR_M && a > OUTLIER_SIGMAS * sigma {
+            let group = &result.groups[r.group].label;
+            warnings.push(format!(
+                "stylus `{}`: touch at line {} (group `{group}`) is an outlier: residual {:.4} mm is {:.1} robust standard deviations ({:.4} mm)",
+                result.name,
+                r.line,
+                r.residual * 1e3,
+                a / sigma.max(f64::MIN_POSITIVE),
+                sigma * 1e3
+            ));
+        }
+    }
+}

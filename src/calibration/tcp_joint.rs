@@ -1,0 +1,266 @@
+//! The joint estimate: one nonlinear least-squares problem over every raw touch of every
+//! stylus, residual `e_j = |R_j·t_k + p_j − c| − ρ_k`, unknowns `t_k` per stylus, one
+//! shared sphere centre `c`, and `ρ_k` (sphere radius + ball radius) per stylus when it is
+//! not known.
+//!
+//! The Jacobian row of touch `j` of stylus `k` is `∂e/∂t_k = (R_jᵀu)ᵀ`, `∂e/∂c = −uᵀ`,
+//! `∂e/∂ρ_k = −1` with `u` the unit vector from `c` to the ball centre. The normal
+//! matrix is block-arrow shaped (each stylus couples only with `c`), so every
+//! Levenberg–Marquardt step eliminates the stylus blocks (4×4 each) onto a 3×3 system
+//! for `c`: fixed-size arithmetic, no allocation per touch or per iteration once a
+//! [`JointSolver`] is built.
+
+use crate::math::{Mat3, Vec3};
+use nalgebra::{Matrix4, Matrix4x3, Vector4};
+
+/// One touch as the joint problem sees it.
+#[derive(Debug, Clone, Copy)]
+pub struct JointTouch {
+    /// Index of the stylus (into the solver's styli).
+    pub stylus: usize,
+    /// Flange orientation.
+    pub rotation: Mat3,
+    /// Flange position, metres.
+    pub position: Vec3,
+}
+
+/// The unknowns of the joint problem.
+#[derive(Debug, Clone, PartialEq)]
+pub struct JointState {
+    /// TCP of each stylus, metres.
+    pub tcp: Vec<Vec3>,
+    /// `ρ_k` of each stylus, metres.
+    pub rho: Vec<f64>,
+    /// Whether `ρ_k` is estimated (true) or held at its known value (false).
+    pub rho_free: Vec<bool>,
+    /// The shared sphere centre, metres.
+    pub center: Vec3,
+}
+
+/// The residual of one touch and its Jacobian row: `(e, ∂e/∂t_k, ∂e/∂c)`; `∂e/∂ρ_k = −1`.
+#[inline]
+pub fn residual_and_gradient(
+    touch: &JointTouch,
+    tcp: &Vec3,
+    center: &Vec3,
+    rho: f64,
+) -> (f64, Vec3, Vec3) {
+    let d = touch.rotation * tcp + touch.position - center;
+    let n = d.norm();
+    let u = if n > 0.0 { d / n } else { Vec3::zeros() };
+    (n - rho, touch.rotation.transpose() * u, -u)
+}
+
+#[derive(Debug, Clone, Copy)]
+struct Block {
+    a: Matrix4<f64>,
+    b: Matrix4x3<f64>,
+    g: Vector4<f64>,
+    a_inv: Matrix4<f64>,
+    delta: Vector4<f64>,
+}
+
+impl Block {
+    fn zero() -> Self {
+        Block {
+            a: Matrix4::zeros(),
+            b: Matrix4x3::zeros(),
+            g: Vector4::zeros(),
+            a_inv: Matrix4::zeros(),
+            delta: Vector4::zeros(),
+        }
+    }
+}
+
+/// The outcome of a joint solve.
+#[derive(Debug, Clone)]
+pub struct JointSolution {
+    /// The estimate.
+    pub state: JointState,
+    /// `Σ e²` at the estimate.
+    pub cost: f64,
+    /// Iterations used.
+    pub iterations: usize,
+    /// `(JᵀJ)⁻¹` block of each `t_k` (multiply by `s²` for the covariance).
+    pub tcp_information_inverse: Vec<Mat3>,
+    /// `(JᵀJ)⁻¹` block of `c`.
+    pub center_information_inverse: Mat3,
+    /// The number of unknowns.
+    pub unknowns: usize,
+}
+
+/// Why the joint solve failed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum JointFailure {
+    /// The normal matrix is singular: the touches do not determine every unknown.
+    Singular,
+    /// The iteration cap was reached.
+    NotConverged,
+}
+
+/// A reusable joint solver (its buffers are kept between calls).
+#[derive(Debug, Default)]
+pub struct JointSolver {
+    blocks: Vec<Block>,
+    /// Maximum Levenberg–Marquardt iterations (default: 100).
+    pub max_iterations: usize,
+}
+
+impl JointSolver {
+    /// A solver with default settings.
+    pub fn new() -> Self {
+        JointSolver {
+            blocks: Vec::new(),
+            max_iterations: 100,
+        }
+    }
+
+    fn accumulate(&mut self, touches: &[JointTouch], s: &JointState) -> (Mat3, Vec3, f64) {
+        self.blocks.clear();
+        self.blocks.resize(s.tcp.len(), Block::zero());
+        let mut c_block = Mat3::zeros();
+        let mut g_c = Vec3::zeros();
+        let mut cost = 0.0;
+        for touch in touches {
+            let k = touch.stylus;
+            let (e, dt, dc) = residual_and_gradient(touch, &s.tcp[k], &s.center, s.rho[k]);
+            let jk = Vector4::new(dt.x, dt.y, dt.z, if s.rho_free[k] { -1.0 } else { 0.0 });
+            let block = &mut self.blocks[k];
+            block.a += jk * jk.transpose();
+            block.b += jk * dc.transpose();
+            block.g += jk * e;
+            c_block += dc * dc.transpose();
+            g_c += dc * e;
+            cost += e * e;
+        }
+        for (k, block) in self.blocks.iter_mut().enumerate() {
+            if !s.rho_free[k] {
+                block.a[(3, 3)] = 1.0;
+            }
+        }
+        (c_block, g_c, cost)
+    }
+
+    fn cost(touches: &[JointTouch], s: &JointState) -> f64 {
+        touches
+            .iter()
+            .map(|t| {
+                let e =
+                    (t.rotation * s.tcp[t.stylus] + t.position - s.center).norm() - s.rho[t.stylus];
+                e * e
+            })
+            .sum()
+    }
+
+    /// Solves from `start` by Levenberg–Marquardt.
+    ///
+    /// # Errors
+    /// [`JointFailure`] when the problem is singular or does not converge.
+    pub fn solve(
+        &mut self,
+        touches: &[JointTouch],
+        start: JointState,
+    ) -> Result<JointSolution, JointFailure> {
+        let mut s = start;
+        let scale = s.rho.iter().copied().fold(1e-3, f64::max);
+        let mut lambda = 1e-6;
+        let (mut c_block, mut g_c, mut cost) = self.accumulate(touches, &s);
+        let mut trial = s.clone();
+        for it in 1..=self.max_iterations.max(1) {
+            let dc = self
+                .step(&c_block, &g_c, lambda, &s)
+                .ok_or(JointFailure::Singular)?;
+            trial.clone_from(&s);
+            let mut step_max = dc.amax();
+            for (k, block) in self.blocks.iter().enumerate() {
+                let d = block.delta;
+                trial.tcp[k] += d.fixed_rows::<3>(0);
+                if trial.rho_free[k] {
+                    trial.rho[k] += d[3];
+                }
+                step_max = step_max.max(d.amax());
+            }
+            trial.center += dc;
+            let trial_cost = Self::cost(touches, &trial);
+            if trial_cost <= cost {
+                let converged =
+                    step_max <= 1e-15 * scale || cost - trial_cost <= 1e-30 * scale * scale;
+                std::mem::swap(&mut s, &mut trial);
+                (c_block, g_c, cost) = self.accumulate(touches, &s);
+                lambda = (lambda * 0.1).max(1e-12);
+                if converged {
+                    return self.finish(s, cost, it, &c_block);
+                }
+            } else {
+                lambda *= 10.0;
+                if lambda > 1e12 {
+                    return self.finish(s, cost, it, &c_block);
+                }
+            }
+        }
+        Err(JointFailure::NotConverged)
+    }
+
+    /// One damped Gauss–Newton step by block elimination; leaves each stylus's step in
+    /// its block and returns the centre's. `None` when singular.
+    fn step(&mut self, c_block: &Mat3, g_c: &Vec3, lambda: f64, s: &JointState) -> Option<Vec3> {
+        let mut schur = *c_block;
+        for i in 0..3 {
+            schur[(i, i)] += lambda * c_block[(i, i)].max(1e-30);
+        }
+        let mut rhs = -*g_c;
+        for (k, block) in self.blocks.iter_mut().enumerate() {
+            let mut a = block.a;
+            for i in 0..4 {
+                if i < 3 || s.rho_free[k] {
+                    a[(i, i)] += lambda * block.a[(i, i)].max(1e-30);
+                }
+            }
+            block.a_inv = a.cholesky()?.inverse();
+            schur -= block.b.transpose() * block.a_inv * block.b;
+            rhs += block.b.transpose() * block.a_inv * block.g;
+        }
+        let dc = schur.cholesky()?.solve(&rhs);
+        for block in &mut self.blocks {
+            block.delta = block.a_inv * (-block.g - block.b * dc);
+        }
+        Some(dc)
+    }
+
+    fn finish(
+        &self,
+        state: JointState,
+        cost: f64,
+        iterations: usize,
+        c_block: &Mat3,
+    ) -> Result<JointSolution, JointFailure> {
+        // (JᵀJ)⁻¹ blocks by the Schur complement: S = C − Σ Bᵀ A⁻¹ B,
+        // cov(c) ∝ S⁻¹, cov(t_k) ∝ [A⁻¹ + A⁻¹ B S⁻¹ Bᵀ A⁻¹]_{3×3}.
+        let mut schur = *c_block;
+        let mut a_inv = Vec::with_capacity(self.blocks.len());
+        for block in &self.blocks {
+            let inv = block.a.cholesky().ok_or(JointFailure::Singular)?.inverse();
+            schur -= block.b.transpose() * inv * block.b;
+            a_inv.push(inv);
+        }
+        let s_inv = schur.cholesky().ok_or(JointFailure::Singular)?.inverse();
+        let tcp_information_inverse = self
+            .blocks
+            .iter()
+            .zip(&a_inv)
+            .map(|(block, inv)| {
+                let full = inv + inv * block.b * s_inv * block.b.transpose() * inv;
+                full.fixed_view::<3, 3>(0, 0).into_owned()
+            })
+            .collect();
+        let unknowns = 3 + state.tcp.len() * 3 + state.rho_free.iter().filter(|&&f| f).count();
+        Ok(JointSolution {
+            state,
+            cost,
+            iterations,
+            tcp_information_inverse,
+            center_information_inverse: s_inv,
+            unknowns,
+        })
+    }
+}

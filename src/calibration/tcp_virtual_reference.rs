@@ -1,0 +1,57 @@
+//! The paper's TCP solve (eq. 21): consecutive differences of `R_i·t + P_i = c` remove
+//! the unknown reference point `c`, leaving `D·t = b` with blocks `D_i = R_i − R_{i+1}`,
+//! `b_i = P_{i+1} − P_i`, solved by least squares `t = (DᵀD)⁻¹Dᵀb` (eqs. 23–25).
+
+use crate::math::{Mat3, Vec3};
+
+/// Solves eq. 21 from the groups' `(R_i, P_i)` in order. Returns `None` when `DᵀD` is
+/// singular (fewer than two distinct orientations, or all about one axis).
+///
+/// Allocation-free: the normal equations are accumulated pair by pair.
+#[inline]
+pub fn solve(pairs: impl IntoIterator<Item = (Mat3, Vec3)>) -> Option<Vec3> {
+    let mut h = Mat3::zeros();
+    let mut g = Vec3::zeros();
+    let mut previous: Option<(Mat3, Vec3)> = None;
+    for (r, p) in pairs {
+        if let Some((r0, p0)) = previous {
+            let d = r0 - r;
+            h += d.transpose() * d;
+            g += d.transpose() * (p - p0);
+        }
+        previous = Some((r, p));
+    }
+    let t = h.cholesky()?.solve(&g);
+    t.iter().all(|v| v.is_finite()).then_some(t)
+}
+
+/// The linear map from each `P_j` to `t`: `t = Σ_j K_j·P_j` with
+/// `K_j = (DᵀD)⁻¹(D_{j−1}ᵀ − D_jᵀ)` (`D_0 = D_n = 0`). Used to propagate the centres'
+/// covariances to the TCP.
+pub fn coefficients(rotations: &[Mat3]) -> Option<Vec<Mat3>> {
+    let n = rotations.len();
+    let d = |i: usize| rotations[i] - rotations[i + 1];
+    let mut h = Mat3::zeros();
+    for i in 0..n.saturating_sub(1) {
+        let di = d(i);
+        h += di.transpose() * di;
+    }
+    let h_inv = h.cholesky()?.inverse();
+    Some(
+        (0..n)
+            .map(|j| {
+                let before = if j > 0 {
+                    d(j - 1).transpose()
+                } else {
+                    Mat3::zeros()
+                };
+                let after = if j + 1 < n {
+                    d(j).transpose()
+                } else {
+                    Mat3::zeros()
+                };
+                h_inv * (before - after)
+            })
+            .collect(),
+    )
+}

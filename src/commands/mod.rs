@@ -1,0 +1,4 @@
+//! The work behind each `tcpcal` subcommand. Each function takes validated arguments and
+//! returns the text to print, so that `main.rs` only parses and maps errors to exit codes.
+
+pub mod calibrate;

@@ -1,0 +1,85 @@
+//! The `calibrate --json` object (a contract other tools read; see `shared/design.md`).
+//!
+//! `{"method", "sphere_fit", "source", "warnings": [...], "sphere_center_mm"?,
+//!   "styli": [{"name", "tcp_mm", "std_mm", "covariance_mm2", "dof", "rms_residual_mm",
+//!   "sphere_center_mm" | "reference_point_mm", "rho_mm", "design", "groups", ...}]}`.
+//! Lengths in millimetres, angles in degrees; a value that cannot be estimated is `null`.
+
+use crate::calibration::{Calibration, Method};
+use crate::math::{Mat3, Vec3, to_mm};
+use crate::touchlog::TouchLog;
+use serde_json::{Value, json};
+
+fn mm3(v: &Vec3) -> Value {
+    json!([to_mm(v.x), to_mm(v.y), to_mm(v.z)])
+}
+
+fn mm2(m: &Mat3) -> Value {
+    let row = |i: usize| json!([m[(i, 0)] * 1e6, m[(i, 1)] * 1e6, m[(i, 2)] * 1e6]);
+    json!([row(0), row(1), row(2)])
+}
+
+/// Builds the JSON object of a calibration of `log`.
+pub fn calibration_json(log: &TouchLog, calibration: &Calibration) -> Value {
+    let sphere = calibration.method.uses_sphere();
+    let styli: Vec<Value> = calibration
+        .styli
+        .iter()
+        .map(|s| {
+            let groups: Vec<Value> = s
+                .groups
+                .iter()
+                .map(|g| {
+                    json!({
+                        "label": g.label,
+                        "line": g.line,
+                        "touches": g.touches,
+                        "center_mm": g.center.as_ref().map(mm3),
+                        "radius_mm": g.radius.map(to_mm),
+                        "rms_residual_mm": to_mm(g.rms_residual),
+                        "condition": g.condition,
+                        "cap_half_angle_deg": g.cap_half_angle.map(f64::to_degrees),
+                        "closure_mm": to_mm(g.closure),
+                        "iterations": g.iterations,
+                    })
+                })
+                .collect();
+            let mut o = json!({
+                "name": s.name,
+                "tcp_mm": mm3(&s.tcp),
+                "std_mm": mm3(&s.std()),
+                "covariance_mm2": mm2(&s.covariance),
+                "dof": s.dof,
+                "rms_residual_mm": to_mm(s.rms_residual),
+                "rho_mm": s.rho.map(to_mm),
+                "design": {
+                    "singular_values": s.design.singular_values,
+                    "condition": s.design.condition,
+                    "distinct_orientations": s.design.distinct_orientations,
+                    "weakest_direction": [s.design.weakest_direction.x, s.design.weakest_direction.y, s.design.weakest_direction.z],
+                },
+                "groups": groups,
+            });
+            let key = if sphere { "sphere_center_mm" } else { "reference_point_mm" };
+            o[key] = mm3(&s.reference_point);
+            if let Some((_, truth)) = log.truth.tcp.iter().find(|(n, _)| *n == s.name) {
+                o["truth_tcp_mm"] = mm3(truth);
+                o["true_error_mm"] = json!(to_mm((s.tcp - truth).norm()));
+            }
+            o
+        })
+        .collect();
+    let mut out = json!({
+        "method": calibration.method.name(),
+        "source": log.source.display().to_string(),
+        "warnings": calibration.warnings,
+        "styli": styli,
+    });
+    if calibration.method == Method::VirtualReference || calibration.method == Method::Stacked {
+        out["sphere_fit"] = json!(calibration.sphere_fit.name());
+    }
+    if let Some(c) = &calibration.sphere_center {
+        out["sphere_center_mm"] = mm3(c);
+    }
+    out
+}

@@ -1,0 +1,134 @@
+//! Small statistics helpers: the regularised incomplete beta function and the quantiles
+//! of the F distribution, used for coverage factors of estimated covariances.
+
+/// `ln Γ(x)` for `x > 0` (Lanczos approximation, |error| < 2e-10).
+pub fn ln_gamma(x: f64) -> f64 {
+    const G: [f64; 6] = [
+        76.180_091_729_471_46,
+        -86.505_320_329_416_77,
+        24.014_098_240_830_91,
+        -1.231_739_572_450_155,
+        0.001_208_650_973_866_179,
+        -0.000_005_395_239_384_953,
+    ];
+    let mut y = x;
+    let tmp = x + 5.5;
+    let tmp = tmp - (x + 0.5) * tmp.ln();
+    let mut ser = 1.000_000_000_190_015;
+    for g in G {
+        y += 1.0;
+        ser += g / y;
+    }
+    -tmp + (2.506_628_274_631_000_5 * ser / x).ln()
+}
+
+/// The regularised incomplete beta function `I_x(a, b)`.
+pub fn incomplete_beta(x: f64, a: f64, b: f64) -> f64 {
+    if x <= 0.0 {
+        return 0.0;
+    }
+    if x >= 1.0 {
+        return 1.0;
+    }
+    let front =
+        (ln_gamma(a + b) - ln_gamma(a) - ln_gamma(b) + a * x.ln() + b * (1.0 - x).ln()).exp();
+    if x < (a + 1.0) / (a + b + 2.0) {
+        front * beta_continued_fraction(x, a, b) / a
+    } else {
+        1.0 - front * beta_continued_fraction(1.0 - x, b, a) / b
+    }
+}
+
+fn beta_continued_fraction(x: f64, a: f64, b: f64) -> f64 {
+    const TINY: f64 = 1e-300;
+    let (qab, qap, qam) = (a + b, a + 1.0, a - 1.0);
+    let mut c = 1.0;
+    let mut d = 1.0 - qab * x / qap;
+    if d.abs() < TINY {
+        d = TINY;
+    }
+    d = 1.0 / d;
+    let mut h = d;
+    for m in 1..300 {
+        let m = m as f64;
+        let m2 = 2.0 * m;
+        let aa = m * (b - m) * x / ((qam + m2) * (a + m2));
+        d = 1.0 + aa * d;
+        d = if d.abs() < TINY { TINY } else { d };
+        c = 1.0 + aa / c;
+        c = if c.abs() < TINY { TINY } else { c };
+        d = 1.0 / d;
+        h *= d * c;
+        let aa = -(a + m) * (qab + m) * x / ((a + m2) * (qap + m2));
+        d = 1.0 + aa * d;
+        d = if d.abs() < TINY { TINY } else { d };
+        c = 1.0 + aa / c;
+        c = if c.abs() < TINY { TINY } else { c };
+        d = 1.0 / d;
+        let delta = d * c;
+        h *= delta;
+        if (delta - 1.0).abs() < 1e-15 {
+            break;
+        }
+    }
+    h
+}
+
+/// The cumulative distribution function of the F distribution with `d1`, `d2` degrees
+/// of freedom.
+pub fn f_cdf(x: f64, d1: f64, d2: f64) -> f64 {
+    if x <= 0.0 {
+        return 0.0;
+    }
+    incomplete_beta(d1 * x / (d1 * x + d2), d1 / 2.0, d2 / 2.0)
+}
+
+/// The `p` quantile of the F distribution (bisection on [`f_cdf`], relative accuracy
+/// 1e-12).
+pub fn f_quantile(p: f64, d1: f64, d2: f64) -> f64 {
+    let (mut lo, mut hi) = (0.0, 1.0);
+    while f_cdf(hi, d1, d2) < p {
+        hi *= 2.0;
+        if hi > 1e12 {
+            return f64::INFINITY;
+        }
+    }
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if f_cdf(mid, d1, d2) < p {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+        if hi - lo <= 1e-12 * hi {
+            break;
+        }
+    }
+    0.5 * (lo + hi)
+}
+
+/// The squared radius `k²` of the `p` coverage region `(x − x̂)ᵀ Σ̂⁻¹ (x − x̂) ≤ k²` of a
+/// `dim`-dimensional estimate whose covariance `Σ̂ = s²·V` has its scale `s²` estimated
+/// with `dof` degrees of freedom: `k² = dim · F⁻¹(p; dim, dof)`. With `dof = ∞` it is
+/// the χ² quantile. Returns infinity when `dof` is 0.
+pub fn coverage_radius_squared(p: f64, dim: usize, dof: usize) -> f64 {
+    if dof == 0 {
+        return f64::INFINITY;
+    }
+    // For very large dof use a large finite value: F(d1, ∞)·d1 is the χ² quantile.
+    let d2 = (dof as f64).min(1e7);
+    dim as f64 * f_quantile(p, dim as f64, d2)
+}
+
+#[cfg(test)]
+mod unit_tests {
+    use super::*;
+
+    #[test]
+    fn f_quantiles_match_tables() {
+        // F(3, 10) 95% = 3.708; F(3, 30) 95% = 2.922; χ²(3) 95% = 7.815.
+        assert!((f_quantile(0.95, 3.0, 10.0) - 3.708).abs() < 1e-3);
+        assert!((f_quantile(0.95, 3.0, 30.0) - 2.922).abs() < 1e-3);
+        assert!((coverage_radius_squared(0.95, 3, 10_000_000) - 7.815).abs() < 1e-3);
+    }
+}
