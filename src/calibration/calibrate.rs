@@ -335,7 +335,8 @@ fn joint(
         }
     }
     let mut solver = JointSolver::new();
-    let solution = solver.solve(&touches, start).map_err(|f| match f {
+    let mut state = start;
+    let solution = solver.solve(&touches, &mut state).map_err(|f| match f {
         JointFailure::Singular => Error::degenerate(
             "*",
             "the joint problem is singular: the touches do not determine every TCP, radius and the sphere centre",
@@ -352,7 +353,7 @@ fn joint(
     } else {
         f64::NAN
     };
-    let state = &solution.state;
+    let state = &state;
     let mut results = Vec::with_capacity(styli.len());
     for ((k, &s), design) in styli.iter().enumerate().zip(designs) {
         let tcp = state.tcp[k];
@@ -392,7 +393,7 @@ fn joint(
         results.push(StylusCalibration {
             name: log.styli[s].name.clone(),
             tcp,
-            covariance: solution.tcp_information_inverse[k] * variance,
+            covariance: solver.tcp_information_inverse(k) * variance,
             dof,
             rms_residual: rms(residuals.iter().map(|r| r.residual)),
             reference_point: state.center,

@@ -25,7 +25,7 @@ pub struct JointTouch {
 }
 
 /// The unknowns of the joint problem.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Default)]
 pub struct JointState {
     /// TCP of each stylus, metres.
     pub tcp: Vec<Vec3>,
@@ -58,6 +58,7 @@ struct Block {
     g: Vector4<f64>,
     a_inv: Matrix4<f64>,
     delta: Vector4<f64>,
+    tcp_information_inverse: Mat3,
 }
 
 impl Block {
@@ -68,6 +69,7 @@ impl Block {
             g: Vector4::zeros(),
             a_inv: Matrix4::zeros(),
             delta: Vector4::zeros(),
+            tcp_information_inverse: Mat3::zeros(),
         }
     }
 }
@@ -75,15 +77,11 @@ impl Block {
 /// The outcome of a joint solve.
 #[derive(Debug, Clone)]
 pub struct JointSolution {
-    /// The estimate.
-    pub state: JointState,
     /// `Σ e²` at the estimate.
     pub cost: f64,
     /// Iterations used.
     pub iterations: usize,
-    /// `(JᵀJ)⁻¹` block of each `t_k` (multiply by `s²` for the covariance).
-    pub tcp_information_inverse: Vec<Mat3>,
-    /// `(JᵀJ)⁻¹` block of `c`.
+    /// `(JᵀJ)⁻¹` block of `c` (multiply by `s²` for the covariance).
     pub center_information_inverse: Mat3,
     /// The number of unknowns.
     pub unknowns: usize,
@@ -102,6 +100,7 @@ pub enum JointFailure {
 #[derive(Debug, Default)]
 pub struct JointSolver {
     blocks: Vec<Block>,
+    trial: JointState,
     /// Maximum Levenberg–Marquardt iterations (default: 100).
     pub max_iterations: usize,
 }
@@ -111,6 +110,7 @@ impl JointSolver {
     pub fn new() -> Self {
         JointSolver {
             blocks: Vec::new(),
+            trial: JointState::default(),
             max_iterations: 100,
         }
     }
@@ -152,25 +152,28 @@ impl JointSolver {
             .sum()
     }
 
-    /// Solves from `start` by Levenberg–Marquardt.
+    /// Solves in place from the start values in `state` by Levenberg–Marquardt; on
+    /// success `state` holds the estimate. Allocation-free once the solver has seen a
+    /// problem of the same number of styli.
     ///
     /// # Errors
     /// [`JointFailure`] when the problem is singular or does not converge.
     pub fn solve(
         &mut self,
         touches: &[JointTouch],
-        start: JointState,
+        state: &mut JointState,
     ) -> Result<JointSolution, JointFailure> {
-        let mut s = start;
-        let scale = s.rho.iter().copied().fold(1e-3, f64::max);
+        let scale = state.rho.iter().copied().fold(1e-3, f64::max);
         let mut lambda = 1e-6;
-        let (mut c_block, mut g_c, mut cost) = self.accumulate(touches, &s);
-        let mut trial = s.clone();
+        let (mut c_block, mut g_c, mut cost) = self.accumulate(touches, state);
+        let mut trial = std::mem::take(&mut self.trial);
+        let mut outcome = Err(JointFailure::NotConverged);
         for it in 1..=self.max_iterations.max(1) {
-            let dc = self
-                .step(&c_block, &g_c, lambda, &s)
-                .ok_or(JointFailure::Singular)?;
-            trial.clone_from(&s);
+            let Some(dc) = self.step(&c_block, &g_c, lambda, state) else {
+                outcome = Err(JointFailure::Singular);
+                break;
+            };
+            trial.clone_from(state);
             let mut step_max = dc.amax();
             for (k, block) in self.blocks.iter().enumerate() {
                 let d = block.delta;
@@ -182,23 +185,31 @@ impl JointSolver {
             }
             trial.center += dc;
             let trial_cost = Self::cost(touches, &trial);
-            if trial_cost <= cost {
+            let done = if trial_cost <= cost {
                 let converged =
                     step_max <= 1e-15 * scale || cost - trial_cost <= 1e-30 * scale * scale;
-                std::mem::swap(&mut s, &mut trial);
-                (c_block, g_c, cost) = self.accumulate(touches, &s);
+                std::mem::swap(state, &mut trial);
+                (c_block, g_c, cost) = self.accumulate(touches, state);
                 lambda = (lambda * 0.1).max(1e-12);
-                if converged {
-                    return self.finish(s, cost, it, &c_block);
-                }
+                converged
             } else {
                 lambda *= 10.0;
-                if lambda > 1e12 {
-                    return self.finish(s, cost, it, &c_block);
-                }
+                // No step lowers the cost: at the minimum to rounding.
+                lambda > 1e12
+            };
+            if done {
+                outcome = self.finish(state, cost, it, &c_block);
+                break;
             }
         }
-        Err(JointFailure::NotConverged)
+        self.trial = trial;
+        outcome
+    }
+
+    /// `(JᵀJ)⁻¹` block of stylus `k`'s TCP after a successful [`JointSolver::solve`]
+    /// (multiply by `s²` for the covariance).
+    pub fn tcp_information_inverse(&self, k: usize) -> Mat3 {
+        self.blocks[k].tcp_information_inverse
     }
 
     /// One damped Gauss–Newton step by block elimination; leaves each stylus's step in
@@ -228,8 +239,8 @@ impl JointSolver {
     }
 
     fn finish(
-        &self,
-        state: JointState,
+        &mut self,
+        state: &JointState,
         cost: f64,
         iterations: usize,
         c_block: &Mat3,
@@ -237,28 +248,20 @@ impl JointSolver {
         // (JᵀJ)⁻¹ blocks by the Schur complement: S = C − Σ Bᵀ A⁻¹ B,
         // cov(c) ∝ S⁻¹, cov(t_k) ∝ [A⁻¹ + A⁻¹ B S⁻¹ Bᵀ A⁻¹]_{3×3}.
         let mut schur = *c_block;
-        let mut a_inv = Vec::with_capacity(self.blocks.len());
-        for block in &self.blocks {
-            let inv = block.a.cholesky().ok_or(JointFailure::Singular)?.inverse();
-            schur -= block.b.transpose() * inv * block.b;
-            a_inv.push(inv);
+        for block in &mut self.blocks {
+            block.a_inv = block.a.cholesky().ok_or(JointFailure::Singular)?.inverse();
+            schur -= block.b.transpose() * block.a_inv * block.b;
         }
         let s_inv = schur.cholesky().ok_or(JointFailure::Singular)?.inverse();
-        let tcp_information_inverse = self
-            .blocks
-            .iter()
-            .zip(&a_inv)
-            .map(|(block, inv)| {
-                let full = inv + inv * block.b * s_inv * block.b.transpose() * inv;
-                full.fixed_view::<3, 3>(0, 0).into_owned()
-            })
-            .collect();
+        for block in &mut self.blocks {
+            let inv = block.a_inv;
+            let full = inv + inv * block.b * s_inv * block.b.transpose() * inv;
+            block.tcp_information_inverse = full.fixed_view::<3, 3>(0, 0).into_owned();
+        }
         let unknowns = 3 + state.tcp.len() * 3 + state.rho_free.iter().filter(|&&f| f).count();
         Ok(JointSolution {
-            state,
             cost,
             iterations,
-            tcp_information_inverse,
             center_information_inverse: s_inv,
             unknowns,
         })

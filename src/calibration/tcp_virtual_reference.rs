@@ -55,3 +55,29 @@ pub fn coefficients(rotations: &[Mat3]) -> Option<Vec<Mat3>> {
             .collect(),
     )
 }
+
+/// The paper's whole method from raw touches: the default algebraic sphere fit of each
+/// group `(R_i, points)`, then eq. 21. Allocation-free (the hot path of Monte Carlo).
+///
+/// # Errors
+/// [`crate::Error::Degenerate`] when a group cannot be fitted or the orientations do not
+/// determine the TCP.
+#[inline]
+pub fn solve_touches<'a>(
+    groups: impl IntoIterator<Item = (Mat3, &'a [Vec3])>,
+) -> crate::Result<Vec3> {
+    let mut fit_error = None;
+    let t = solve(groups.into_iter().map_while(|(r, points)| {
+        match super::sphere_fit_algebraic::fit_algebraic(points) {
+            Ok(sphere) => Some((r, sphere.center)),
+            Err(e) => {
+                fit_error = Some(e);
+                None
+            }
+        }
+    }));
+    if let Some(e) = fit_error {
+        return Err(e);
+    }
+    t.ok_or_else(|| crate::Error::degenerate("*", "the orientations do not determine the TCP"))
+}

@@ -1,0 +1,193 @@
+//! The command line: the example works; bad input exits 2 with a message naming the line
+//! or column, never a panic.
+
+use crate::util::{data, tcpcal, temp_dir, text};
+use proptest::prelude::*;
+use std::path::Path;
+
+fn calibrate_text(name: &str, content: &str, extra: &[&str]) -> (i32, String) {
+    let dir = temp_dir(name);
+    let path = dir.join("touches.csv");
+    std::fs::write(&path, content).unwrap();
+    let mut args = vec!["calibrate", path.to_str().unwrap()];
+    args.extend_from_slice(extra);
+    let out = tcpcal(&args);
+    let (_, err) = text(&out);
+    (out.status.code().unwrap_or(-1), err)
+}
+
+const HEADER: &str = "stylus,group,kind,x_mm,y_mm,z_mm,a_deg,b_deg,c_deg\n";
+
+fn expect_bad(name: &str, content: &str, needles: &[&str]) {
+    let (code, err) = calibrate_text(name, content, &[]);
+    assert_eq!(code, 2, "{name}: exit {code}, stderr {err}");
+    assert!(!err.contains("panicked"), "{name}: {err}");
+    for n in needles {
+        assert!(err.contains(n), "{name}: `{n}` not in: {err}");
+    }
+}
+
+fn paper_rows() -> String {
+    std::fs::read_to_string(data("paper-table1-exact.csv")).unwrap()
+}
+
+#[test]
+fn bad_touch_logs_exit_2_naming_line_or_column() {
+    expect_bad("empty", "", &["touches.csv:1", "empty file"]);
+    expect_bad("header-only", HEADER, &["touches.csv:1", "no data rows"]);
+    expect_bad(
+        "missing-column",
+        "stylus,group,kind,x_mm,y_mm,a_deg,b_deg,c_deg\nmain,1,sphere,1,2,0,0,0\n",
+        &["column `z_mm`", "missing column"],
+    );
+    expect_bad(
+        "unknown-orientation",
+        "stylus,group,kind,x_mm,y_mm,z_mm,rx,ry,rz\nmain,1,sphere,1,2,3,0,0,0\n",
+        &["column `rx`", "unknown column"],
+    );
+    expect_bad(
+        "non-numeric",
+        &format!("{HEADER}main,1,sphere,1,2,abc,0,0,0\n"),
+        &["touches.csv:2", "column `z_mm`", "not a number"],
+    );
+    expect_bad(
+        "nan",
+        &format!("{HEADER}main,1,sphere,1,2,3,NaN,0,0\n"),
+        &["touches.csv:2", "column `a_deg`", "finite"],
+    );
+    expect_bad(
+        "inf",
+        &format!("{HEADER}main,1,sphere,1,2,3,0,inf,0\n"),
+        &["touches.csv:2", "column `b_deg`", "finite"],
+    );
+    expect_bad(
+        "extra-field",
+        &format!("{HEADER}main,1,sphere,1,2,3,0,0,0\nmain,1,sphere,1,2,3,0,0,0,7\n"),
+        &["touches.csv:3", "expected 9 fields", "found 10"],
+    );
+    expect_bad(
+        "unknown-kind",
+        &format!("{HEADER}main,1,touch,1,2,3,0,0,0\n"),
+        &["touches.csv:2", "column `kind`", "unknown kind `touch`"],
+    );
+    let three: String = paper_rows()
+        .lines()
+        .take(3 + 3)
+        .collect::<Vec<_>>()
+        .join("\n")
+        + "\n"
+        + &paper_rows().lines().skip(8).collect::<Vec<_>>().join("\n");
+    expect_bad("three-touches", &three, &["touches.csv:4", "3 touches"]);
+    let same: String = paper_rows()
+        .lines()
+        .map(|l| {
+            if l.starts_with("main") {
+                let f: Vec<&str> = l.split(',').collect();
+                format!(
+                    "{},{},{},{},{},{},0,0,180",
+                    f[0], f[1], f[2], f[3], f[4], f[5]
+                )
+            } else {
+                l.to_string()
+            }
+        })
+        .collect::<Vec<_>>()
+        .join("\n");
+    expect_bad(
+        "all-same",
+        &same,
+        &["stylus `main`", "orientations are the same"],
+    );
+    expect_bad(
+        "bad-radius",
+        &format!("# sphere_radius_mm=-3\n{HEADER}main,1,sphere,1,2,3,0,0,0\n"),
+        &["touches.csv:1", "positive"],
+    );
+}
+
+#[test]
+fn bad_flags_exit_2() {
+    let example = data("paper-table1-exact.csv");
+    let path = example.to_str().unwrap();
+    for (args, needle) in [
+        (vec!["calibrate", path, "--method", "magic"], "magic"),
+        (vec!["calibrate", "/no/such/file.csv"], "/no/such/file.csv"),
+        (
+            vec!["calibrate", path, "--ball-radius-mm", "nobody=1.0"],
+            "nobody",
+        ),
+        (
+            vec!["calibrate", path, "--sphere-radius-mm=-2"],
+            "--sphere-radius-mm",
+        ),
+        (vec!["calibrate", path, "--sphere-fit", "cubic"], "cubic"),
+    ] {
+        let out = tcpcal(&args);
+        let (_, err) = text(&out);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(needle), "{args:?}: {err}");
+        assert!(!err.contains("panicked"));
+    }
+}
+
+#[test]
+fn example_calibrates_from_the_command_line() {
+    let example = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/paper-cell.csv");
+    let out = tcpcal(&["calibrate", example.to_str().unwrap(), "--json"]);
+    let (stdout, err) = text(&out);
+    assert!(out.status.success(), "{err}");
+    let v: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    assert_eq!(v["method"], "joint");
+    assert!(v["warnings"].is_array());
+    let s = &v["styli"][0];
+    for key in [
+        "name",
+        "tcp_mm",
+        "std_mm",
+        "rms_residual_mm",
+        "sphere_center_mm",
+    ] {
+        assert!(!s[key].is_null(), "missing {key}");
+    }
+    let out = tcpcal(&[
+        "calibrate",
+        example.to_str().unwrap(),
+        "--method",
+        "virtual-reference",
+    ]);
+    let (stdout, _) = text(&out);
+    assert!(out.status.success());
+    assert!(
+        stdout.contains("stylus `main`") && stdout.contains("TCP (mm)"),
+        "{stdout}"
+    );
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(256))]
+
+    #[test]
+    fn random_bytes_never_panic(bytes in proptest::collection::vec(any::<u8>(), 0..400)) {
+        let result = std::panic::catch_unwind(|| {
+            if let Ok(log) = tcpcal::touchlog::parse_touch_log(&bytes, Path::new("fuzz.csv")) {
+                let _ = tcpcal::calibration::calibrate(&log, &Default::default());
+            }
+        });
+        prop_assert!(result.is_ok());
+    }
+
+    #[test]
+    fn mutated_logs_never_panic(cut in 0usize..2000, byte in any::<u8>()) {
+        let mut bytes = paper_rows().into_bytes();
+        let i = cut % bytes.len();
+        bytes[i] = byte;
+        for method in tcpcal::calibration::Method::ALL {
+            let result = std::panic::catch_unwind(|| {
+                if let Ok(log) = tcpcal::touchlog::parse_touch_log(&bytes, Path::new("fuzz.csv")) {
+                    let _ = tcpcal::calibration::calibrate(&log, &tcpcal::calibration::CalibrationOptions { method, ..Default::default() });
+                }
+            });
+            prop_assert!(result.is_ok());
+        }
+    }
+}

@@ -1,0 +1,39 @@
+//! Helpers shared by the test modules.
+
+#![allow(dead_code)]
+
+pub mod cell;
+
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+/// The path of a test data file.
+pub fn data(name: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/data")
+        .join(name)
+}
+
+/// A fresh temporary directory for one test.
+pub fn temp_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("tcpcal-test-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    dir
+}
+
+/// Runs the `tcpcal` binary.
+pub fn tcpcal(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_tcpcal"))
+        .args(args)
+        .output()
+        .expect("run tcpcal")
+}
+
+/// stdout and stderr as text.
+pub fn text(o: &Output) -> (String, String) {
+    (
+        String::from_utf8_lossy(&o.stdout).into_owned(),
+        String::from_utf8_lossy(&o.stderr).into_owned(),
+    )
+}
