@@ -125,6 +125,11 @@ fn transformed(
     out
 }
 
+/// Invariances hold to rounding: the iterative solvers stop at 1e-12 m steps and a
+/// metre-sized cell carries ~1e-16 m rounding per residual; 1e-7 mm is far above both
+/// and far below anything physical.
+const INVARIANCE_MM: f64 = 1e-7;
+
 #[test]
 fn invariant_under_base_change_and_ordering() {
     let spec = CellSpec {
@@ -161,7 +166,11 @@ fn invariant_under_base_change_and_ordering() {
             SphereFit::Algebraic,
         );
         for (a, b) in base.styli.iter().zip(&rows.styli) {
-            assert!(to_mm((a.tcp - b.tcp).norm()) < 1e-9, "{method}: row order");
+            assert!(
+                to_mm((a.tcp - b.tcp).norm()) < INVARIANCE_MM,
+                "{method}: row order {:e}",
+                to_mm((a.tcp - b.tcp).norm())
+            );
         }
         // Group order does not matter for stacked, joint and four-point.
         if method != Method::VirtualReference {

@@ -37,14 +37,34 @@ pub enum Failure {
     NotConverged,
 }
 
-/// Minimises from `x0`. `scale` is the size of the unknowns (metres) for the stopping
-/// test: a step below `1e-15·scale` or a cost decrease below `1e-30·scale²` stops.
+/// A step whose largest component is below this (metres; 1e-9 mm) ends the iteration.
+/// Residuals of a metre-sized cell carry rounding of about 1e-16 m each, so steps much
+/// below this cannot be resolved.
+pub const STEP_TOLERANCE_M: f64 = 1e-12;
+/// A cost decrease below this fraction of the cost ends the iteration.
+pub const RELATIVE_COST_TOLERANCE: f64 = 1e-12;
+
+/// Whether an iteration has converged: the step or the relative cost decrease is
+/// negligible.
+#[inline]
+pub fn converged(step_max: f64, cost: f64, new_cost: f64) -> bool {
+    step_max <= STEP_TOLERANCE_M || cost - new_cost <= RELATIVE_COST_TOLERANCE * cost
+}
+
+/// Whether a rejected step only failed by rounding: it is tiny, or it raised the cost by
+/// no more than the cost's rounding.
+#[inline]
+pub fn at_rounding_floor(step_max: f64, cost: f64, new_cost: f64) -> bool {
+    step_max <= STEP_TOLERANCE_M || new_cost - cost <= RELATIVE_COST_TOLERANCE * cost
+}
+
+/// Minimises from `x0` (unknowns in metres): stops when [`converged`], or when no
+/// damping makes a step that lowers the cost (the minimum to rounding).
 ///
 /// # Errors
 /// [`Failure::Singular`] or [`Failure::NotConverged`].
 pub fn minimize<const N: usize>(
     x0: SVector<f64, N>,
-    scale: f64,
     max_iterations: usize,
     mut normal_at: impl FnMut(&SVector<f64, N>) -> Normal<N>,
 ) -> Result<Solution<N>, Failure> {
@@ -63,17 +83,16 @@ pub fn minimize<const N: usize>(
         let candidate = x + step;
         let next = normal_at(&candidate);
         if next.cost <= current.cost {
-            let converged =
-                step.amax() <= 1e-15 * scale || current.cost - next.cost <= 1e-30 * scale * scale;
+            let done = converged(step.amax(), current.cost, next.cost);
             x = candidate;
             current = next;
             lambda = (lambda * 0.1).max(1e-12);
-            if converged {
+            if done {
                 return finish(x, current, it);
             }
         } else {
             lambda *= 10.0;
-            if lambda > 1e12 {
+            if lambda > 1e12 || at_rounding_floor(step.amax(), current.cost, next.cost) {
                 // No step lowers the cost: at the minimum to rounding.
                 return finish(x, current, it);
             }

@@ -53,7 +53,7 @@ fn direction(p: &Vec3, c: &Vec3) -> (Vec3, f64) {
 pub fn fit_geometric(points: &[Vec3]) -> Result<GeometricFit> {
     let start = fit_algebraic(points)?;
     let x0 = Vector4::new(start.center.x, start.center.y, start.center.z, start.radius);
-    let solution = minimize(x0, start.radius.max(1e-9), MAX_ITERATIONS, |x| {
+    let solution = minimize(x0, MAX_ITERATIONS, |x| {
         let c = Vec3::new(x[0], x[1], x[2]);
         let mut n = Normal {
             jtj: Matrix4::zeros(),
@@ -89,7 +89,7 @@ pub fn fit_geometric(points: &[Vec3]) -> Result<GeometricFit> {
 /// As [`fit_geometric`].
 pub fn fit_known_radius(points: &[Vec3], radius: f64) -> Result<GeometricFit> {
     let start = fit_algebraic(points)?;
-    let solution = minimize(start.center, radius.max(1e-9), MAX_ITERATIONS, |c| {
+    let solution = minimize(start.center, MAX_ITERATIONS, |c| {
         let mut n = Normal {
             jtj: Matrix3::zeros(),
             gradient: Vec3::zeros(),

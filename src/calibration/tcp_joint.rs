@@ -10,6 +10,7 @@
 //! for `c`: fixed-size arithmetic, no allocation per touch or per iteration once a
 //! [`JointSolver`] is built.
 
+use super::levenberg_marquardt::{at_rounding_floor, converged};
 use crate::math::{Mat3, Vec3};
 use nalgebra::{Matrix4, Matrix4x3, Vector4};
 
@@ -74,6 +75,38 @@ impl Block {
     }
 }
 
+/// Builds the blocks of the normal equations at `s`; returns the centre block, the
+/// centre gradient and the cost.
+fn accumulate(
+    blocks: &mut Vec<Block>,
+    touches: &[JointTouch],
+    s: &JointState,
+) -> (Mat3, Vec3, f64) {
+    blocks.clear();
+    blocks.resize(s.tcp.len(), Block::zero());
+    let mut c_block = Mat3::zeros();
+    let mut g_c = Vec3::zeros();
+    let mut cost = 0.0;
+    for touch in touches {
+        let k = touch.stylus;
+        let (e, dt, dc) = residual_and_gradient(touch, &s.tcp[k], &s.center, s.rho[k]);
+        let jk = Vector4::new(dt.x, dt.y, dt.z, if s.rho_free[k] { -1.0 } else { 0.0 });
+        let block = &mut blocks[k];
+        block.a += jk * jk.transpose();
+        block.b += jk * dc.transpose();
+        block.g += jk * e;
+        c_block += dc * dc.transpose();
+        g_c += dc * e;
+        cost += e * e;
+    }
+    for (k, block) in blocks.iter_mut().enumerate() {
+        if !s.rho_free[k] {
+            block.a[(3, 3)] = 1.0;
+        }
+    }
+    (c_block, g_c, cost)
+}
+
 /// The outcome of a joint solve.
 #[derive(Debug, Clone)]
 pub struct JointSolution {
@@ -100,6 +133,7 @@ pub enum JointFailure {
 #[derive(Debug, Default)]
 pub struct JointSolver {
     blocks: Vec<Block>,
+    spare: Vec<Block>,
     trial: JointState,
     /// Maximum Levenberg–Marquardt iterations (default: 100).
     pub max_iterations: usize,
@@ -110,46 +144,10 @@ impl JointSolver {
     pub fn new() -> Self {
         JointSolver {
             blocks: Vec::new(),
+            spare: Vec::new(),
             trial: JointState::default(),
             max_iterations: 100,
         }
-    }
-
-    fn accumulate(&mut self, touches: &[JointTouch], s: &JointState) -> (Mat3, Vec3, f64) {
-        self.blocks.clear();
-        self.blocks.resize(s.tcp.len(), Block::zero());
-        let mut c_block = Mat3::zeros();
-        let mut g_c = Vec3::zeros();
-        let mut cost = 0.0;
-        for touch in touches {
-            let k = touch.stylus;
-            let (e, dt, dc) = residual_and_gradient(touch, &s.tcp[k], &s.center, s.rho[k]);
-            let jk = Vector4::new(dt.x, dt.y, dt.z, if s.rho_free[k] { -1.0 } else { 0.0 });
-            let block = &mut self.blocks[k];
-            block.a += jk * jk.transpose();
-            block.b += jk * dc.transpose();
-            block.g += jk * e;
-            c_block += dc * dc.transpose();
-            g_c += dc * e;
-            cost += e * e;
-        }
-        for (k, block) in self.blocks.iter_mut().enumerate() {
-            if !s.rho_free[k] {
-                block.a[(3, 3)] = 1.0;
-            }
-        }
-        (c_block, g_c, cost)
-    }
-
-    fn cost(touches: &[JointTouch], s: &JointState) -> f64 {
-        touches
-            .iter()
-            .map(|t| {
-                let e =
-                    (t.rotation * s.tcp[t.stylus] + t.position - s.center).norm() - s.rho[t.stylus];
-                e * e
-            })
-            .sum()
     }
 
     /// Solves in place from the start values in `state` by Levenberg–Marquardt; on
@@ -163,9 +161,8 @@ impl JointSolver {
         touches: &[JointTouch],
         state: &mut JointState,
     ) -> Result<JointSolution, JointFailure> {
-        let scale = state.rho.iter().copied().fold(1e-3, f64::max);
         let mut lambda = 1e-6;
-        let (mut c_block, mut g_c, mut cost) = self.accumulate(touches, state);
+        let (mut c_block, mut g_c, mut cost) = accumulate(&mut self.blocks, touches, state);
         let mut trial = std::mem::take(&mut self.trial);
         let mut outcome = Err(JointFailure::NotConverged);
         for it in 1..=self.max_iterations.max(1) {
@@ -184,18 +181,19 @@ impl JointSolver {
                 step_max = step_max.max(d.amax());
             }
             trial.center += dc;
-            let trial_cost = Self::cost(touches, &trial);
+            // The normal equations at the trial point, kept if the step is accepted.
+            let (trial_c, trial_g, trial_cost) = accumulate(&mut self.spare, touches, &trial);
             let done = if trial_cost <= cost {
-                let converged =
-                    step_max <= 1e-15 * scale || cost - trial_cost <= 1e-30 * scale * scale;
+                let done = converged(step_max, cost, trial_cost);
                 std::mem::swap(state, &mut trial);
-                (c_block, g_c, cost) = self.accumulate(touches, state);
+                std::mem::swap(&mut self.blocks, &mut self.spare);
+                (c_block, g_c, cost) = (trial_c, trial_g, trial_cost);
                 lambda = (lambda * 0.1).max(1e-12);
-                converged
+                done
             } else {
                 lambda *= 10.0;
                 // No step lowers the cost: at the minimum to rounding.
-                lambda > 1e12
+                lambda > 1e12 || at_rounding_floor(step_max, cost, trial_cost)
             };
             if done {
                 outcome = self.finish(state, cost, it, &c_block);
