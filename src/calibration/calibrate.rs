@@ -5,6 +5,7 @@ use super::diagnostics::{check_design, check_groups, outlier_warnings};
 use super::group_fit::{GroupSphere, cap_half_angle, center_information_inverse, fit_group};
 use super::pose_design::PoseDesign;
 use super::tcp_joint::{JointFailure, JointSolver, JointState, JointTouch};
+use super::warnings::Warnings;
 use super::{
     Calibration, CalibrationOptions, GroupReport, Method, SphereFit, StylusCalibration,
     TouchResidual, tcp_stacked, tcp_virtual_reference,
@@ -25,18 +26,21 @@ pub fn calibrate(log: &TouchLog, options: &CalibrationOptions) -> Result<Calibra
     } else {
         TouchKind::Point
     };
-    let mut warnings = Vec::new();
+    let mut warnings = Warnings::default();
     let mut styli = Vec::new();
     for (s, stylus) in log.styli.iter().enumerate() {
         if log.groups_of(s).any(|g| g.kind == kind) {
             styli.push(s);
         } else {
-            warnings.push(format!(
-                "stylus `{}` has no `{}` rows: not calibrated by `{}`",
-                stylus.name,
-                kind.name(),
-                options.method
-            ));
+            warnings.push(
+                "unused stylus",
+                format!(
+                    "stylus `{}` has no `{}` rows: not calibrated by `{}`",
+                    stylus.name,
+                    kind.name(),
+                    options.method
+                ),
+            );
         }
     }
     if styli.is_empty() {
@@ -106,7 +110,7 @@ pub fn calibrate(log: &TouchLog, options: &CalibrationOptions) -> Result<Calibra
         },
         styli: results,
         sphere_center,
-        warnings,
+        warnings: warnings.finish(),
     })
 }
 
@@ -205,7 +209,7 @@ fn two_step(
     stylus: usize,
     options: &CalibrationOptions,
     design: PoseDesign,
-    warnings: &mut Vec<String>,
+    warnings: &mut Warnings,
 ) -> Result<StylusCalibration> {
     let name = log.styli[stylus].name.clone();
     let fits = fit_groups(log, stylus, options.sphere_fit, options)?;
@@ -237,7 +241,7 @@ fn two_step(
         .sum();
     let variance = if dof > 0 { ssr / dof as f64 } else { f64::NAN };
     if dof == 0 {
-        warnings.push(format!(
+        warnings.push("no redundancy", format!(
             "stylus `{name}`: every group has exactly as many touches as its sphere fit has unknowns, so nothing is left to estimate the noise: the uncertainty is unknown (add touches)"
         ));
     }
@@ -265,7 +269,7 @@ fn two_step(
     if let Some(known) = known_rho(log, stylus) {
         let diff = rho - known;
         if diff.abs() > 0.05e-3 {
-            warnings.push(format!(
+            warnings.push("radius", format!(
                 "stylus `{name}`: the fitted radius {:.4} mm differs from sphere + ball {:.4} mm by {:+.4} mm: check the radii, the pretravel or the stopping distance",
                 rho * 1e3,
                 known * 1e3,
@@ -296,7 +300,7 @@ fn joint(
     log: &TouchLog,
     styli: &[usize],
     designs: Vec<PoseDesign>,
-    warnings: &mut Vec<String>,
+    warnings: &mut Warnings,
 ) -> Result<Vec<StylusCalibration>> {
     // Start from the stacked solution of each stylus.
     let mut start = JointState {
@@ -316,7 +320,7 @@ fn joint(
         let fitted_rho = fits.iter().map(|f| f.fit.sphere.radius).sum::<f64>() / fits.len() as f64;
         let known = known_rho(log, s);
         if known.is_none() {
-            warnings.push(format!(
+            warnings.push("free radius", format!(
                 "stylus `{name}`: sphere or ball radius unknown, so the joint method estimates ρ = sphere + ball radius for it"
             ));
         }

@@ -6,6 +6,7 @@ use super::StylusCalibration;
 use super::group_fit::{cap_half_angle, out_of_plane_ratio};
 use super::pose_design::{PoseDesign, WEAK_SINGULAR_VALUE};
 use super::sphere_fit_algebraic::fit_algebraic;
+use super::warnings::Warnings;
 use crate::error::{Error, Result};
 use crate::math::Mat3;
 use crate::touchlog::{Group, TouchKind, TouchLog};
@@ -31,7 +32,7 @@ pub fn check_groups(
     log: &TouchLog,
     groups: &[&Group],
     kind: TouchKind,
-    warnings: &mut Vec<String>,
+    warnings: &mut Warnings,
 ) -> Result<()> {
     for g in groups {
         let name = &log.styli[g.stylus].name;
@@ -49,7 +50,9 @@ pub fn check_groups(
             });
         }
         if kind == TouchKind::Sphere && g.rotation_spread.to_degrees() > GROUP_ROTATION_SPREAD_DEG {
-            warnings.push(format!(
+            warnings.push(
+&format!("orientation spread {name}"),
+format!(
                 "stylus `{name}`, group `{}` (line {line}): the recorded orientations differ by up to {:.3}° within the group; the mean orientation is used by the two-step methods",
                 g.label,
                 g.rotation_spread.to_degrees()
@@ -60,7 +63,9 @@ pub fn check_groups(
             if let Ok(sphere) = fit_algebraic(points) {
                 let cap = cap_half_angle(points, &sphere.center).to_degrees();
                 if cap < SMALL_CAP_DEG {
-                    warnings.push(format!(
+                    warnings.push(
+&format!("small cap {name}"),
+format!(
                         "stylus `{name}`, group `{}` (line {line}): the touches cover a cap of half-angle {cap:.1}° (< {SMALL_CAP_DEG}°): the radius and the centre along the cap's axis are poorly determined and an algebraic fit is biased",
                         g.label
                     ));
@@ -68,7 +73,9 @@ pub fn check_groups(
             }
             let ratio = out_of_plane_ratio(points);
             if ratio < COPLANAR_RATIO {
-                warnings.push(format!(
+                warnings.push(
+&format!("coplanar {name}"),
+format!(
                     "stylus `{name}`, group `{}` (line {line}): the touches are nearly coplanar (out-of-plane spread {ratio:.3} of the in-plane spread): the sphere is poorly determined",
                     g.label
                 ));
@@ -86,7 +93,7 @@ pub fn check_design(
     stylus: &str,
     rotations: &[Mat3],
     labels: &[String],
-    warnings: &mut Vec<String>,
+    warnings: &mut Warnings,
 ) -> Result<PoseDesign> {
     let design = PoseDesign::analyse(rotations);
     if design.distinct_orientations < 2 {
@@ -112,26 +119,38 @@ pub fn check_design(
             ),
         ));
     }
-    for &(i, j, angle) in &design.close_pairs {
-        if angle < super::pose_design::DUPLICATE_ANGLE {
-            warnings.push(format!(
-                "stylus `{stylus}`: {} and {} have the same orientation ({:.4}° apart): they add no information about the TCP; {} distinct orientations remain",
-                labels[i],
-                labels[j],
-                angle.to_degrees(),
-                design.distinct_orientations
-            ));
+    for set in &design.duplicates {
+        let names: Vec<&str> = set.iter().take(5).map(|&i| labels[i].as_str()).collect();
+        let more = if set.len() > 5 {
+            format!(" and {} more", set.len() - 5)
         } else {
-            warnings.push(format!(
+            String::new()
+        };
+        warnings.push(
+            &format!("duplicate {stylus}"),
+            format!(
+                "stylus `{stylus}`: {}{more} have the same orientation (within {:.2}°): they add no information about the TCP; {} distinct orientations remain",
+                names.join(" and "),
+                super::pose_design::DUPLICATE_ANGLE.to_degrees(),
+                design.distinct_orientations
+            ),
+        );
+    }
+    for &(i, j, angle) in &design.near_duplicates {
+        warnings.push(
+            &format!("near duplicate {stylus}"),
+            format!(
                 "stylus `{stylus}`: {} and {} have nearly the same orientation ({:.2}° apart)",
                 labels[i],
                 labels[j],
                 angle.to_degrees()
-            ));
-        }
+            ),
+        );
     }
     if design.singular_values[2] < WEAK_SINGULAR_VALUE {
-        warnings.push(format!(
+        warnings.push(
+"weak design",
+format!(
             "stylus `{stylus}`: the TCP is weakly determined along flange direction [{:.3}, {:.3}, {:.3}]: smallest singular value {:.3} of the pose design (noise amplified about {:.0}×); add orientations tilted about another axis",
             d.x,
             d.y,
@@ -144,7 +163,7 @@ pub fn check_design(
 }
 
 /// Warns about touches whose residual is far beyond the robust scale of the others.
-pub fn outlier_warnings(result: &StylusCalibration, warnings: &mut Vec<String>) {
+pub fn outlier_warnings(result: &StylusCalibration, warnings: &mut Warnings) {
     let mut abs: Vec<f64> = result.residuals.iter().map(|r| r.residual.abs()).collect();
     if abs.len() < 5 {
         return;
@@ -156,7 +175,9 @@ pub fn outlier_warnings(result: &StylusCalibration, warnings: &mut Vec<String>) 
         let a = r.residual.abs();
         if a > OUTLIER_FLOOR_M && a > OUTLIER_SIGMAS * sigma {
             let group = &result.groups[r.group].label;
-            warnings.push(format!(
+            warnings.push(
+&format!("outlier {}", result.name),
+format!(
                 "stylus `{}`: touch at line {} (group `{group}`) is an outlier: residual {:.4} mm is {:.1} robust standard deviations ({:.4} mm)",
                 result.name,
                 r.line,

@@ -23,6 +23,7 @@ pub mod sphere_fit_geometric;
 pub mod tcp_joint;
 pub mod tcp_stacked;
 pub mod tcp_virtual_reference;
+mod warnings;
 
 pub use calibrate::calibrate;
 pub use pose_design::PoseDesign;

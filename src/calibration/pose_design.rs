@@ -7,7 +7,8 @@
 //! `1/σ` times along the weakest one). A direction `a` with `R_i·a` equal for all `i` —
 //! every orientation rotated about one common axis — is not determined at all.
 
-use crate::math::{Mat3, Vec3, rotation_angle_between};
+use crate::math::{Mat3, Vec3, matrix_to_quaternion, rotation_angle_between};
+use std::collections::HashMap;
 
 /// Two orientations closer than this are the same orientation (radians; 0.01°).
 pub const DUPLICATE_ANGLE: f64 = 0.01 * std::f64::consts::PI / 180.0;
@@ -17,6 +18,8 @@ pub const NEAR_DUPLICATE_ANGLE: f64 = 5.0 * std::f64::consts::PI / 180.0;
 pub const UNOBSERVABLE_SINGULAR_VALUE: f64 = 1e-6;
 /// Below this smallest singular value a warning says the TCP is weakly determined.
 pub const WEAK_SINGULAR_VALUE: f64 = 0.25;
+/// Near-duplicates are looked for among at most this many distinct orientations.
+pub const NEAR_DUPLICATE_SEARCH_LIMIT: usize = 500;
 
 /// What the orientations of one stylus's groups can determine.
 #[derive(Debug, Clone, PartialEq)]
@@ -29,13 +32,56 @@ pub struct PoseDesign {
     pub weakest_direction: Vec3,
     /// The number of distinct orientations (duplicates counted once).
     pub distinct_orientations: usize,
-    /// Pairs `(i, j, angle)` of group indices (into the slice given) whose orientations
-    /// differ by less than [`NEAR_DUPLICATE_ANGLE`].
-    pub close_pairs: Vec<(usize, usize, f64)>,
+    /// Sets of indices (into the slice given, ascending) with the same orientation
+    /// (within [`DUPLICATE_ANGLE`]); only sets of two or more.
+    pub duplicates: Vec<Vec<usize>>,
+    /// Pairs `(i, j, angle)` of distinct orientations closer than
+    /// [`NEAR_DUPLICATE_ANGLE`] (searched among the first
+    /// [`NEAR_DUPLICATE_SEARCH_LIMIT`] distinct ones).
+    pub near_duplicates: Vec<(usize, usize, f64)>,
+}
+
+/// Grid cell size over unit-quaternion components. Two orientations within
+/// [`DUPLICATE_ANGLE`] have quaternions (of the same sign) closer than `REACH` in every
+/// component (`|Δq| ≤ 2·sin(θ/4)·… < θ/2`).
+const CELL: f64 = 1e-3;
+const REACH: f64 = DUPLICATE_ANGLE / 2.0 * 1.01;
+
+fn cell_of(q: [f64; 4]) -> [i64; 4] {
+    q.map(|v| (v / CELL).floor() as i64)
+}
+
+/// The cells that may hold a quaternion within `REACH` of `q`: its own cell and, per
+/// component, the neighbour on the side of a nearby boundary (usually just one cell).
+fn neighbour_cells(q: [f64; 4]) -> impl Iterator<Item = [i64; 4]> {
+    let base = cell_of(q);
+    let mut options = [[0i64; 2]; 4];
+    let mut counts = [1usize; 4];
+    for i in 0..4 {
+        options[i][0] = base[i];
+        let low = ((q[i] - REACH) / CELL).floor() as i64;
+        let high = ((q[i] + REACH) / CELL).floor() as i64;
+        if low != base[i] {
+            options[i][1] = low;
+            counts[i] = 2;
+        } else if high != base[i] {
+            options[i][1] = high;
+            counts[i] = 2;
+        }
+    }
+    let total = counts.iter().product::<usize>();
+    (0..total).map(move |mut k| {
+        let mut key = [0i64; 4];
+        for i in 0..4 {
+            key[i] = options[i][k % counts[i]];
+            k /= counts[i];
+        }
+        key
+    })
 }
 
 impl PoseDesign {
-    /// Analyses the orientations of the groups, in order.
+    /// Analyses the orientations of the groups, in order. Linear in their number.
     pub fn analyse(rotations: &[Mat3]) -> PoseDesign {
         let mut h = Mat3::zeros();
         for pair in rotations.windows(2) {
@@ -47,24 +93,49 @@ impl PoseDesign {
         order.sort_by(|&a, &b| eigen.eigenvalues[b].total_cmp(&eigen.eigenvalues[a]));
         let sv = order.map(|i| eigen.eigenvalues[i].max(0.0).sqrt());
         let weakest = eigen.eigenvectors.column(order[2]).into_owned();
-        let mut close_pairs = Vec::new();
-        let mut representative: Vec<usize> = (0..rotations.len()).collect();
-        for i in 0..rotations.len() {
-            for j in (i + 1)..rotations.len() {
-                let angle = rotation_angle_between(&rotations[i], &rotations[j]);
-                if angle < NEAR_DUPLICATE_ANGLE {
-                    close_pairs.push((i, j, angle));
+
+        // Exact duplicates: a hash grid over quaternions (both signs looked up).
+        let mut grid: HashMap<[i64; 4], Vec<usize>> = HashMap::new();
+        let mut sets: Vec<Vec<usize>> = Vec::new();
+        let mut representatives: Vec<usize> = Vec::new();
+        for (i, r) in rotations.iter().enumerate() {
+            let (w, x, y, z) = matrix_to_quaternion(r);
+            let mut found = None;
+            'search: for q in [[w, x, y, z], [-w, -x, -y, -z]] {
+                for key in neighbour_cells(q) {
+                    let Some(list) = grid.get(&key) else { continue };
+                    for &s in list {
+                        if rotation_angle_between(r, &rotations[representatives[s]])
+                            < DUPLICATE_ANGLE
+                        {
+                            found = Some(s);
+                            break 'search;
+                        }
+                    }
                 }
-                if angle < DUPLICATE_ANGLE && representative[j] == j {
-                    representative[j] = representative[i];
+            }
+            match found {
+                Some(s) => sets[s].push(i),
+                None => {
+                    grid.entry(cell_of([w, x, y, z]))
+                        .or_default()
+                        .push(sets.len());
+                    sets.push(vec![i]);
+                    representatives.push(i);
                 }
             }
         }
-        let distinct = representative
-            .iter()
-            .enumerate()
-            .filter(|(i, r)| i == *r)
-            .count();
+        let mut near_duplicates = Vec::new();
+        let limit = representatives.len().min(NEAR_DUPLICATE_SEARCH_LIMIT);
+        for a in 0..limit {
+            for b in (a + 1)..limit {
+                let (i, j) = (representatives[a], representatives[b]);
+                let angle = rotation_angle_between(&rotations[i], &rotations[j]);
+                if angle < NEAR_DUPLICATE_ANGLE {
+                    near_duplicates.push((i, j, angle));
+                }
+            }
+        }
         PoseDesign {
             singular_values: sv,
             condition: if sv[2] > 0.0 {
@@ -73,8 +144,9 @@ impl PoseDesign {
                 f64::INFINITY
             },
             weakest_direction: weakest,
-            distinct_orientations: distinct,
-            close_pairs,
+            distinct_orientations: sets.len(),
+            duplicates: sets.into_iter().filter(|s| s.len() > 1).collect(),
+            near_duplicates,
         }
     }
 

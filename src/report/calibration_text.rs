@@ -16,6 +16,9 @@ fn v3(v: &Vec3, digits: usize) -> String {
     )
 }
 
+/// The readable report lists at most this many groups per stylus.
+pub const MAX_GROUP_ROWS: usize = 50;
+
 /// Formats a calibration of `log` for people.
 pub fn calibration_text(log: &TouchLog, c: &Calibration) -> String {
     let mut out = String::new();
@@ -80,7 +83,7 @@ pub fn calibration_text(log: &TouchLog, c: &Calibration) -> String {
             "cap deg",
             "closure mm"
         );
-        for g in &s.groups {
+        for g in s.groups.iter().take(MAX_GROUP_ROWS) {
             let _ = writeln!(
                 out,
                 "  {:>8} {:>5} {:>7} {:>34} {:>10} {:>9.4} {:>8} {:>10.4}",
@@ -95,6 +98,12 @@ pub fn calibration_text(log: &TouchLog, c: &Calibration) -> String {
                 to_mm(g.closure)
             );
         }
+    }
+    if c.styli.iter().any(|s| s.groups.len() > MAX_GROUP_ROWS) {
+        let _ = writeln!(
+            out,
+            "  (the group tables show the first {MAX_GROUP_ROWS} groups; `--json` lists all)"
+        );
     }
     if !c.warnings.is_empty() {
         let _ = writeln!(out);

@@ -230,23 +230,35 @@ pub enum BuildError {
     InconsistentExtras(&'static str),
 }
 
-#[derive(Debug, Default)]
+#[derive(Debug)]
 struct PendingGroup {
     stylus: usize,
     label: String,
-    kind: Option<TouchKind>,
-    rows: Vec<TouchRow>,
+    kind: TouchKind,
+    rows: usize,
 }
 
 /// Builds a [`TouchLog`] from rows in any order; groups keep their order of first
 /// appearance and rows their order within a group.
+///
+/// Rows are stored as they arrive (no allocation per row beyond the arrays' growth) and
+/// laid out group after group by a stable counting sort in [`TouchLogBuilder::finish`],
+/// which is skipped when the groups already arrived one after the other.
 #[derive(Debug, Default)]
 pub struct TouchLogBuilder {
     styli: Vec<Stylus>,
     stylus_index: HashMap<String, usize>,
+    /// Per stylus: group label → group index.
+    group_index: Vec<HashMap<String, usize>>,
     groups: Vec<PendingGroup>,
-    group_index: HashMap<(usize, String), usize>,
-    rows: usize,
+    last_group: Option<usize>,
+    row_group: Vec<u32>,
+    positions: Vec<Vec3>,
+    rotations: Vec<Mat3>,
+    lines: Vec<u64>,
+    approach: Vec<Option<Vec3>>,
+    stop: Vec<Option<Vec3>>,
+    joints: Vec<Option<[f64; 6]>>,
 }
 
 impl TouchLogBuilder {
@@ -266,7 +278,29 @@ impl TouchLogBuilder {
             ball_radius: None,
         });
         self.stylus_index.insert(name.to_string(), i);
+        self.group_index.push(HashMap::new());
         i
+    }
+
+    fn group(&mut self, stylus: usize, label: &str, kind: TouchKind) -> usize {
+        if let Some(g) = self.last_group {
+            let p = &self.groups[g];
+            if p.stylus == stylus && p.label == label {
+                return g;
+            }
+        }
+        if let Some(&g) = self.group_index[stylus].get(label) {
+            return g;
+        }
+        let g = self.groups.len();
+        self.groups.push(PendingGroup {
+            stylus,
+            label: label.to_string(),
+            kind,
+            rows: 0,
+        });
+        self.group_index[stylus].insert(label.to_string(), g);
+        g
     }
 
     /// Adds one touch of `stylus` in group `group`.
@@ -281,34 +315,23 @@ impl TouchLogBuilder {
         row: TouchRow,
     ) -> Result<(), BuildError> {
         let s = self.stylus(stylus);
-        let key = (s, group.to_string());
-        let gi = match self.group_index.get(&key) {
-            Some(&g) => g,
-            None => {
-                let g = self.groups.len();
-                self.groups.push(PendingGroup {
-                    stylus: s,
-                    label: group.to_string(),
-                    kind: None,
-                    rows: Vec::new(),
-                });
-                self.group_index.insert(key, g);
-                g
-            }
-        };
-        let pending = &mut self.groups[gi];
-        match pending.kind {
-            None => pending.kind = Some(kind),
-            Some(k) if k != kind => {
-                return Err(BuildError::MixedKinds {
-                    group: pending.label.clone(),
-                    first: k,
-                });
-            }
-            Some(_) => {}
+        let g = self.group(s, group, kind);
+        let pending = &mut self.groups[g];
+        if pending.kind != kind {
+            return Err(BuildError::MixedKinds {
+                group: pending.label.clone(),
+                first: pending.kind,
+            });
         }
-        pending.rows.push(row);
-        self.rows += 1;
+        pending.rows += 1;
+        self.last_group = Some(g);
+        self.row_group.push(g as u32);
+        self.positions.push(row.position);
+        self.rotations.push(row.rotation);
+        self.lines.push(row.line);
+        self.approach.push(row.approach);
+        self.stop.push(row.stop);
+        self.joints.push(row.joints);
         Ok(())
     }
 
@@ -319,68 +342,87 @@ impl TouchLogBuilder {
     /// [`BuildError::InconsistentExtras`] when an optional column is present on some rows
     /// only.
     pub fn finish(self) -> Result<TouchLog, BuildError> {
-        let n = self.rows;
-        let first = self.groups.first().and_then(|g| g.rows.first());
-        let has_approach = first.is_some_and(|r| r.approach.is_some());
-        let has_stop = first.is_some_and(|r| r.stop.is_some());
-        let has_joints = first.is_some_and(|r| r.joints.is_some());
-        let mut log = TouchLog {
-            styli: self.styli,
-            positions: Vec::with_capacity(n),
-            rotations: Vec::with_capacity(n),
-            lines: Vec::with_capacity(n),
-            approach: has_approach.then(|| Vec::with_capacity(n)),
-            stop: has_stop.then(|| Vec::with_capacity(n)),
-            joints: has_joints.then(|| Vec::with_capacity(n)),
-            ..TouchLog::default()
-        };
-        for pending in self.groups {
-            let start = log.positions.len();
-            let mut sum = Mat3::zeros();
-            for row in &pending.rows {
-                log.positions.push(row.position);
-                log.rotations.push(row.rotation);
-                log.lines.push(row.line);
-                push_extra(
-                    &mut log.approach,
-                    row.approach,
-                    "approach_x,approach_y,approach_z",
-                )?;
-                push_extra(&mut log.stop, row.stop, "stop_x_mm,stop_y_mm,stop_z_mm")?;
-                push_extra(&mut log.joints, row.joints, "j1_deg..j6_deg")?;
-                sum += row.rotation;
+        let n = self.positions.len();
+        // Where each group starts in the final layout.
+        let mut starts = Vec::with_capacity(self.groups.len());
+        let mut next = 0usize;
+        for g in &self.groups {
+            starts.push(next);
+            next += g.rows;
+        }
+        let sorted = self.row_group.windows(2).all(|w| w[0] <= w[1]);
+        let order: Option<Vec<usize>> = (!sorted).then(|| {
+            let mut cursor = starts.clone();
+            let mut order = vec![0usize; n];
+            for (row, &g) in self.row_group.iter().enumerate() {
+                order[cursor[g as usize]] = row;
+                cursor[g as usize] += 1;
             }
-            let end = log.positions.len();
+            order
+        });
+        let order = order.as_deref();
+        let positions = permuted(self.positions, order);
+        let rotations = permuted(self.rotations, order);
+        let lines = permuted(self.lines, order);
+        let approach = extra(
+            permuted(self.approach, order),
+            "approach_x,approach_y,approach_z",
+        )?;
+        let stop = extra(permuted(self.stop, order), "stop_x_mm,stop_y_mm,stop_z_mm")?;
+        let joints = extra(permuted(self.joints, order), "j1_deg..j6_deg")?;
+        let mut groups = Vec::with_capacity(self.groups.len());
+        for (pending, start) in self.groups.into_iter().zip(starts) {
+            let end = start + pending.rows;
+            let sum: Mat3 = rotations[start..end].iter().sum();
             let rotation = nearest_rotation(&sum);
-            let rotation_spread = log.rotations[start..end]
+            let rotation_spread = rotations[start..end]
                 .iter()
                 .map(|r| rotation_angle_between(r, &rotation))
                 .fold(0.0, f64::max);
-            log.groups.push(Group {
+            groups.push(Group {
                 stylus: pending.stylus,
                 label: pending.label,
-                kind: pending.kind.unwrap_or(TouchKind::Sphere),
+                kind: pending.kind,
                 start,
                 end,
                 rotation,
                 rotation_spread,
             });
         }
-        Ok(log)
+        Ok(TouchLog {
+            styli: self.styli,
+            groups,
+            positions,
+            rotations,
+            lines,
+            approach,
+            stop,
+            joints,
+            ..TouchLog::default()
+        })
     }
 }
 
-fn push_extra<T>(
-    column: &mut Option<Vec<T>>,
-    value: Option<T>,
-    name: &'static str,
-) -> Result<(), BuildError> {
-    match (column.as_mut(), value) {
-        (Some(c), Some(v)) => {
-            c.push(v);
-            Ok(())
+fn permuted<T: Copy>(values: Vec<T>, order: Option<&[usize]>) -> Vec<T> {
+    match order {
+        None => values,
+        Some(order) => order.iter().map(|&i| values[i]).collect(),
+    }
+}
+
+/// An optional column: all rows have it, or none.
+fn extra<T>(values: Vec<Option<T>>, name: &'static str) -> Result<Option<Vec<T>>, BuildError> {
+    match values.first() {
+        None | Some(None) => {
+            if values.iter().any(Option::is_some) {
+                return Err(BuildError::InconsistentExtras(name));
+            }
+            Ok(None)
         }
-        (None, None) => Ok(()),
-        _ => Err(BuildError::InconsistentExtras(name)),
+        Some(Some(_)) => values
+            .into_iter()
+            .map(|v| v.ok_or(BuildError::InconsistentExtras(name)))
+            .collect::<Result<Vec<T>, _>>()
+            .map(Some),
     }
 }
