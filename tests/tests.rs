@@ -2,6 +2,11 @@
 
 mod util;
 
+#[global_allocator]
+static ALLOCATOR: allocation::CountingAllocator = allocation::CountingAllocator;
+
+mod allocation;
+
 mod calibration;
 mod cli;
 mod reference_logs;

@@ -26,7 +26,7 @@ pub struct JointTouch {
 }
 
 /// The unknowns of the joint problem.
-#[derive(Debug, Clone, PartialEq, Default)]
+#[derive(Debug, PartialEq, Default)]
 pub struct JointState {
     /// TCP of each stylus, metres.
     pub tcp: Vec<Vec3>,
@@ -36,6 +36,25 @@ pub struct JointState {
     pub rho_free: Vec<bool>,
     /// The shared sphere centre, metres.
     pub center: Vec3,
+}
+
+impl Clone for JointState {
+    fn clone(&self) -> Self {
+        JointState {
+            tcp: self.tcp.clone(),
+            rho: self.rho.clone(),
+            rho_free: self.rho_free.clone(),
+            center: self.center,
+        }
+    }
+
+    /// Field by field, reusing the vectors' capacity (the solver's hot loop relies on it).
+    fn clone_from(&mut self, source: &Self) {
+        self.tcp.clone_from(&source.tcp);
+        self.rho.clone_from(&source.rho);
+        self.rho_free.clone_from(&source.rho_free);
+        self.center = source.center;
+    }
 }
 
 /// The residual of one touch and its Jacobian row: `(e, ∂e/∂t_k, ∂e/∂c)`; `∂e/∂ρ_k = −1`.

@@ -28,10 +28,15 @@ pub fn calibration_text(log: &TouchLog, c: &Calibration) -> String {
     };
     let _ = writeln!(
         out,
-        "{}: {} touches, {} styli, method `{}`{fit}",
+        "{}: {} touches, {} {}, method `{}`{fit}",
         log.source.display(),
         log.len(),
         c.styli.len(),
+        if c.styli.len() == 1 {
+            "stylus"
+        } else {
+            "styli"
+        },
         c.method
     );
     if let Some(center) = &c.sphere_center {
