@@ -23,5 +23,8 @@ pub mod error;
 pub mod math;
 pub mod report;
 pub mod touchlog;
+pub mod robot;
+pub mod tool;
+pub mod world;
 
 pub use error::{Error, Result};

@@ -193,3 +193,50 @@ mod unit_tests {
         assert!((abc_to_matrix(a, b, c) - r).norm() < 1e-15);
     }
 }
+
+/// The one place that converts between nalgebra (the crate's math types) and the math
+/// types of parry and rapier (glam `DVec3`, `DQuat` and glamx `DPose3` in parry 0.31).
+///
+/// Nothing else in the crate builds a parry vector, rotation or pose by hand.
+pub mod parry_convert {
+    use super::{Mat3, Vec3};
+    use nalgebra::{Rotation3, UnitQuaternion};
+    use parry3d_f64::math::{Pose as ParryPose, Rotation as ParryRotation, Vector as ParryVector};
+
+    /// A nalgebra vector to a parry vector.
+    #[inline]
+    pub fn to_parry_vector(v: &Vec3) -> ParryVector {
+        ParryVector::new(v.x, v.y, v.z)
+    }
+
+    /// A parry vector to a nalgebra vector.
+    #[inline]
+    pub fn from_parry_vector(v: ParryVector) -> Vec3 {
+        Vec3::new(v.x, v.y, v.z)
+    }
+
+    /// A rotation matrix to a parry rotation (a unit quaternion).
+    pub fn to_parry_rotation(r: &Mat3) -> ParryRotation {
+        let q = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(*r));
+        ParryRotation::from_xyzw(q.i, q.j, q.k, q.w).normalize()
+    }
+
+    /// A parry rotation to a rotation matrix.
+    pub fn from_parry_rotation(q: ParryRotation) -> Mat3 {
+        let u = UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(q.w, q.x, q.y, q.z));
+        *u.to_rotation_matrix().matrix()
+    }
+
+    /// A rigid transform (rotation matrix, translation in metres) to a parry pose.
+    pub fn to_parry_pose(rotation: &Mat3, translation: &Vec3) -> ParryPose {
+        ParryPose::from_parts(to_parry_vector(translation), to_parry_rotation(rotation))
+    }
+
+    /// A parry pose to (rotation matrix, translation).
+    pub fn from_parry_pose(pose: &ParryPose) -> (Mat3, Vec3) {
+        (
+            from_parry_rotation(pose.rotation),
+            from_parry_vector(pose.translation),
+        )
+    }
+}

@@ -1,1 +1,4 @@
 //! Integration tests.
+
+mod robot;
+mod world;

@@ -1,0 +1,87 @@
+<?xml version="1.0"?>
+<!-- KUKA KR 6 R900 sixx (KR AGILUS, spherical wrist). Joint origins, axes and limits as in
+     the public ROS-Industrial support package (kuka_experimental, kr6r900sixx), see
+     robots/README.md: A1 z 0.400; A2 x 0.025; A3 x 0.455; A4 z 0.035; A5 x 0.420;
+     A6 x 0.080 (metres). Axis directions (A1 -z, A2 +y, A3 +y, A4 -x, A5 +y, A6 -x) are
+     the ROS package's, quoted from memory: UNVERIFIED. flange has z along the A6 axis,
+     pointing out of the wrist (ROS-I tool0 convention). Collision primitives are ASSUMED
+     sizes, not KUKA data. Joint speeds are ASSUMED (data-sheet order of magnitude). -->
+<robot name="kr6_r900_sixx">
+  <link name="base_link">
+    <collision>
+      <origin xyz="0 0 0.1" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.12" length="0.2"/></geometry>
+    </collision>
+  </link>
+  <link name="link_1">
+    <collision>
+      <origin xyz="0 0 -0.09" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.1" length="0.18"/></geometry>
+    </collision>
+  </link>
+  <link name="link_2">
+    <collision>
+      <origin xyz="0.2275 -0.09 0" rpy="0 1.570796326794896619 0"/>
+      <geometry><capsule radius="0.06" length="0.455"/></geometry>
+    </collision>
+  </link>
+  <link name="link_3">
+    <collision>
+      <origin xyz="0 0 0.0175" rpy="1.570796326794896619 0 0"/>
+      <geometry><cylinder radius="0.07" length="0.16"/></geometry>
+    </collision>
+  </link>
+  <link name="link_4">
+    <collision>
+      <origin xyz="0.2 0 0" rpy="0 1.570796326794896619 0"/>
+      <geometry><capsule radius="0.05" length="0.3"/></geometry>
+    </collision>
+  </link>
+  <link name="link_5">
+    <collision>
+      <origin xyz="0 0 0" rpy="1.570796326794896619 0 0"/>
+      <geometry><cylinder radius="0.045" length="0.1"/></geometry>
+    </collision>
+  </link>
+  <link name="link_6">
+    <collision>
+      <origin xyz="0.0575 0 0" rpy="0 1.570796326794896619 0"/>
+      <geometry><cylinder radius="0.03" length="0.035"/></geometry>
+    </collision>
+  </link>
+  <link name="flange"/>
+  <joint name="joint_a1" type="revolute">
+    <parent link="base_link"/><child link="link_1"/>
+    <origin xyz="0 0 0.400" rpy="0 0 0"/><axis xyz="0 0 -1"/>
+    <limit lower="-2.967059728390360" upper="2.967059728390360" effort="0" velocity="6.283185307179586"/>
+  </joint>
+  <joint name="joint_a2" type="revolute">
+    <parent link="link_1"/><child link="link_2"/>
+    <origin xyz="0.025 0 0" rpy="0 0 0"/><axis xyz="0 1 0"/>
+    <limit lower="-3.316125578789226" upper="0.785398163397448" effort="0" velocity="5.235987755982989"/>
+  </joint>
+  <joint name="joint_a3" type="revolute">
+    <parent link="link_2"/><child link="link_3"/>
+    <origin xyz="0.455 0 0" rpy="0 0 0"/><axis xyz="0 1 0"/>
+    <limit lower="-2.094395102393195" upper="2.722713633111154" effort="0" velocity="6.283185307179586"/>
+  </joint>
+  <joint name="joint_a4" type="revolute">
+    <parent link="link_3"/><child link="link_4"/>
+    <origin xyz="0 0 0.035" rpy="0 0 0"/><axis xyz="-1 0 0"/>
+    <limit lower="-3.228859116189509" upper="3.228859116189509" effort="0" velocity="6.649704450098396"/>
+  </joint>
+  <joint name="joint_a5" type="revolute">
+    <parent link="link_4"/><child link="link_5"/>
+    <origin xyz="0.420 0 0" rpy="0 0 0"/><axis xyz="0 1 0"/>
+    <limit lower="-2.094395102393195" upper="2.094395102393195" effort="0" velocity="6.771877497737998"/>
+  </joint>
+  <joint name="joint_a6" type="revolute">
+    <parent link="link_5"/><child link="link_6"/>
+    <origin xyz="0.080 0 0" rpy="0 0 0"/><axis xyz="-1 0 0"/>
+    <limit lower="-6.108652381980153" upper="6.108652381980153" effort="0" velocity="10.733774899765127"/>
+  </joint>
+  <joint name="flange_joint" type="fixed">
+    <parent link="link_6"/><child link="flange"/>
+    <origin xyz="0 0 0" rpy="0 1.570796326794896619 0"/>
+  </joint>
+</robot>

@@ -1,0 +1,130 @@
+//! A serial chain of six revolute joints, precomputed for fast kinematics.
+//!
+//! Every joint frame is arranged so that the joint turns about its own local `z` axis
+//! (the loader folds any other axis direction into the neighbouring fixed transforms).
+//! Forward kinematics is then `origin₁·Rz(q₁ + zero₁)·origin₂·Rz(q₂ + zero₂)···Rz(q₆ + zero₆)·flange`
+//! on fixed-size matrices, without allocation.
+
+use super::pose::Pose;
+use crate::math::{Mat3, Vec3};
+use nalgebra::{Matrix6, SVector};
+
+/// The six joint angles of an arm, radians.
+pub type Joints = SVector<f64, 6>;
+
+/// The 6×6 geometric Jacobian: rows `[v; ω]` (linear velocity of the flange origin, then
+/// angular velocity, both in the base frame) per unit joint rate.
+pub type Jacobian = Matrix6<f64>;
+
+/// Number of joints of every chain tcpcal handles.
+pub const JOINT_COUNT: usize = 6;
+
+/// The kinematic parameters of a six-revolute-joint serial arm.
+///
+/// The nominal model (what the controller believes) and the true model (nominal plus
+/// kinematic errors, see [`super::error_model`]) are two values of this type.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Chain {
+    /// Pose of joint `i`'s frame (before its rotation) in the frame of joint `i − 1`
+    /// (after its rotation); joint 1 relative to the robot base frame. The joint turns
+    /// about the local `z` axis.
+    pub origins: [Pose; JOINT_COUNT],
+    /// The flange frame in joint 6's frame (after its rotation).
+    pub flange: Pose,
+    /// Added to every commanded joint angle before it turns the joint (radians); zero in
+    /// a nominal model, the joint zero offsets in a true one.
+    pub zero_offsets_rad: [f64; JOINT_COUNT],
+    /// Lower joint limits, radians.
+    pub lower_rad: [f64; JOINT_COUNT],
+    /// Upper joint limits, radians.
+    pub upper_rad: [f64; JOINT_COUNT],
+}
+
+/// `m ← m·Rz(angle)`: only the first two columns change.
+#[inline(always)]
+fn rotate_about_local_z(m: &mut Mat3, angle: f64) {
+    let (s, c) = angle.sin_cos();
+    for r in 0..3 {
+        let a = m[(r, 0)];
+        let b = m[(r, 1)];
+        m[(r, 0)] = c * a + s * b;
+        m[(r, 1)] = c * b - s * a;
+    }
+}
+
+impl Chain {
+    /// The flange pose in the base frame at joint angles `q` (radians).
+    #[inline]
+    pub fn forward(&self, q: &Joints) -> Pose {
+        let mut m = Mat3::identity();
+        let mut p = Vec3::zeros();
+        for i in 0..JOINT_COUNT {
+            let o = &self.origins[i];
+            p += m * o.translation;
+            m *= o.rotation;
+            rotate_about_local_z(&mut m, q[i] + self.zero_offsets_rad[i]);
+        }
+        Pose::new(m * self.flange.rotation, p + m * self.flange.translation)
+    }
+
+    /// The frame of every joint after its rotation (the moving link frames), base frame.
+    /// Link `i + 1`'s collision shapes are placed relative to entry `i`.
+    pub fn joint_frames(&self, q: &Joints) -> [Pose; JOINT_COUNT] {
+        let mut frames = [Pose::identity(); JOINT_COUNT];
+        let mut m = Mat3::identity();
+        let mut p = Vec3::zeros();
+        for i in 0..JOINT_COUNT {
+            let o = &self.origins[i];
+            p += m * o.translation;
+            m *= o.rotation;
+            rotate_about_local_z(&mut m, q[i] + self.zero_offsets_rad[i]);
+            frames[i] = Pose::new(m, p);
+        }
+        frames
+    }
+
+    /// The flange pose and the geometric Jacobian of the flange origin at `q`.
+    pub fn forward_with_jacobian(&self, q: &Joints) -> (Pose, Jacobian) {
+        let mut m = Mat3::identity();
+        let mut p = Vec3::zeros();
+        let mut axes = [Vec3::zeros(); JOINT_COUNT];
+        let mut points = [Vec3::zeros(); JOINT_COUNT];
+        for i in 0..JOINT_COUNT {
+            let o = &self.origins[i];
+            p += m * o.translation;
+            m *= o.rotation;
+            axes[i] = m.column(2).into_owned();
+            points[i] = p;
+            rotate_about_local_z(&mut m, q[i] + self.zero_offsets_rad[i]);
+        }
+        let flange = Pose::new(m * self.flange.rotation, p + m * self.flange.translation);
+        let mut jac = Jacobian::zeros();
+        for i in 0..JOINT_COUNT {
+            let v = axes[i].cross(&(flange.translation - points[i]));
+            jac.fixed_view_mut::<3, 1>(0, i).copy_from(&v);
+            jac.fixed_view_mut::<3, 1>(3, i).copy_from(&axes[i]);
+        }
+        (flange, jac)
+    }
+
+    /// Whether every joint of `q` lies within its limits (inclusive).
+    #[inline]
+    pub fn within_limits(&self, q: &Joints) -> bool {
+        (0..JOINT_COUNT).all(|i| q[i] >= self.lower_rad[i] && q[i] <= self.upper_rad[i])
+    }
+
+    /// The first joint (0-based) of `q` outside its limits, if any.
+    pub fn first_joint_outside_limits(&self, q: &Joints) -> Option<usize> {
+        (0..JOINT_COUNT).find(|&i| !(q[i] >= self.lower_rad[i] && q[i] <= self.upper_rad[i]))
+    }
+
+    /// `q` with every joint clamped into its limits.
+    #[inline]
+    pub fn clamp_to_limits(&self, q: &Joints) -> Joints {
+        let mut c = *q;
+        for i in 0..JOINT_COUNT {
+            c[i] = c[i].clamp(self.lower_rad[i], self.upper_rad[i]);
+        }
+        c
+    }
+}

@@ -1,0 +1,98 @@
+//! Robots: a six-revolute-joint serial arm loaded from URDF, its forward kinematics,
+//! geometric Jacobian, inverse kinematics (damped least squares, and the closed form for
+//! Universal Robots arms), and the kinematic error model that makes a *true* robot out
+//! of the nominal one.
+//!
+//! All quantities are SI: metres and radians.
+
+pub mod chain;
+pub mod distribution;
+pub mod error_model;
+pub mod ik_dls;
+pub mod ik_error;
+pub mod ik_ur;
+pub mod model;
+pub mod pose;
+pub mod urdf;
+
+pub use chain::{Chain, JOINT_COUNT, Jacobian, Joints};
+pub use distribution::Distribution;
+pub use error_model::{KinematicErrorModel, KinematicErrors};
+pub use ik_dls::{DlsOptions, solve_dls};
+pub use ik_error::IkError;
+pub use ik_ur::{UrGeometry, UrSolutions, solve_ur_within_limits};
+pub use model::{LinkCollider, Primitive, RobotModel};
+pub use pose::Pose;
+pub use urdf::{ChainEnds, load_urdf_file, load_urdf_str};
+
+use crate::error::Result;
+use std::path::Path;
+
+/// A simulated robot: the nominal model the controller uses, and the true model the
+/// physics uses (equal until kinematic errors are applied).
+#[derive(Debug, Clone)]
+pub struct Robot {
+    /// The robot as loaded (names, collision geometry, nominal chain).
+    pub model: RobotModel,
+    /// The nominal chain: what the controller commands and reports with.
+    pub nominal: Chain,
+    /// The true chain: where the arm really is for given joint angles.
+    pub truth: Chain,
+    /// The closed-form solver of the nominal chain, when it is a UR-type arm.
+    pub ur: Option<UrGeometry>,
+    /// The applied kinematic errors.
+    pub errors: KinematicErrors,
+}
+
+impl Robot {
+    /// A robot whose true kinematics equal the nominal ones.
+    pub fn new(model: RobotModel) -> Self {
+        Self::with_errors(model, KinematicErrors::default())
+    }
+
+    /// A robot whose true kinematics are the nominal ones with `errors`.
+    pub fn with_errors(model: RobotModel, errors: KinematicErrors) -> Self {
+        let nominal = model.chain;
+        Robot {
+            truth: errors.apply(&nominal),
+            ur: UrGeometry::from_chain(&nominal),
+            nominal,
+            model,
+            errors,
+        }
+    }
+
+    /// Loads a robot from a URDF file (base = the tree's root, flange = its only leaf).
+    ///
+    /// # Errors
+    /// See [`load_urdf_file`].
+    pub fn load(path: &Path) -> Result<Self> {
+        Ok(Self::new(load_urdf_file(path, &ChainEnds::default())?))
+    }
+
+    /// Inverse kinematics of the nominal chain: the solution nearest `seed` inside the
+    /// joint limits (closed form for UR arms, damped least squares from `seed` otherwise).
+    ///
+    /// # Errors
+    /// [`IkError`] saying why the pose cannot be reached.
+    pub fn inverse_nominal(&self, target: &Pose, seed: &Joints) -> Result<Joints, IkError> {
+        inverse_nearest(&self.nominal, self.ur.as_ref(), target, seed)
+    }
+}
+
+/// Inverse kinematics of `chain`: with `ur` the nearest closed-form branch (all eight
+/// tried), else damped least squares warm-started at `seed`.
+///
+/// # Errors
+/// [`IkError`] saying why the pose cannot be reached.
+pub fn inverse_nearest(
+    chain: &Chain,
+    ur: Option<&UrGeometry>,
+    target: &Pose,
+    seed: &Joints,
+) -> Result<Joints, IkError> {
+    match ur {
+        Some(g) => solve_ur_within_limits(g, chain, target, seed).map(|s| s.joints[0]),
+        None => solve_dls(chain, target, seed, &DlsOptions::default()),
+    }
+}

@@ -1,0 +1,381 @@
+//! Robots: URDF loading, forward kinematics against the D-H formula, Jacobian, inverse
+//! kinematics round trips (closed form and damped least squares), the error model.
+
+use nalgebra::Vector6;
+use proptest::prelude::*;
+use std::f64::consts::{FRAC_PI_2, PI};
+use std::path::{Path, PathBuf};
+use tcpcal::math::{Mat3, Vec3, abc_to_matrix, deg, mm, rot_x, rot_z, rotation_angle_between};
+use tcpcal::robot::{
+    ChainEnds, DlsOptions, IkError, Joints, KinematicErrorModel, KinematicErrors, Pose, Robot,
+    RobotModel, UrGeometry, load_urdf_file, load_urdf_str, solve_dls, solve_ur_within_limits,
+};
+
+pub fn robot_path(file: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("robots").join(file)
+}
+
+pub fn load(file: &str) -> RobotModel {
+    load_urdf_file(&robot_path(file), &ChainEnds::default()).expect("shipped URDF loads")
+}
+
+/// Standard D-H: `Π Rz(θi)·Tz(di)·Tx(ai)·Rx(αi)`.
+fn dh_forward(d: [f64; 6], a: [f64; 6], alpha: [f64; 6], q: &Joints) -> Pose {
+    let mut t = Pose::identity();
+    for i in 0..6 {
+        t = t
+            * Pose::from_rotation(rot_z(q[i]))
+            * Pose::from_translation(Vec3::new(a[i], 0.0, d[i]))
+            * Pose::from_rotation(rot_x(alpha[i]));
+    }
+    t
+}
+
+const ALPHA: [f64; 6] = [FRAC_PI_2, 0.0, 0.0, FRAC_PI_2, -FRAC_PI_2, 0.0];
+const UR10E_D: [f64; 6] = [0.1807, 0.0, 0.0, 0.17415, 0.11985, 0.11655];
+const UR10E_A: [f64; 6] = [0.0, -0.6127, -0.57155, 0.0, 0.0, 0.0];
+const UR5E_D: [f64; 6] = [0.1625, 0.0, 0.0, 0.1333, 0.0997, 0.0996];
+const UR5E_A: [f64; 6] = [0.0, -0.425, -0.3922, 0.0, 0.0, 0.0];
+
+fn pose_gap(a: &Pose, b: &Pose) -> (f64, f64) {
+    (
+        (a.translation - b.translation).norm(),
+        rotation_angle_between(&a.rotation, &b.rotation),
+    )
+}
+
+fn joints_strategy(range: f64) -> impl Strategy<Value = Joints> {
+    proptest::array::uniform6(-range..range).prop_map(Joints::from)
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 256, failure_persistence: None, ..ProptestConfig::default() })]
+
+    #[test]
+    fn ur10e_and_ur5e_forward_kinematics_equal_the_dh_formula(q in joints_strategy(2.0 * PI)) {
+        for (file, d, a) in [("ur10e.urdf", UR10E_D, UR10E_A), ("ur5e.urdf", UR5E_D, UR5E_A)] {
+            let chain = load(file).chain;
+            let (dp, dr) = pose_gap(&chain.forward(&q), &dh_forward(d, a, ALPHA, &q));
+            prop_assert!(dp < mm(1e-9), "{file}: position differs by {dp} m");
+            prop_assert!(dr < 1e-12, "{file}: rotation differs by {dr} rad");
+        }
+    }
+
+    #[test]
+    fn every_closed_form_branch_reproduces_the_pose(q in joints_strategy(PI)) {
+        for file in ["ur10e.urdf", "ur5e.urdf"] {
+            let chain = load(file).chain;
+            let geometry = UrGeometry::from_chain(&chain).expect("UR structure recognised");
+            let target = chain.forward(&q);
+            let all = geometry.solve_all(&target, q[5]);
+            prop_assert!(all.count >= 1);
+            let mut found_original = false;
+            for s in all.as_slice() {
+                let (dp, dr) = pose_gap(&chain.forward(s), &target);
+                prop_assert!(dp < 1e-9 && dr < 1e-9, "{file}: branch {s:?} misses by {dp} m, {dr} rad");
+                let same = (0..6).all(|i| tcpcal::robot::ik_ur::wrap_angle(s[i] - q[i]).abs() < 1e-6);
+                found_original |= same;
+            }
+            prop_assert!(found_original, "{file}: the generating joints are not among the branches");
+        }
+    }
+
+    #[test]
+    fn ik_of_fk_returns_the_joints_and_fk_of_ik_returns_the_pose(q in joints_strategy(PI)) {
+        let chain = load("ur10e.urdf").chain;
+        let geometry = UrGeometry::from_chain(&chain).expect("UR");
+        let target = chain.forward(&q);
+        let best = solve_ur_within_limits(&geometry, &chain, &target, &q).expect("reachable");
+        let back = best.joints[0];
+        prop_assert!((back - q).amax() < 1e-9, "IK∘FK: {back:?} vs {q:?}");
+        // FK∘IK from a distant seed: another branch, the same pose.
+        let far = best.joints[best.count - 1];
+        let (dp, dr) = pose_gap(&chain.forward(&far), &target);
+        prop_assert!(dp < 1e-9 && dr < 1e-9);
+    }
+
+    #[test]
+    fn damped_least_squares_round_trips_on_the_kuka(
+        q in proptest::array::uniform6(-1.5f64..1.5).prop_map(Joints::from),
+        dq in proptest::array::uniform6(-0.05f64..0.05).prop_map(Joints::from),
+    ) {
+        let chain = load("kr6_r900_sixx.urdf").chain;
+        let mut q = chain.clamp_to_limits(&q);
+        q[4] = if q[4].abs() < 0.05 { 0.05f64.copysign(q[4]) } else { q[4] };
+        let target = chain.forward(&q);
+        let solved = solve_dls(&chain, &target, &(q + dq), &DlsOptions::default())
+            .map_err(|e| TestCaseError::fail(format!("{e}")))?;
+        let (dp, dr) = pose_gap(&chain.forward(&solved), &target);
+        prop_assert!(dp < 1e-9 && dr < 1e-9, "FK∘IK misses by {dp} m, {dr} rad");
+        prop_assert!((solved - q).amax() < 1e-6, "IK∘FK: {solved:?} vs {q:?}");
+    }
+
+    #[test]
+    fn jacobian_matches_finite_differences(q in joints_strategy(PI)) {
+        for file in ["ur10e.urdf", "kr6_r900_sixx.urdf"] {
+            let chain = load(file).chain;
+            let (pose, jac) = chain.forward_with_jacobian(&q);
+            let h = 1e-6;
+            for i in 0..6 {
+                let mut qp = q;
+                qp[i] += h;
+                let mut qm = q;
+                qm[i] -= h;
+                let (p, m) = (chain.forward(&qp), chain.forward(&qm));
+                let v = (p.translation - m.translation) / (2.0 * h);
+                let w = tcpcal::robot::pose::rotation_log(&(p.rotation * m.rotation.transpose())) / (2.0 * h);
+                let numeric = Vector6::new(v.x, v.y, v.z, w.x, w.y, w.z);
+                prop_assert!((jac.column(i) - numeric).amax() < 1e-7, "{file} column {i}");
+            }
+            prop_assert!((pose.translation - chain.forward(&q).translation).norm() < 1e-15);
+        }
+    }
+}
+
+#[test]
+fn kuka_zero_pose_flange_is_the_sum_of_its_joint_origins() {
+    let chain = load("kr6_r900_sixx.urdf").chain;
+    let flange = chain.forward(&Joints::zeros());
+    let expected = Vec3::new(0.025 + 0.455 + 0.420 + 0.080, 0.0, 0.400 + 0.035);
+    assert!((flange.translation - expected).norm() < 1e-12, "{:?}", flange.translation);
+    // Flange z points out of the wrist, along base +x.
+    assert!((flange.rotation.column(2) - Vec3::x()).norm() < 1e-12);
+    assert!(UrGeometry::from_chain(&chain).is_none());
+}
+
+#[test]
+fn closed_form_near_the_wrist_singularity_and_at_joint_limits() {
+    let chain = load("ur10e.urdf").chain;
+    let geometry = UrGeometry::from_chain(&chain).expect("UR");
+    let two_pi = 2.0 * PI;
+    for q in [
+        Joints::from([0.3, -1.2, 1.4, -0.7, 1e-9, 0.4]),
+        Joints::from([0.3, -1.2, 1.4, -0.7, 0.0, 0.4]),
+        Joints::from([0.3, -1.2, 1.4, -0.7, 1e-5, 0.4]),
+        Joints::from([two_pi, -1.0, 1.0, -two_pi, 0.8, two_pi]),
+        Joints::from([-two_pi, -1.0, 1.0, two_pi, -0.8, -two_pi]),
+    ] {
+        let target = chain.forward(&q);
+        let all = solve_ur_within_limits(&geometry, &chain, &target, &q).expect("reachable");
+        for s in all.as_slice() {
+            assert!(chain.within_limits(s), "{s:?} outside limits");
+            let (dp, dr) = pose_gap(&chain.forward(s), &target);
+            assert!(dp < 1e-9 && dr < 1e-9, "{q:?}: branch {s:?} misses by {dp} m {dr} rad");
+        }
+        let (dp, dr) = pose_gap(&chain.forward(&all.joints[0]), &target);
+        assert!(dp < 1e-9 && dr < 1e-9);
+    }
+}
+
+#[test]
+fn dls_at_joint_limits_and_near_the_wrist_singularity() {
+    let chain = load("kr6_r900_sixx.urdf").chain;
+    let mut at_limits = Joints::from([0.2, -0.5, 0.3, 0.1, 0.7, 0.4]);
+    at_limits[1] = chain.upper_rad[1];
+    at_limits[5] = chain.lower_rad[5];
+    for q in [at_limits, Joints::from([0.2, -1.0, 0.5, 0.3, 1e-4, 0.2])] {
+        let target = chain.forward(&q);
+        let seed = q + Joints::from_element(0.02);
+        let solved = solve_dls(&chain, &target, &seed, &DlsOptions::default())
+            .unwrap_or_else(|e| panic!("{q:?}: {e}"));
+        assert!(chain.within_limits(&solved));
+        let (dp, dr) = pose_gap(&chain.forward(&solved), &target);
+        assert!(dp < 1e-9 && dr < 1e-9, "{q:?}: misses by {dp} m {dr} rad");
+    }
+}
+
+#[test]
+fn unreachable_targets_are_errors_that_say_so() {
+    let ur = load("ur10e.urdf").chain;
+    let geometry = UrGeometry::from_chain(&ur).expect("UR");
+    let far = Pose::from_translation(Vec3::new(3.0, 0.0, 0.5));
+    let err = solve_ur_within_limits(&geometry, &ur, &far, &Joints::zeros()).unwrap_err();
+    assert!(matches!(err, IkError::Unreachable { .. }), "{err}");
+    assert!(err.to_string().contains("unreachable"));
+    let kuka = load("kr6_r900_sixx.urdf").chain;
+    let err = solve_dls(&kuka, &far, &Joints::zeros(), &DlsOptions::default()).unwrap_err();
+    assert!(
+        matches!(err, IkError::Unreachable { .. } | IkError::Singular { .. } | IkError::JointLimit { .. }),
+        "{err}"
+    );
+}
+
+/// The paper's sphere centre and main stylus, four Table 1 orientations.
+pub const PAPER_SPHERE_CENTRE_MM: [f64; 3] = [245.1135, 907.839, 284.0553];
+/// The paper's main stylus TCP (Table 2 mean), flange frame.
+pub const PAPER_MAIN_TCP_MM: [f64; 3] = [-1.870, -0.023, 389.313];
+/// Table 1, A, B, C in degrees.
+pub const PAPER_TABLE1_ABC_DEG: [[f64; 3]; 4] = [
+    [-180.0, 0.0, -180.0],
+    [0.0, 0.0, -180.0],
+    [-180.0, 0.0, 180.0],
+    [-180.0, 0.0, 90.0],
+];
+
+pub fn paper_flange_poses() -> Vec<Pose> {
+    let c = Vec3::from(PAPER_SPHERE_CENTRE_MM) * 1e-3;
+    let t = Vec3::from(PAPER_MAIN_TCP_MM) * 1e-3;
+    PAPER_TABLE1_ABC_DEG
+        .iter()
+        .map(|abc| {
+            let r: Mat3 = abc_to_matrix(deg(abc[0]), deg(abc[1]), deg(abc[2]));
+            Pose::new(r, c - r * t)
+        })
+        .collect()
+}
+
+#[test]
+fn ur10e_reaches_the_paper_sphere_in_all_four_table1_orientations() {
+    let robot = Robot::new(load("ur10e.urdf"));
+    let seed = Joints::from([deg(90.0), deg(-90.0), deg(90.0), deg(-90.0), deg(-90.0), 0.0]);
+    for (i, target) in paper_flange_poses().iter().enumerate() {
+        let q = robot
+            .inverse_nominal(target, &seed)
+            .unwrap_or_else(|e| panic!("orientation {}: {e}", i + 1));
+        let (dp, dr) = pose_gap(&robot.nominal.forward(&q), target);
+        assert!(dp < 1e-9 && dr < 1e-9);
+    }
+}
+
+#[test]
+fn kinematic_errors_move_the_true_robot_and_not_the_nominal() {
+    let model = load("ur10e.urdf");
+    let same = Robot::new(model.clone());
+    assert_eq!(same.nominal, same.truth);
+    let mut errors = KinematicErrors::default();
+    errors.origin_translation_m[1] = Vec3::new(0.0, 0.0, 1e-3);
+    errors.joint_zero_offset_rad[0] = deg(0.1);
+    let robot = Robot::with_errors(model, errors);
+    let q = Joints::from([0.1, -1.0, 1.2, -0.5, 1.1, 0.3]);
+    let nominal = robot.nominal.forward(&q);
+    let truth = robot.truth.forward(&q);
+    assert!((nominal.translation - same.nominal.forward(&q).translation).norm() < 1e-15);
+    let gap = (truth.translation - nominal.translation).norm();
+    assert!(gap > 1e-3 && gap < 5e-3, "gap {gap} m");
+    // Joint 1's zero offset alone is a rotation of the whole arm about base z.
+    let mut only_zero = KinematicErrors::default();
+    only_zero.joint_zero_offset_rad[0] = deg(0.1);
+    let turned = only_zero.apply(&robot.nominal).forward(&q);
+    let expected = rot_z(deg(0.1)) * nominal.translation;
+    assert!((turned.translation - expected).norm() < 1e-12);
+}
+
+#[test]
+fn error_model_reads_toml_and_draws_reproducibly() {
+    let model: KinematicErrorModel = toml::from_str(
+        r#"
+        origin_translation_mm = { normal = { mean = 0.0, std = 0.3 } }
+        origin_rotation_deg = { uniform = { low = -0.01, high = 0.01 } }
+        joint_zero_offset_deg = { fixed = 0.05 }
+        "#,
+    )
+    .expect("parses");
+    model.validate().expect("valid");
+    use rand::SeedableRng;
+    let mut a = rand::rngs::StdRng::seed_from_u64(7);
+    let mut b = rand::rngs::StdRng::seed_from_u64(7);
+    let (ea, eb) = (model.draw(&mut a), model.draw(&mut b));
+    assert_eq!(ea, eb);
+    assert!(ea.joint_zero_offset_rad.iter().all(|v| (v - deg(0.05)).abs() < 1e-15));
+    assert!(ea.origin_rotation_rad.iter().all(|v| v.amax() <= deg(0.01)));
+    assert!(ea.origin_translation_m.iter().any(|v| v.norm() > 0.0));
+    let bad: Result<KinematicErrorModel, _> = toml::from_str("origin_translation_m = { fixed = 1.0 }");
+    assert!(bad.is_err(), "unknown keys are rejected");
+    let negative: KinematicErrorModel =
+        toml::from_str("origin_rotation_deg = { normal = { mean = 0.0, std = -1.0 } }").expect("parses");
+    assert_eq!(negative.validate().unwrap_err().0, "origin_rotation_deg");
+}
+
+const TWO_LINK_HEAD: &str = r#"<?xml version="1.0"?><robot name="t">"#;
+
+fn joint_xml(name: &str, kind: &str, parent: &str, child: &str, limit: bool) -> String {
+    let limit = if limit {
+        r#"<limit lower="-3" upper="3" effort="0" velocity="1"/>"#
+    } else {
+        ""
+    };
+    format!(
+        r#"<joint name="{name}" type="{kind}"><parent link="{parent}"/><child link="{child}"/>
+           <origin xyz="0 0 0.1" rpy="0 0 0"/><axis xyz="0 1 0"/>{limit}</joint>"#
+    )
+}
+
+fn six_joint_urdf(edit: impl Fn(usize) -> (String, bool)) -> String {
+    let mut s = String::from(TWO_LINK_HEAD);
+    for i in 0..=6 {
+        s += &format!(r#"<link name="l{i}"/>"#);
+    }
+    for i in 0..6 {
+        let (kind, limit) = edit(i);
+        s += &joint_xml(&format!("j{}", i + 1), &kind, &format!("l{i}"), &format!("l{}", i + 1), limit);
+    }
+    s + "</robot>"
+}
+
+fn load_error(text: &str) -> String {
+    match load_urdf_str(text, Path::new("bad.urdf"), &ChainEnds::default()) {
+        Ok(_) => panic!("loaded a bad URDF"),
+        Err(e) => e.to_string(),
+    }
+}
+
+#[test]
+fn a_generic_six_joint_chain_loads() {
+    let text = six_joint_urdf(|_| ("revolute".into(), true));
+    let model = load_urdf_str(&text, Path::new("ok.urdf"), &ChainEnds::default()).expect("loads");
+    assert_eq!(model.base_link, "l0");
+    assert_eq!(model.flange_link, "l6");
+    let flange = model.chain.forward(&Joints::zeros());
+    assert!((flange.translation - Vec3::new(0.0, 0.0, 0.6)).norm() < 1e-12);
+}
+
+#[test]
+fn malformed_urdfs_give_clear_errors() {
+    let missing = load_urdf_file(Path::new("/nonexistent/robot.urdf"), &ChainEnds::default())
+        .unwrap_err()
+        .to_string();
+    assert!(missing.contains("/nonexistent/robot.urdf"), "{missing}");
+
+    let xml = load_error("<robot name='x'><link name='a'></robot");
+    assert!(xml.contains("bad.urdf") && xml.contains("not a valid URDF"), "{xml}");
+
+    let no_limit = load_error(&six_joint_urdf(|i| ("revolute".into(), i != 3)));
+    assert!(no_limit.contains("j4") && no_limit.contains("limit"), "{no_limit}");
+
+    let prismatic = load_error(&six_joint_urdf(|i| {
+        (if i == 2 { "prismatic" } else { "revolute" }.into(), true)
+    }));
+    assert!(prismatic.contains("j3") && prismatic.contains("not supported"), "{prismatic}");
+
+    let five = load_error(&six_joint_urdf(|i| {
+        (if i == 5 { "fixed" } else { "revolute" }.into(), true)
+    }));
+    assert!(five.contains("5 revolute joints"), "{five}");
+
+    let mut branched = six_joint_urdf(|_| ("revolute".into(), true));
+    branched = branched.replace(
+        "</robot>",
+        &format!(r#"<link name="side"/>{}</robot>"#, joint_xml("jside", "fixed", "l2", "side", false)),
+    );
+    let err = load_error(&branched);
+    assert!(err.contains("branches") && err.contains("l2"), "{err}");
+    // Naming the flange resolves the branch.
+    let ends = ChainEnds {
+        base_link: None,
+        flange_link: Some("l6".into()),
+    };
+    assert!(load_urdf_str(&branched, Path::new("b.urdf"), &ends).is_ok());
+
+    let dangling = six_joint_urdf(|_| ("revolute".into(), true)).replace(r#"<link name="l3"/>"#, "");
+    let err = load_error(&dangling);
+    assert!(err.contains("l3") && err.contains("not declared"), "{err}");
+
+    let ends = ChainEnds {
+        base_link: None,
+        flange_link: Some("tool0".into()),
+    };
+    let err = load_urdf_str(&six_joint_urdf(|_| ("revolute".into(), true)), Path::new("c.urdf"), &ends)
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("tool0"), "{err}");
+}
