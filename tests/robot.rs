@@ -102,6 +102,10 @@ proptest! {
         let chain = load("kr6_r900_sixx.urdf").chain;
         let mut q = chain.clamp_to_limits(&q);
         q[4] = if q[4].abs() < 0.05 { 0.05f64.copysign(q[4]) } else { q[4] };
+        // Stay clear of the stretched-elbow singularity, where the two elbow branches meet
+        // and a seed 0.05 rad away may legitimately converge to the other one.
+        let stretched = 0.035f64.atan2(0.420);
+        prop_assume!((q[2] - stretched).abs() > 0.15);
         let target = chain.forward(&q);
         let solved = solve_dls(&chain, &target, &(q + dq), &DlsOptions::default())
             .map_err(|e| TestCaseError::fail(format!("{e}")))?;
