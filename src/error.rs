@@ -75,6 +75,16 @@ pub enum Error {
         /// The last change or residual, and a hint.
         message: String,
     },
+
+    /// A pose of a procedure cannot be used: unreachable within the joint limits, or
+    /// something other than the intended ball touches. Change the pose set or the scene.
+    #[error("{pose}: {message}")]
+    Pose {
+        /// Which pose ("stylus `main`, orientation 2 (A, B, C = …), direction 3, contact").
+        pose: String,
+        /// What is wrong: the IK failure, or what is in the way.
+        message: String,
+    },
 }
 
 /// The crate's result type.
