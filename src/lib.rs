@@ -19,6 +19,7 @@
 //! Inside the crate every quantity is SI (metres, radians) in `f64` ([`math`]); files use
 //! millimetres and degrees with the unit in every key.
 
+pub mod commands;
 pub mod error;
 pub mod math;
 pub mod report;

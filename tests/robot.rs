@@ -106,6 +106,9 @@ proptest! {
         // and a seed 0.05 rad away may legitimately converge to the other one.
         let stretched = 0.035f64.atan2(0.420);
         prop_assume!((q[2] - stretched).abs() > 0.15);
+        // ... and of the shoulder singularity, the wrist centre on the A1 axis.
+        let wrist = chain.joint_frames(&q)[4].translation;
+        prop_assume!(wrist.x.hypot(wrist.y) > 0.05);
         let target = chain.forward(&q);
         let solved = solve_dls(&chain, &target, &(q + dq), &DlsOptions::default())
             .map_err(|e| TestCaseError::fail(format!("{e}")))?;
@@ -382,4 +385,71 @@ fn malformed_urdfs_give_clear_errors() {
         .unwrap_err()
         .to_string();
     assert!(err.contains("tool0"), "{err}");
+}
+
+
+#[test]
+fn robot_fk_command_prints_the_dh_flange_pose() {
+    use tcpcal::commands::robot::fk;
+    let q_deg = [10.0, -80.0, 95.0, -100.0, -90.0, 30.0];
+    let out = fk(&robot_path("ur10e.urdf"), &q_deg, true).expect("fk runs");
+    let v: serde_json::Value = serde_json::from_str(&out).expect("JSON");
+    let q = Joints::from_fn(|i, _| deg(q_deg[i]));
+    let expected = dh_forward(UR10E_D, UR10E_A, ALPHA, &q);
+    for i in 0..3 {
+        let p = v["position_mm"][i].as_f64().expect("number");
+        assert!((p - expected.translation[i] * 1e3).abs() < 1e-9, "{out}");
+        for j in 0..3 {
+            let r = v["rotation"][i][j].as_f64().expect("number");
+            assert!((r - expected.rotation[(i, j)]).abs() < 1e-12);
+        }
+    }
+    let text = fk(&robot_path("ur10e.urdf"), &q_deg, false).expect("fk runs");
+    assert!(text.contains("mm") && text.contains("A, B, C"), "{text}");
+}
+
+#[test]
+fn robot_ik_command_lists_branches_nearest_the_seed_first() {
+    use tcpcal::commands::robot::ik;
+    let q_deg = [10.0, -80.0, 95.0, -100.0, -90.0, 30.0];
+    let q = Joints::from_fn(|i, _| deg(q_deg[i]));
+    let pose = load("ur10e.urdf").chain.forward(&q).to_mm_abc_deg();
+    let out = ik(&robot_path("ur10e.urdf"), &pose, Some(&q_deg), true).expect("ik runs");
+    let v: serde_json::Value = serde_json::from_str(&out).expect("JSON");
+    assert_eq!(v["solver"], "closed-form");
+    let solutions = v["solutions_deg"].as_array().expect("array");
+    assert!(solutions.len() >= 2, "{out}");
+    for (i, expected) in q_deg.iter().enumerate() {
+        let got = solutions[0][i].as_f64().expect("number");
+        assert!((got - expected).abs() < 1e-7, "{out}");
+    }
+    // The KUKA goes through damped least squares.
+    let kq = [10.0, -60.0, 80.0, 20.0, 40.0, 10.0];
+    let kpose = load("kr6_r900_sixx.urdf")
+        .chain
+        .forward(&Joints::from_fn(|i, _| deg(kq[i])))
+        .to_mm_abc_deg();
+    let seed = [12.0, -58.0, 78.0, 22.0, 38.0, 12.0];
+    let out = ik(&robot_path("kr6_r900_sixx.urdf"), &kpose, Some(&seed), true).expect("ik runs");
+    let v: serde_json::Value = serde_json::from_str(&out).expect("JSON");
+    assert_eq!(v["solver"], "damped-least-squares");
+    for (i, expected) in kq.iter().enumerate() {
+        assert!((v["solutions_deg"][0][i].as_f64().expect("number") - expected).abs() < 1e-6);
+    }
+}
+
+#[test]
+fn robot_commands_reject_bad_input_with_named_errors() {
+    use tcpcal::commands::robot::{fk, ik};
+    let ur = robot_path("ur10e.urdf");
+    let e = fk(&ur, &[0.0; 5], false).unwrap_err().to_string();
+    assert!(e.contains("--joints-deg") && e.contains("6 values"), "{e}");
+    let e = fk(&ur, &[0.0, 0.0, f64::NAN, 0.0, 0.0, 0.0], false).unwrap_err().to_string();
+    assert!(e.contains("not a finite"), "{e}");
+    let e = fk(Path::new("/nonexistent.urdf"), &[0.0; 6], false).unwrap_err().to_string();
+    assert!(e.contains("/nonexistent.urdf"), "{e}");
+    let e = ik(&ur, &[3000.0, 0.0, 0.0, 0.0, 0.0, 0.0], None, false).unwrap_err().to_string();
+    assert!(e.contains("--pose-mm-deg") && e.contains("unreachable"), "{e}");
+    let e = ik(&ur, &[500.0, 0.0, 0.0, 0.0, 0.0, 0.0], Some(&[0.0; 2]), false).unwrap_err().to_string();
+    assert!(e.contains("--seed-deg"), "{e}");
 }

@@ -1,0 +1,3 @@
+//! What the `tcpcal` subcommands do, as library functions that return the text to print.
+
+pub mod robot;

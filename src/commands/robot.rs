@@ -1,0 +1,134 @@
+//! `tcpcal robot fk` and `tcpcal robot ik`: check a robot file and plan poses.
+
+use crate::error::{Error, Result};
+use crate::math::{deg, matrix_to_abc};
+use crate::robot::{DlsOptions, Joints, Pose, Robot, solve_dls, solve_ur_within_limits};
+use std::fmt::Write as _;
+use std::path::Path;
+
+fn six(values: &[f64], flag: &str, what: &str) -> Result<[f64; 6]> {
+    if values.len() != 6 {
+        return Err(Error::Usage {
+            flag: flag.into(),
+            message: format!("needs 6 values ({what}), got {}", values.len()),
+        });
+    }
+    if let Some((i, v)) = values.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+        return Err(Error::Usage {
+            flag: flag.into(),
+            message: format!("value {} ({v}) is not a finite number", i + 1),
+        });
+    }
+    let mut out = [0.0; 6];
+    out.copy_from_slice(values);
+    Ok(out)
+}
+
+fn joints_from_deg(v: &[f64; 6]) -> Joints {
+    Joints::from_fn(|i, _| deg(v[i]))
+}
+
+fn joints_to_deg(q: &Joints) -> [f64; 6] {
+    std::array::from_fn(|i| q[i].to_degrees())
+}
+
+fn json(value: serde_json::Value) -> String {
+    // Serialising a `Value` cannot fail.
+    serde_json::to_string_pretty(&value).unwrap_or_default() + "\n"
+}
+
+/// Forward kinematics of the nominal model in `urdf` at `joints_deg` (degrees): the
+/// flange pose in the base frame, as text (position mm, A, B, C deg) or as JSON
+/// `{"position_mm": [x, y, z], "rotation": [[…], […], […]]}`.
+///
+/// # Errors
+/// The URDF cannot be read or is not a six-joint arm; not exactly six finite joints.
+pub fn fk(urdf: &Path, joints_deg: &[f64], json_output: bool) -> Result<String> {
+    let q_deg = six(joints_deg, "--joints-deg", "j1..j6 in degrees")?;
+    let robot = Robot::load(urdf)?;
+    let q = joints_from_deg(&q_deg);
+    let flange = robot.nominal.forward(&q);
+    let p = flange.translation * 1e3;
+    let r = flange.rotation;
+    if json_output {
+        let rows: Vec<[f64; 3]> = (0..3).map(|i| [r[(i, 0)], r[(i, 1)], r[(i, 2)]]).collect();
+        return Ok(json(serde_json::json!({
+            "position_mm": [p.x, p.y, p.z],
+            "rotation": rows,
+        })));
+    }
+    let (a, b, c) = matrix_to_abc(&r);
+    let mut out = String::new();
+    let _ = writeln!(out, "robot `{}`: flange in the base frame", robot.model.name);
+    let _ = writeln!(out, "  x, y, z = {:.6}, {:.6}, {:.6} mm", p.x, p.y, p.z);
+    let _ = writeln!(
+        out,
+        "  A, B, C = {:.6}, {:.6}, {:.6} deg",
+        a.to_degrees(),
+        b.to_degrees(),
+        c.to_degrees()
+    );
+    if let Some(i) = robot.nominal.first_joint_outside_limits(&q) {
+        let _ = writeln!(
+            out,
+            "  note: joint {} (`{}`) is outside its limits [{:.3}, {:.3}] deg",
+            i + 1,
+            robot.model.joint_names[i],
+            robot.nominal.lower_rad[i].to_degrees(),
+            robot.nominal.upper_rad[i].to_degrees()
+        );
+    }
+    Ok(out)
+}
+
+/// Inverse kinematics of the nominal model in `urdf` for the flange pose `pose_mm_deg`
+/// (x, y, z mm; A, B, C deg, `R = Rz(A)·Ry(B)·Rx(C)`): every closed-form branch within
+/// the joint limits for UR arms (nearest `seed_deg` first), otherwise the damped
+/// least-squares solution from `seed_deg` (default: all zeros). JSON:
+/// `{"solver": "closed-form" | "damped-least-squares", "solutions_deg": [[j1, …, j6], …]}`.
+///
+/// # Errors
+/// The URDF cannot be read or is not a six-joint arm; wrong number of values; the pose
+/// is unreachable (the message says why).
+pub fn ik(urdf: &Path, pose_mm_deg: &[f64], seed_deg: Option<&[f64]>, json_output: bool) -> Result<String> {
+    let pose_values = six(pose_mm_deg, "--pose-mm-deg", "x, y, z in mm and A, B, C in degrees")?;
+    let seed = match seed_deg {
+        Some(s) => joints_from_deg(&six(s, "--seed-deg", "j1..j6 in degrees")?),
+        None => Joints::zeros(),
+    };
+    let robot = Robot::load(urdf)?;
+    let target = Pose::from_mm_abc_deg(pose_values);
+    let unreachable = |e: crate::robot::IkError| Error::Usage {
+        flag: "--pose-mm-deg".into(),
+        message: format!("{}: robot `{}`: {e}", urdf.display(), robot.model.name),
+    };
+    let (solver, solutions): (&str, Vec<Joints>) = match &robot.ur {
+        Some(g) => {
+            let all = solve_ur_within_limits(g, &robot.nominal, &target, &seed).map_err(unreachable)?;
+            ("closed-form", all.as_slice().to_vec())
+        }
+        None => {
+            let q = solve_dls(&robot.nominal, &target, &seed, &DlsOptions::default()).map_err(unreachable)?;
+            ("damped-least-squares", vec![q])
+        }
+    };
+    let in_deg: Vec<[f64; 6]> = solutions.iter().map(joints_to_deg).collect();
+    if json_output {
+        return Ok(json(serde_json::json!({
+            "solver": solver,
+            "solutions_deg": in_deg,
+        })));
+    }
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "robot `{}`: {} solution(s) ({solver}), nearest the seed first; joints in degrees",
+        robot.model.name,
+        in_deg.len()
+    );
+    for (k, q) in in_deg.iter().enumerate() {
+        let cells: Vec<String> = q.iter().map(|v| format!("{v:.6}")).collect();
+        let _ = writeln!(out, "  {}: {}", k + 1, cells.join(", "));
+    }
+    Ok(out)
+}
