@@ -23,8 +23,12 @@ pub mod calibration;
 pub mod commands;
 pub mod error;
 pub mod math;
+pub mod probing;
 pub mod report;
+pub mod robot;
 pub mod stats;
+pub mod tool;
 pub mod touchlog;
+pub mod world;
 
 pub use error::{Error, Result};

@@ -2,3 +2,4 @@
 //! returns the text to print, so that `main.rs` only parses and maps errors to exit codes.
 
 pub mod calibrate;
+pub mod robot;

@@ -1,0 +1,2 @@
+//! World benchmarks (being written).
+fn main() {}
