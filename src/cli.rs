@@ -37,4 +37,40 @@ pub enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Check a robot file: forward and inverse kinematics.
+    Robot {
+        /// fk | ik.
+        #[command(subcommand)]
+        command: RobotCommand,
+    },
+}
+
+/// `tcpcal robot …`.
+#[derive(Debug, Subcommand)]
+pub enum RobotCommand {
+    /// Forward kinematics: the flange pose in the base frame for given joint angles.
+    Fk {
+        /// The robot's URDF (e.g. robots/ur10e.urdf).
+        urdf: PathBuf,
+        /// Six joint angles in degrees, comma-separated.
+        #[arg(long, value_delimiter = ',', allow_negative_numbers = true, required = true)]
+        joints_deg: Vec<f64>,
+        /// Print JSON: {"position_mm": [x, y, z], "rotation": [[…], […], […]]}.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Inverse kinematics: joint solutions for a flange pose.
+    Ik {
+        /// The robot's URDF.
+        urdf: PathBuf,
+        /// x,y,z in mm and A,B,C in degrees (KUKA convention, R = Rz(A)·Ry(B)·Rx(C)).
+        #[arg(long, value_delimiter = ',', allow_negative_numbers = true, required = true)]
+        pose_mm_deg: Vec<f64>,
+        /// Six joint angles in degrees to choose the nearest solution (and warm-start DLS).
+        #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
+        seed_deg: Option<Vec<f64>>,
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
+    },
 }

@@ -4,7 +4,7 @@
 mod cli;
 
 use clap::Parser;
-use cli::{Cli, Command};
+use cli::{Cli, Command, RobotCommand};
 use std::io::Write;
 use std::process::ExitCode;
 use tcpcal::commands;
@@ -26,6 +26,19 @@ fn run(cli: Cli) -> tcpcal::Result<String> {
             ball_radius_mm,
             json,
         }),
+        Command::Robot { command } => match command {
+            RobotCommand::Fk {
+                urdf,
+                joints_deg,
+                json,
+            } => commands::robot::fk(&urdf, &joints_deg, json),
+            RobotCommand::Ik {
+                urdf,
+                pose_mm_deg,
+                seed_deg,
+                json,
+            } => commands::robot::ik(&urdf, &pose_mm_deg, seed_deg.as_deref(), json),
+        },
     }
 }
 
