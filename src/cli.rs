@@ -37,6 +37,17 @@ pub enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Simulate one calibration of a scenario and write its raw touches as a touch log.
+    Simulate {
+        /// The scenario (TOML).
+        scenario: PathBuf,
+        /// The touch log to write.
+        #[arg(long, value_name = "TOUCHES.csv")]
+        export: PathBuf,
+        /// The random seed (default: the scenario's).
+        #[arg(long)]
+        seed: Option<u64>,
+    },
     /// Check a robot file: forward and inverse kinematics.
     Robot {
         /// fk | ik.
@@ -53,7 +64,12 @@ pub enum RobotCommand {
         /// The robot's URDF (e.g. robots/ur10e.urdf).
         urdf: PathBuf,
         /// Six joint angles in degrees, comma-separated.
-        #[arg(long, value_delimiter = ',', allow_negative_numbers = true, required = true)]
+        #[arg(
+            long,
+            value_delimiter = ',',
+            allow_negative_numbers = true,
+            required = true
+        )]
         joints_deg: Vec<f64>,
         /// Print JSON: {"position_mm": [x, y, z], "rotation": [[…], […], […]]}.
         #[arg(long)]
@@ -64,7 +80,12 @@ pub enum RobotCommand {
         /// The robot's URDF.
         urdf: PathBuf,
         /// x,y,z in mm and A,B,C in degrees (KUKA convention, R = Rz(A)·Ry(B)·Rx(C)).
-        #[arg(long, value_delimiter = ',', allow_negative_numbers = true, required = true)]
+        #[arg(
+            long,
+            value_delimiter = ',',
+            allow_negative_numbers = true,
+            required = true
+        )]
         pose_mm_deg: Vec<f64>,
         /// Six joint angles in degrees to choose the nearest solution (and warm-start DLS).
         #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]

@@ -26,6 +26,7 @@ pub mod math;
 pub mod probing;
 pub mod report;
 pub mod robot;
+pub mod scenario;
 pub mod stats;
 pub mod tool;
 pub mod touchlog;

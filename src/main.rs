@@ -26,6 +26,11 @@ fn run(cli: Cli) -> tcpcal::Result<String> {
             ball_radius_mm,
             json,
         }),
+        Command::Simulate {
+            scenario,
+            export,
+            seed,
+        } => commands::simulate::simulate(&scenario, &export, seed),
         Command::Robot { command } => match command {
             RobotCommand::Fk {
                 urdf,

@@ -61,21 +61,33 @@ impl ControllerModel {
         self.approach_speed * self.approach_speed / (2.0 * self.deceleration)
     }
 
-    /// The path distance past the trigger point at which the pose is recorded, for a
-    /// servo-tick phase `phase` in `[0, 1)` (the fraction of a cycle between the last tick
-    /// and the moment the signal arrives).
-    pub fn overtravel_at_phase(&self, phase: f64) -> f64 {
-        let wait = if self.cycle > 0.0 { (1.0 - phase) * self.cycle } else { 0.0 };
-        let mut distance = self.approach_speed * (self.latency + wait);
-        if self.recording == RecordingMode::AfterStop {
-            distance += self.stopping_distance();
-        }
-        distance
+    /// The path distance from the trigger to the servo tick that sees it, for a tick
+    /// phase `phase` in `[0, 1)` (the fraction of a cycle from the last tick to the
+    /// signal's arrival): `v·(latency + (1 − phase)·cycle)`.
+    pub fn tick_distance(&self, phase: f64) -> f64 {
+        let wait = if self.cycle > 0.0 {
+            (1.0 - phase) * self.cycle
+        } else {
+            0.0
+        };
+        self.approach_speed * (self.latency + wait)
     }
 
-    /// Samples the overtravel of one touch: a uniform random tick phase.
-    pub fn sample_overtravel<R: Rng + ?Sized>(&self, rng: &mut R) -> f64 {
-        let phase = if self.cycle > 0.0 { rng.random::<f64>() } else { 1.0 };
-        self.overtravel_at_phase(phase)
+    /// The path distance past the trigger at which the pose is recorded.
+    pub fn recorded_distance(&self, phase: f64) -> f64 {
+        let tick = self.tick_distance(phase);
+        match self.recording {
+            RecordingMode::Latched => tick,
+            RecordingMode::AfterStop => tick + self.stopping_distance(),
+        }
+    }
+
+    /// A uniform random tick phase (1 when there is no cycle: no wait).
+    pub fn sample_phase<R: Rng + ?Sized>(&self, rng: &mut R) -> f64 {
+        if self.cycle > 0.0 {
+            rng.random::<f64>()
+        } else {
+            1.0
+        }
     }
 }

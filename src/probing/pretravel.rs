@@ -47,7 +47,11 @@ impl StylusFrame {
     /// axis (flange y when the stylus lies along x).
     pub fn from_stem(stem_from: &Vec3, ball_center: &Vec3) -> Self {
         let axis = (ball_center - stem_from).normalize();
-        let helper = if axis.x.abs() < 0.9 { Vec3::x() } else { Vec3::y() };
+        let helper = if axis.x.abs() < 0.9 {
+            Vec3::x()
+        } else {
+            Vec3::y()
+        };
         let reference = (helper - axis * axis.dot(&helper)).normalize();
         StylusFrame { axis, reference }
     }
@@ -72,7 +76,12 @@ impl PretravelModel {
     }
 
     /// The pretravel of one touch: systematic plus repeatability noise.
-    pub fn sample<R: Rng + ?Sized>(&self, frame: &StylusFrame, direction: &Vec3, rng: &mut R) -> f64 {
+    pub fn sample<R: Rng + ?Sized>(
+        &self,
+        frame: &StylusFrame,
+        direction: &Vec3,
+        rng: &mut R,
+    ) -> f64 {
         let noise = if self.repeatability_sigma > 0.0 {
             let z: f64 = StandardNormal.sample(rng);
             z * self.repeatability_sigma

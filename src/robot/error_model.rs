@@ -19,10 +19,10 @@ use super::chain::{Chain, JOINT_COUNT};
 use super::distribution::Distribution;
 use super::pose::Pose;
 use crate::math::{M_PER_MM, Vec3, rotvec_to_matrix};
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 
 /// The distributions of the kinematic errors (as written in a scenario file).
-#[derive(Debug, Clone, Copy, PartialEq, Default, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct KinematicErrorModel {
     /// Each component of each joint origin's translation error, millimetres

@@ -107,9 +107,8 @@ impl UrGeometry {
             count: 0,
         };
         // Target of D-H frame 6 in the D-H base frame.
-        let t06 = self.base.inverse()
-            * *target
-            * Pose::from_rotation(self.flange_rotation.transpose());
+        let t06 =
+            self.base.inverse() * *target * Pose::from_rotation(self.flange_rotation.transpose());
         let r = &t06.rotation;
         let p = t06.translation;
         let z6 = r.column(2).into_owned();
@@ -158,8 +157,7 @@ impl UrGeometry {
                 let acos3 = c3.clamp(-1.0, 1.0).acos();
                 for theta3 in [acos3, -acos3] {
                     let (s3, c3) = theta3.sin_cos();
-                    let theta2 =
-                        y.atan2(x) - (self.a3 * s3).atan2(self.a2 + self.a3 * c3);
+                    let theta2 = y.atan2(x) - (self.a3 * s3).atan2(self.a2 + self.a3 * c3);
                     let theta4 = theta234 - theta2 - theta3;
                     let mut q = Joints::from([theta1, theta2, theta3, theta4, theta5, theta6]);
                     for i in 0..JOINT_COUNT {

@@ -1,0 +1,88 @@
+//! `tcpcal simulate SCENARIO.toml --export TOUCHES.csv [--seed S]`: one simulated
+//! calibration's raw touches, in the touch-log format, with the truth beside them.
+
+use crate::error::{Error, Result};
+use crate::probing::simulate::{CalibrationKinds, simulate_calibration};
+use crate::probing::touch::ProbingModels;
+use crate::probing::trial_rng;
+use crate::robot::Robot;
+use crate::scenario::Scenario;
+use crate::touchlog::write_touch_log;
+use crate::world::World;
+use std::path::Path;
+
+/// Builds the world of trial `trial`: the scenario's robot with kinematic errors drawn
+/// from the trial's random stream.
+///
+/// # Errors
+/// When the world cannot be built from the scenario.
+pub fn trial_world(scenario: &Scenario, rng: &mut impl rand::Rng) -> Result<World> {
+    let errors = scenario.kinematic_errors.draw(rng);
+    let robot = Robot::with_errors(scenario.robot.model.clone(), errors);
+    World::new(robot, scenario.tool.clone(), scenario.scene)
+}
+
+/// The probing models of a scenario.
+pub fn probing_models(scenario: &Scenario) -> ProbingModels {
+    ProbingModels {
+        pretravel: scenario.pretravel,
+        controller: scenario.controller,
+        noise: scenario.robot_noise,
+    }
+}
+
+/// Runs `simulate` and returns the message to print.
+///
+/// # Errors
+/// A bad scenario, an unreachable pose, or a file that cannot be written.
+pub fn simulate(scenario_file: &Path, export: &Path, seed: Option<u64>) -> Result<String> {
+    let scenario = Scenario::load(scenario_file)?;
+    let seed = seed.unwrap_or(scenario.seed);
+    let mut rng = trial_rng(seed, 0);
+    let world = trial_world(&scenario, &mut rng)?;
+    let sim = simulate_calibration(
+        &world,
+        &scenario.procedure,
+        &probing_models(&scenario),
+        &scenario.operator,
+        &scenario.styli,
+        CalibrationKinds {
+            sphere: true,
+            pin: true,
+        },
+        &mut rng,
+    )?;
+    let mut log = sim.log;
+    if log.is_empty() {
+        return Err(Error::degenerate(
+            "*",
+            format!(
+                "{}: no touch gave a pose: {}",
+                scenario_file.display(),
+                sim.faults.join("; ")
+            ),
+        ));
+    }
+    log.comments.push(format!(
+        " simulated by tcpcal {} from scenario `{}` ({}), seed {seed}, trial 0",
+        env!("CARGO_PKG_VERSION"),
+        scenario.name,
+        scenario_file.display()
+    ));
+    for f in &sim.faults {
+        log.comments.push(format!(" fault (not in the log): {f}"));
+    }
+    write_touch_log(&log, export)?;
+    let mut out = format!(
+        "{}: {} rows ({} styli, {} groups) from scenario `{}`, seed {seed}\n",
+        export.display(),
+        log.len(),
+        log.styli.len(),
+        log.groups.len(),
+        scenario.name
+    );
+    for f in &sim.faults {
+        out.push_str(&format!("fault: {f}\n"));
+    }
+    Ok(out)
+}

@@ -1,0 +1,122 @@
+//! The manual operator of the traditional four-point method.
+//!
+//! In each orientation the operator jogs the flange in the controller's Cartesian frame
+//! until the *true* tip looks aligned with the pin tip. What is left is modelled per
+//! alignment: an error across the line of sight (σ per axis) and along it (depth, σ), the
+//! pin pushed or wobbling sideways while the tip is near it (σ per horizontal axis), and
+//! the jog increment (the flange ends on the jog grid: a uniform error of ±½ increment per
+//! axis); plus the robot's own noise. The recorded pose is the nominal forward kinematics
+//! of the (noisy) recorded joints: a `point` row of the touch log.
+
+use super::robot_noise::RobotNoise;
+use super::touch::TouchFault;
+use crate::math::{Mat3, Vec3};
+use crate::robot::{Joints, Pose};
+use crate::world::World;
+use rand::{Rng, RngExt};
+use rand_distr::{Distribution, StandardNormal};
+
+/// The operator, SI units.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct OperatorModel {
+    /// Alignment error across the line of sight, σ per axis, metres (default: 0).
+    pub lateral_sigma: f64,
+    /// Alignment error along the line of sight, σ, metres (default: 0).
+    pub depth_sigma: f64,
+    /// Jog increment, metres; 0 = continuous (default: 0).
+    pub jog_increment: f64,
+    /// Sideways displacement of the pin tip while aligning, σ per horizontal axis,
+    /// metres (default: 0).
+    pub pin_wobble_sigma: f64,
+    /// The line of sight, unit, base frame (default: +y).
+    pub view_direction: Vec3,
+}
+
+impl Default for OperatorModel {
+    fn default() -> Self {
+        OperatorModel {
+            lateral_sigma: 0.0,
+            depth_sigma: 0.0,
+            jog_increment: 0.0,
+            pin_wobble_sigma: 0.0,
+            view_direction: Vec3::y(),
+        }
+    }
+}
+
+fn gauss<R: Rng + ?Sized>(rng: &mut R, sigma: f64) -> f64 {
+    if sigma == 0.0 {
+        return 0.0;
+    }
+    let z: f64 = StandardNormal.sample(rng);
+    z * sigma
+}
+
+impl OperatorModel {
+    /// Where the operator puts the true tip, relative to the pin tip: the alignment
+    /// error plus the pin's wobble.
+    pub fn sample_tip_error<R: Rng + ?Sized>(&self, rng: &mut R) -> Vec3 {
+        let v = self.view_direction;
+        let helper = if v.z.abs() < 0.9 {
+            Vec3::z()
+        } else {
+            Vec3::x()
+        };
+        let e1 = (helper - v * v.dot(&helper)).normalize();
+        let e2 = v.cross(&e1);
+        e1 * gauss(rng, self.lateral_sigma)
+            + e2 * gauss(rng, self.lateral_sigma)
+            + v * gauss(rng, self.depth_sigma)
+            + Vec3::new(
+                gauss(rng, self.pin_wobble_sigma),
+                gauss(rng, self.pin_wobble_sigma),
+                0.0,
+            )
+    }
+
+    /// One alignment of stylus `stylus` on the pin at flange orientation `rotation`.
+    /// Returns the recorded flange pose and joints.
+    ///
+    /// # Errors
+    /// [`TouchFault::Unreachable`] when the pose cannot be reached.
+    pub fn align<R: Rng + ?Sized>(
+        &self,
+        world: &World,
+        noise: &RobotNoise,
+        stylus: usize,
+        rotation: &Mat3,
+        seed: &mut Joints,
+        rng: &mut R,
+    ) -> Result<(Pose, Joints), TouchFault> {
+        let robot = &world.robot;
+        let t = world.tool.styli[stylus].ball_center;
+        let target = world.scene.pin_tip + self.sample_tip_error(rng);
+        let offset = noise.sample_offset(rng);
+        let ik = |p: &Vec3, seed: &Joints| {
+            robot
+                .inverse_nominal(&Pose::new(*rotation, *p), seed)
+                .map_err(|e| TouchFault::Unreachable(e.to_string()))
+        };
+        // Jog until the true tip is at the target (a fixed point: the true robot differs
+        // from the nominal one by a slowly varying offset).
+        let mut p = target - rotation * t;
+        let mut q = ik(&p, seed)?;
+        for _ in 0..30 {
+            let tip = robot.truth.forward(&q).transform_point(&t) + offset;
+            let step = target - tip;
+            p += step;
+            q = ik(&p, &q)?;
+            if step.amax() < 1e-14 {
+                break;
+            }
+        }
+        if self.jog_increment > 0.0 {
+            let h = self.jog_increment;
+            p += Vec3::from_fn(|_, _| rng.random_range(-0.5 * h..0.5 * h));
+            q = ik(&p, &q)?;
+        }
+        *seed = q;
+        let recorded = q + noise.sample_joint_noise(rng);
+        Ok((robot.nominal.forward(&recorded), recorded))
+    }
+}

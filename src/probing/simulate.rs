@@ -1,0 +1,150 @@
+//! One simulated calibration: every stylus of the scenario, every orientation, every
+//! touch (and, for the manual method, one pin alignment per orientation), as the touch
+//! log a real cell would record, with the truth written beside it.
+
+use super::operator::OperatorModel;
+use super::procedure::Procedure;
+use super::touch::{ProbingModels, TouchFault, simulate_touch};
+use crate::error::{Error, Result};
+use crate::math::matrix_to_abc;
+use crate::touchlog::{TouchKind, TouchLog, TouchLogBuilder, TouchRow};
+use crate::world::World;
+use rand::Rng;
+
+/// What to simulate in one calibration.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct CalibrationKinds {
+    /// Sphere touches (the paper's method).
+    pub sphere: bool,
+    /// Pin alignments (the manual four-point method).
+    pub pin: bool,
+}
+
+/// A simulated calibration.
+#[derive(Debug, Clone)]
+pub struct SimulatedCalibration {
+    /// The touch log, with truth and radii.
+    pub log: TouchLog,
+    /// Touches that gave no pose, with what happened (never in the log).
+    pub faults: Vec<String>,
+}
+
+fn describe_orientation(procedure: &Procedure, group: usize) -> String {
+    let (a, b, c) = matrix_to_abc(&procedure.orientations[group]);
+    format!(
+        "orientation {} (A, B, C = {:.1}°, {:.1}°, {:.1}°)",
+        group + 1,
+        a.to_degrees(),
+        b.to_degrees(),
+        c.to_degrees()
+    )
+}
+
+/// Simulates one calibration of `styli` (indices into the world's tool).
+///
+/// # Errors
+/// [`Error::Pose`] naming the stylus, orientation and touch when a pose is unreachable:
+/// the procedure cannot run on this cell. Collision faults and misses are not errors:
+/// they are counted in [`SimulatedCalibration::faults`].
+#[allow(clippy::too_many_arguments)]
+pub fn simulate_calibration<R: Rng + ?Sized>(
+    world: &World,
+    procedure: &Procedure,
+    models: &ProbingModels,
+    operator: &OperatorModel,
+    styli: &[usize],
+    kinds: CalibrationKinds,
+    rng: &mut R,
+) -> Result<SimulatedCalibration> {
+    let mut builder = TouchLogBuilder::new();
+    let mut faults = Vec::new();
+    let mut seed = procedure.ik_seed;
+    for &k in styli {
+        let stylus = &world.tool.styli[k];
+        let axis = (stylus.ball_center - stylus.stem_from).normalize();
+        for group in 0..procedure.orientations.len() {
+            let label = (group + 1).to_string();
+            if kinds.sphere {
+                for target in procedure.group_targets(group, &axis) {
+                    match simulate_touch(
+                        world,
+                        models,
+                        k,
+                        &target,
+                        procedure.standoff,
+                        &mut seed,
+                        rng,
+                    ) {
+                        Ok(touch) => {
+                            let mut row =
+                                TouchRow::pose(touch.recorded.translation, touch.recorded.rotation);
+                            row.approach = Some(touch.direction);
+                            row.stop = Some(touch.stop_position);
+                            row.joints = Some(touch.joints.into());
+                            builder
+                                .push(&stylus.name, &label, TouchKind::Sphere, row)
+                                .map_err(|_| {
+                                    Error::degenerate(stylus.name.clone(), "inconsistent rows")
+                                })?;
+                        }
+                        Err(TouchFault::Unreachable(m)) => {
+                            return Err(Error::Pose {
+                                pose: format!(
+                                    "stylus `{}`, {}, touch {}",
+                                    stylus.name,
+                                    describe_orientation(procedure, group),
+                                    target.index + 1
+                                ),
+                                message: m,
+                            });
+                        }
+                        Err(fault) => faults.push(format!(
+                            "stylus `{}`, {}, touch {}: {fault}",
+                            stylus.name,
+                            describe_orientation(procedure, group),
+                            target.index + 1
+                        )),
+                    }
+                }
+            }
+            if kinds.pin {
+                let rotation = procedure.orientations[group];
+                match operator.align(world, &models.noise, k, &rotation, &mut seed, rng) {
+                    Ok((pose, joints)) => {
+                        let mut row = TouchRow::pose(pose.translation, pose.rotation);
+                        row.approach = Some(crate::math::Vec3::z() * -1.0);
+                        row.stop = Some(pose.translation);
+                        row.joints = Some(joints.into());
+                        builder
+                            .push(&stylus.name, &format!("pin{label}"), TouchKind::Point, row)
+                            .map_err(|_| {
+                                Error::degenerate(stylus.name.clone(), "inconsistent rows")
+                            })?;
+                    }
+                    Err(fault) => {
+                        return Err(Error::Pose {
+                            pose: format!(
+                                "stylus `{}`, pin alignment at {}",
+                                stylus.name,
+                                describe_orientation(procedure, group)
+                            ),
+                            message: fault.to_string(),
+                        });
+                    }
+                }
+            }
+        }
+    }
+    let mut log = builder
+        .finish()
+        .map_err(|_| Error::degenerate("*", "inconsistent simulated rows"))?;
+    log.sphere_radius = Some(world.scene.sphere_radius);
+    for s in &mut log.styli {
+        if let Some((_, t)) = world.tool.stylus(&s.name) {
+            s.ball_radius = Some(t.ball_radius);
+            log.truth.tcp.push((s.name.clone(), t.ball_center));
+        }
+    }
+    log.truth.sphere_center = Some(world.scene.sphere_center);
+    Ok(SimulatedCalibration { log, faults })
+}

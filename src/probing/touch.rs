@@ -1,0 +1,182 @@
+//! One simulated touch (design.md, "Simulated probing").
+//!
+//! The controller moves the flange along a straight line in its nominal Cartesian space
+//! at constant orientation, from a stand-off toward the planned contact. The true stylus
+//! ball follows the true kinematics of the commanded joint angles, offset by the move's
+//! repeatability noise. The world's shape casts find the first contact along the move; if
+//! it is not the intended ball on the sphere the touch is a collision fault. The contact
+//! instant is then refined through the exact kinematics (a fixed point on the path
+//! parameter that stops below 1e-14 m), the probe triggers after its pretravel, the
+//! controller sees the trigger at its next servo tick after the input latency and records
+//! either that pose (`latched`) or the pose after stopping (`after_stop`); the recorded
+//! pose is the nominal forward kinematics of the recorded (optionally noisy) joints.
+
+use super::controller::ControllerModel;
+use super::pretravel::{PretravelModel, StylusFrame};
+use super::procedure::TouchTarget;
+use super::robot_noise::RobotNoise;
+use crate::math::Vec3;
+use crate::robot::{Joints, Pose};
+use crate::world::World;
+use rand::Rng;
+
+/// The error models of one probing run.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ProbingModels {
+    /// Probe pretravel.
+    pub pretravel: PretravelModel,
+    /// Controller timing.
+    pub controller: ControllerModel,
+    /// Robot noise.
+    pub noise: RobotNoise,
+}
+
+/// What the controller recorded for one touch.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SimulatedTouch {
+    /// The recorded flange pose (nominal kinematics of the recorded joints).
+    pub recorded: Pose,
+    /// The recorded joint angles.
+    pub joints: Joints,
+    /// The direction of motion, base frame.
+    pub direction: Vec3,
+    /// The commanded flange position after the arm stopped.
+    pub stop_position: Vec3,
+    /// The path distance from the start to the true contact, metres.
+    pub contact_distance: f64,
+}
+
+/// Why a touch gave no usable pose.
+#[derive(Debug, Clone, PartialEq)]
+pub enum TouchFault {
+    /// Something other than the intended ball on the sphere touched first.
+    Collision(String),
+    /// Nothing touched within the move.
+    Miss(String),
+    /// A pose of the move cannot be reached.
+    Unreachable(String),
+}
+
+impl std::fmt::Display for TouchFault {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            TouchFault::Collision(m) => write!(f, "collision fault: {m}"),
+            TouchFault::Miss(m) => write!(f, "missed: {m}"),
+            TouchFault::Unreachable(m) => write!(f, "unreachable: {m}"),
+        }
+    }
+}
+
+/// How far past the planned contact the move goes before it counts as a miss, metres.
+pub const SEARCH_BEYOND: f64 = 3e-3;
+
+/// The signed distance along unit `d` from `b` to where a ball centre enters the sphere
+/// of radius `rho` about `c` (negative when `b` is already inside); `None` when the line
+/// misses it.
+#[inline]
+pub fn entry_distance(b: &Vec3, d: &Vec3, c: &Vec3, rho: f64) -> Option<f64> {
+    let w = b - c;
+    let wd = w.dot(d);
+    let disc = wd * wd - (w.norm_squared() - rho * rho);
+    (disc >= 0.0).then(|| -wd - disc.sqrt())
+}
+
+/// Simulates one touch of stylus `stylus` (index into the world's tool) on the sphere.
+/// `seed` holds the joints to start the inverse kinematics from and is updated to this
+/// touch's start pose.
+///
+/// # Errors
+/// A [`TouchFault`] when the touch gives no usable pose.
+pub fn simulate_touch<R: Rng + ?Sized>(
+    world: &World,
+    models: &ProbingModels,
+    stylus: usize,
+    target: &TouchTarget,
+    standoff: f64,
+    seed: &mut Joints,
+    rng: &mut R,
+) -> Result<SimulatedTouch, TouchFault> {
+    let tool = &world.tool.styli[stylus];
+    let t = tool.ball_center;
+    let rho_nominal = world.scene.sphere_radius + tool.ball_radius;
+    let c = world.scene.sphere_center;
+    let r = target.rotation;
+    let d = target.direction;
+    let robot = &world.robot;
+    let ik = |p: &Vec3, seed: &Joints| {
+        robot
+            .inverse_nominal(&Pose::new(r, *p), seed)
+            .map_err(|e| TouchFault::Unreachable(e.to_string()))
+    };
+    // The planned (nominal) contact and the move.
+    let p_contact = c + target.normal * rho_nominal - r * t;
+    let p_start = p_contact - d * standoff;
+    let travel = standoff + SEARCH_BEYOND;
+    let q_start = ik(&p_start, seed)?;
+    *seed = q_start;
+    let q_end = ik(&(p_start + d * travel), &q_start)?;
+    let offset = models.noise.sample_offset(rng);
+
+    // The first contact of anything along the true move.
+    let Some(first) = world.first_contact(&q_start, &q_end) else {
+        return Err(TouchFault::Miss(format!(
+            "nothing touched within {:.3} mm past the planned contact",
+            SEARCH_BEYOND * 1e3
+        )));
+    };
+    if !first.is_ball_on_sphere(stylus) || first.penetrating_at_start {
+        return Err(TouchFault::Collision(format!(
+            "{} touches the {} first{}",
+            world.describe_part(first.moving),
+            first.scene.describe(),
+            if first.penetrating_at_start {
+                " (already at the start of the move)"
+            } else {
+                ""
+            }
+        )));
+    }
+
+    // Refine the contact through the exact kinematics.
+    let rho_at = |b: &Vec3| match world.scene.sphere_form_error {
+        Some(form) => rho_nominal + form.deviation(&(b - c).normalize()),
+        None => rho_nominal,
+    };
+    let mut s = first.distance_m;
+    let mut q = q_start;
+    let mut converged = false;
+    for _ in 0..30 {
+        q = ik(&(p_start + d * s), &q)?;
+        let b = robot.truth.forward(&q).transform_point(&t) + offset;
+        let Some(step) = entry_distance(&b, &d, &c, rho_at(&b)) else {
+            return Err(TouchFault::Miss("the true ball passes the sphere".into()));
+        };
+        s += step;
+        if step.abs() < 1e-14 {
+            converged = true;
+            break;
+        }
+    }
+    if !converged {
+        return Err(TouchFault::Miss(
+            "the contact refinement did not converge".into(),
+        ));
+    }
+
+    // Trigger, controller, recording.
+    let frame = StylusFrame::from_stem(&tool.stem_from, &t);
+    let pretravel = models.pretravel.sample(&frame, &(r.transpose() * d), rng);
+    let phase = models.controller.sample_phase(rng);
+    let s_trigger = s + pretravel;
+    let s_recorded = s_trigger + models.controller.recorded_distance(phase);
+    let s_stop =
+        s_trigger + models.controller.tick_distance(phase) + models.controller.stopping_distance();
+    let q_recorded = ik(&(p_start + d * s_recorded), &q)? + models.noise.sample_joint_noise(rng);
+    Ok(SimulatedTouch {
+        recorded: robot.nominal.forward(&q_recorded),
+        joints: q_recorded,
+        direction: d,
+        stop_position: p_start + d * s_stop,
+        contact_distance: s,
+    })
+}

@@ -1,0 +1,397 @@
+//! Scenarios: what to simulate, read from a TOML file.
+//!
+//! [`RawScenario`] is what the file says (serde, a default for every field, unknown keys
+//! rejected); [`Scenario`] is the validated form in SI units with the robot, tool and
+//! scene it names. Every error names the file, the key and, where it can be found, the
+//! line.
+
+pub mod raw;
+
+pub use raw::RawScenario;
+
+use crate::error::{Error, Result};
+use crate::math::{Mat3, Vec3, abc_to_matrix, deg, mm, rot_x, vec_mm};
+use crate::probing::controller::{ControllerModel, RecordingMode};
+use crate::probing::operator::OperatorModel;
+use crate::probing::pretravel::PretravelModel;
+use crate::probing::procedure::{Approach, Procedure};
+use crate::probing::robot_noise::RobotNoise;
+use crate::robot::{KinematicErrorModel, Robot};
+use crate::tool::Tool;
+use crate::world::{FormError, SceneConfig};
+use std::path::{Path, PathBuf};
+
+/// A validated scenario, SI units.
+#[derive(Debug, Clone)]
+pub struct Scenario {
+    /// The file it came from.
+    pub file: PathBuf,
+    /// What the file said, with every default filled in.
+    pub raw: RawScenario,
+    /// Name (the file stem when the file gives none).
+    pub name: String,
+    /// Random seed.
+    pub seed: u64,
+    /// The URDF file.
+    pub urdf: PathBuf,
+    /// The tool file.
+    pub tool_file: PathBuf,
+    /// The nominal robot.
+    pub robot: Robot,
+    /// The kinematic error model of the true robot.
+    pub kinematic_errors: KinematicErrorModel,
+    /// The tool.
+    pub tool: Tool,
+    /// Indices (into `tool.styli`) of the styli to calibrate.
+    pub styli: Vec<usize>,
+    /// The scene.
+    pub scene: SceneConfig,
+    /// Probe pretravel.
+    pub pretravel: PretravelModel,
+    /// Controller.
+    pub controller: ControllerModel,
+    /// Robot noise.
+    pub robot_noise: RobotNoise,
+    /// The manual operator.
+    pub operator: OperatorModel,
+    /// Orientations and touch pattern.
+    pub procedure: Procedure,
+}
+
+/// The 1-based line of `dotted` (`"probe.lobe_amplitude_um"`) in TOML text, when it is
+/// written there.
+pub fn line_of_key(text: &str, dotted: &str) -> Option<usize> {
+    let (table, key) = match dotted.rsplit_once('.') {
+        Some((t, k)) => (t, k),
+        None => ("", dotted),
+    };
+    let mut current = String::new();
+    for (i, line) in text.lines().enumerate() {
+        let t = line.trim();
+        if let Some(h) = t.strip_prefix('[') {
+            current = h
+                .trim_start_matches('[')
+                .trim_end_matches(']')
+                .trim()
+                .to_string();
+            continue;
+        }
+        if current == table {
+            if let Some((k, _)) = t.split_once('=') {
+                if k.trim() == key {
+                    return Some(i + 1);
+                }
+            }
+        }
+    }
+    None
+}
+
+/// Resolves a data file named in a scenario: relative to the scenario's directory, else
+/// relative to the tcpcal source tree (for the shipped robots and tools).
+fn resolve(scenario_file: &Path, name: &str) -> Option<PathBuf> {
+    let p = Path::new(name);
+    if p.is_absolute() {
+        return p.exists().then(|| p.to_path_buf());
+    }
+    let dir = scenario_file.parent().unwrap_or(Path::new("."));
+    [dir.join(p), Path::new(env!("CARGO_MANIFEST_DIR")).join(p)]
+        .into_iter()
+        .find(|c| c.exists())
+}
+
+impl Scenario {
+    /// Reads and validates a scenario file.
+    ///
+    /// # Errors
+    /// [`Error::Io`] when it cannot be read; [`Error::Config`] naming the key (and line)
+    /// of the first problem; the robot's and tool's own errors.
+    pub fn load(path: &Path) -> Result<Scenario> {
+        let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
+            path: path.to_path_buf(),
+            action: "cannot read scenario",
+            source,
+        })?;
+        Self::from_toml_str(&text, path)
+    }
+
+    /// Parses and validates scenario text; `path` names it in messages and anchors its
+    /// relative paths.
+    ///
+    /// # Errors
+    /// As [`Scenario::load`].
+    pub fn from_toml_str(text: &str, path: &Path) -> Result<Scenario> {
+        let raw: RawScenario = toml::from_str(text).map_err(|e| Error::Config {
+            file: path.to_path_buf(),
+            key: None,
+            message: e.to_string().trim_end().to_string(),
+        })?;
+        Self::from_raw(raw, text, path)
+    }
+
+    /// Validates a raw scenario. `text` (the file's text, may be empty) is used to find
+    /// the line of a bad key.
+    ///
+    /// # Errors
+    /// As [`Scenario::load`].
+    pub fn from_raw(mut raw: RawScenario, text: &str, path: &Path) -> Result<Scenario> {
+        let bad = |key: &str, message: String| {
+            let line = line_of_key(text, key)
+                .map(|l| format!("line {l}: "))
+                .unwrap_or_default();
+            Error::Config {
+                file: path.to_path_buf(),
+                key: Some(key.to_string()),
+                message: format!("{line}{message}"),
+            }
+        };
+        if raw.name.is_empty() {
+            raw.name = path
+                .file_stem()
+                .map_or("scenario".into(), |s| s.to_string_lossy().into_owned());
+        }
+        let urdf = resolve(path, &raw.robot.urdf).ok_or_else(|| {
+            bad(
+                "robot.urdf",
+                format!(
+                    "file `{}` not found (relative to the scenario or the tcpcal tree)",
+                    raw.robot.urdf
+                ),
+            )
+        })?;
+        let tool_file = resolve(path, &raw.tool.file).ok_or_else(|| {
+            bad(
+                "tool.file",
+                format!(
+                    "file `{}` not found (relative to the scenario or the tcpcal tree)",
+                    raw.tool.file
+                ),
+            )
+        })?;
+        let robot = Robot::load(&urdf)?;
+        raw.robot
+            .kinematic_errors
+            .validate()
+            .map_err(|(k, m)| bad(&format!("robot.kinematic_errors.{k}"), m))?;
+        let tool = Tool::load(&tool_file)?;
+        let mut styli = Vec::new();
+        if raw.tool.styli.is_empty() {
+            return Err(bad(
+                "tool.styli",
+                "name at least one stylus to calibrate".into(),
+            ));
+        }
+        for name in &raw.tool.styli {
+            let (k, _) = tool.stylus(name).ok_or_else(|| {
+                bad(
+                    "tool.styli",
+                    format!(
+                        "the tool has no stylus `{name}` (it has {})",
+                        tool.styli
+                            .iter()
+                            .map(|s| s.name.as_str())
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    ),
+                )
+            })?;
+            styli.push(k);
+        }
+
+        let finite = |key: &str, v: f64| -> Result<f64> {
+            if v.is_finite() {
+                Ok(v)
+            } else {
+                Err(bad(key, format!("{v} is not a finite number")))
+            }
+        };
+        let positive = |key: &str, v: f64| -> Result<f64> {
+            if v.is_finite() && v > 0.0 {
+                Ok(v)
+            } else {
+                Err(bad(key, format!("{v} must be positive")))
+            }
+        };
+        let non_negative = |key: &str, v: f64| -> Result<f64> {
+            if v.is_finite() && v >= 0.0 {
+                Ok(v)
+            } else {
+                Err(bad(key, format!("{v} must be zero or positive")))
+            }
+        };
+        let vec3 = |key: &str, v: [f64; 3]| -> Result<Vec3> {
+            for x in v {
+                finite(key, x)?;
+            }
+            Ok(vec_mm(v[0], v[1], v[2]))
+        };
+
+        let s = &raw.sphere;
+        let mut scene = SceneConfig::paper();
+        scene.sphere_center = vec3("sphere.center_mm", s.center_mm)?;
+        scene.sphere_radius = mm(positive("sphere.radius_mm", s.radius_mm)?);
+        scene.stem_radius = mm(positive("sphere.stem_radius_mm", s.stem_radius_mm)?);
+        if finite("sphere.form_error_um", s.form_error_um)? != 0.0 {
+            scene.sphere_form_error = Some(FormError {
+                amplitude_m: s.form_error_um * 1e-6,
+                lobes: s.form_error_lobes,
+            });
+        }
+        scene.pin_tip = vec3("pin.tip_mm", raw.pin.tip_mm)?;
+        scene.validate().map_err(|m| bad("sphere", m))?;
+
+        let p = &raw.probe;
+        let pretravel = PretravelModel {
+            lateral_mean: finite("probe.pretravel_lateral_um", p.pretravel_lateral_um)? * 1e-6,
+            lobe_amplitude: finite("probe.lobe_amplitude_um", p.lobe_amplitude_um)? * 1e-6,
+            lobe_phase: deg(finite("probe.lobe_phase_deg", p.lobe_phase_deg)?),
+            axial: finite("probe.pretravel_axial_um", p.pretravel_axial_um)? * 1e-6,
+            repeatability_sigma: non_negative(
+                "probe.repeatability_2sigma_um",
+                p.repeatability_2sigma_um,
+            )? * 0.5e-6,
+        };
+
+        let c = &raw.controller;
+        let recording = match c.recording.as_str() {
+            "latched" => RecordingMode::Latched,
+            "after_stop" => RecordingMode::AfterStop,
+            other => {
+                return Err(bad(
+                    "controller.recording",
+                    format!("`{other}` is not `latched` or `after_stop`"),
+                ));
+            }
+        };
+        let controller = ControllerModel {
+            approach_speed: mm(positive(
+                "controller.approach_speed_mm_s",
+                c.approach_speed_mm_s,
+            )?),
+            cycle: non_negative("controller.cycle_ms", c.cycle_ms)? * 1e-3,
+            latency: non_negative("controller.latency_ms", c.latency_ms)? * 1e-3,
+            recording,
+            deceleration: mm(positive(
+                "controller.deceleration_mm_s2",
+                c.deceleration_mm_s2,
+            )?),
+        };
+
+        let n = &raw.robot_noise;
+        let robot_noise = RobotNoise {
+            flange_sigma: mm(non_negative(
+                "robot_noise.repeatability_rp_mm",
+                n.repeatability_rp_mm,
+            )?) / RobotNoise::RP_PER_SIGMA,
+            joint_sigma: deg(non_negative(
+                "robot_noise.joint_encoder_sigma_deg",
+                n.joint_encoder_sigma_deg,
+            )?),
+        };
+
+        let o = &raw.operator;
+        let view = Vec3::new(
+            o.view_direction[0],
+            o.view_direction[1],
+            o.view_direction[2],
+        );
+        if !view.iter().all(|v| v.is_finite()) || view.norm() < 1e-9 {
+            return Err(bad(
+                "operator.view_direction",
+                "must be a non-zero direction".into(),
+            ));
+        }
+        let operator = OperatorModel {
+            lateral_sigma: mm(non_negative(
+                "operator.lateral_sigma_mm",
+                o.lateral_sigma_mm,
+            )?),
+            depth_sigma: mm(non_negative("operator.depth_sigma_mm", o.depth_sigma_mm)?),
+            jog_increment: mm(non_negative(
+                "operator.jog_increment_mm",
+                o.jog_increment_mm,
+            )?),
+            pin_wobble_sigma: mm(non_negative(
+                "operator.pin_wobble_sigma_mm",
+                o.pin_wobble_sigma_mm,
+            )?),
+            view_direction: view.normalize(),
+        };
+
+        let pr = &raw.procedure;
+        if pr.touches_per_group < 4 {
+            return Err(bad(
+                "procedure.touches_per_group",
+                format!(
+                    "{} touches cannot determine a sphere; use at least 4 (5 or more to estimate the noise)",
+                    pr.touches_per_group
+                ),
+            ));
+        }
+        let approach = match pr.approach.as_str() {
+            "radial" => Approach::Radial,
+            "axial" => Approach::Axial,
+            other => {
+                return Err(bad(
+                    "procedure.approach",
+                    format!("`{other}` is not `radial` or `axial`"),
+                ));
+            }
+        };
+        let orientations: Vec<Mat3> = if pr.random_orientations > 0 {
+            let cone = deg(positive("procedure.random_cone_deg", pr.random_cone_deg)?);
+            crate::probing::procedure::random_orientations(pr.random_orientations, cone, raw.seed)
+                .into_iter()
+                .map(|r| r * rot_x(std::f64::consts::PI))
+                .collect()
+        } else {
+            if pr.orientations_abc_deg.len() < 2 {
+                return Err(bad(
+                    "procedure.orientations_abc_deg",
+                    "give at least 2 orientations (4 or more for a useful calibration)".into(),
+                ));
+            }
+            pr.orientations_abc_deg
+                .iter()
+                .map(|a| {
+                    for v in a {
+                        finite("procedure.orientations_abc_deg", *v)?;
+                    }
+                    Ok(abc_to_matrix(deg(a[0]), deg(a[1]), deg(a[2])))
+                })
+                .collect::<Result<_>>()?
+        };
+        let procedure = Procedure {
+            orientations,
+            touches_per_group: pr.touches_per_group,
+            ring_polar: deg(positive("procedure.ring_polar_deg", pr.ring_polar_deg)?),
+            approach,
+            standoff: mm(positive("procedure.standoff_mm", pr.standoff_mm)?),
+            retract: mm(positive("procedure.retract_mm", pr.retract_mm)?),
+            ik_seed: raw.robot.ik_seed_deg.map(deg).into(),
+        };
+        Ok(Scenario {
+            file: path.to_path_buf(),
+            name: raw.name.clone(),
+            seed: raw.seed,
+            urdf,
+            tool_file,
+            robot,
+            kinematic_errors: raw.robot.kinematic_errors,
+            tool,
+            styli,
+            scene,
+            pretravel,
+            controller,
+            robot_noise,
+            operator,
+            procedure,
+            raw,
+        })
+    }
+
+    /// The fully resolved scenario as TOML (every default written out).
+    pub fn resolved_toml(&self) -> String {
+        toml::to_string_pretty(&self.raw).unwrap_or_else(|e| format!("# cannot print: {e}\n"))
+    }
+}

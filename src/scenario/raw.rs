@@ -1,0 +1,274 @@
+//! What a scenario file says, as written: serde structs with a default for every field and
+//! unknown keys rejected. Units are in every key name (mm, deg, um, ms, mm_s, mm_s2).
+//! [`super::Scenario`] is the validated form in SI units.
+
+use crate::robot::KinematicErrorModel;
+use serde::{Deserialize, Serialize};
+
+/// The whole file.
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RawScenario {
+    /// Name; results go to `results/<name>/` (default: the file's stem).
+    pub name: String,
+    /// What the scenario is for (default: empty).
+    pub description: String,
+    /// Random seed of the run (default: 1).
+    pub seed: u64,
+    /// The robot.
+    pub robot: RawRobot,
+    /// The probe.
+    pub tool: RawTool,
+    /// The calibration sphere.
+    pub sphere: RawSphere,
+    /// The pin of the manual method.
+    pub pin: RawPin,
+    /// Probe pretravel and repeatability.
+    pub probe: RawProbe,
+    /// Controller timing and recording.
+    pub controller: RawController,
+    /// Robot repeatability noise.
+    pub robot_noise: RawRobotNoise,
+    /// The manual operator (four-point method).
+    pub operator: RawOperator,
+    /// Orientations and touch pattern.
+    pub procedure: RawProcedure,
+}
+
+impl Default for RawScenario {
+    fn default() -> Self {
+        RawScenario {
+            name: String::new(),
+            description: String::new(),
+            seed: 1,
+            robot: RawRobot::default(),
+            tool: RawTool::default(),
+            sphere: RawSphere::default(),
+            pin: RawPin::default(),
+            probe: RawProbe::default(),
+            controller: RawController::default(),
+            robot_noise: RawRobotNoise::default(),
+            operator: RawOperator::default(),
+            procedure: RawProcedure::default(),
+        }
+    }
+}
+
+/// `[robot]`.
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RawRobot {
+    /// URDF file, relative to the scenario file or to the tcpcal source tree
+    /// (default: `robots/ur10e.urdf`).
+    pub urdf: String,
+    /// Joint angles (deg) that seed the inverse kinematics of the first pose
+    /// (default: [90, −90, 90, −90, −90, 0], an elbow-up pose over the +y side).
+    pub ik_seed_deg: [f64; 6],
+    /// Kinematic errors of the true robot (default: none).
+    pub kinematic_errors: KinematicErrorModel,
+}
+
+impl Default for RawRobot {
+    fn default() -> Self {
+        RawRobot {
+            urdf: "robots/ur10e.urdf".into(),
+            ik_seed_deg: [90.0, -90.0, 90.0, -90.0, -90.0, 0.0],
+            kinematic_errors: KinematicErrorModel::default(),
+        }
+    }
+}
+
+/// `[tool]`.
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RawTool {
+    /// Tool file (default: `tools/paper_probe.toml`).
+    pub file: String,
+    /// The styli to calibrate (default: `["main"]`).
+    pub styli: Vec<String>,
+}
+
+impl Default for RawTool {
+    fn default() -> Self {
+        RawTool {
+            file: "tools/paper_probe.toml".into(),
+            styli: vec!["main".into()],
+        }
+    }
+}
+
+/// `[sphere]`.
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RawSphere {
+    /// Centre in the base frame, mm (default: the paper's (245.1135, 907.839, 284.0553)).
+    pub center_mm: [f64; 3],
+    /// Radius, mm (default: 12.5; assumed, the paper gives none).
+    pub radius_mm: f64,
+    /// Peak form error, µm (default: 0).
+    pub form_error_um: f64,
+    /// Lobes of the form error around z (default: 3).
+    pub form_error_lobes: u32,
+    /// Stem radius, mm (default: 5).
+    pub stem_radius_mm: f64,
+}
+
+impl Default for RawSphere {
+    fn default() -> Self {
+        RawSphere {
+            center_mm: [245.1135, 907.839, 284.0553],
+            radius_mm: 12.5,
+            form_error_um: 0.0,
+            form_error_lobes: 3,
+            stem_radius_mm: 5.0,
+        }
+    }
+}
+
+/// `[pin]`.
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RawPin {
+    /// The pin's tip in the base frame, mm (default: (450, 700, 250); assumed).
+    pub tip_mm: [f64; 3],
+}
+
+impl Default for RawPin {
+    fn default() -> Self {
+        RawPin {
+            tip_mm: [450.0, 700.0, 250.0],
+        }
+    }
+}
+
+/// `[probe]`.
+#[derive(Debug, Clone, PartialEq, Default, Deserialize, Serialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RawProbe {
+    /// Mean lateral pretravel, µm (default: 0).
+    pub pretravel_lateral_um: f64,
+    /// Amplitude of the three-lobed lateral pretravel variation, µm (default: 0).
+    pub lobe_amplitude_um: f64,
+    /// Azimuth of the first lobe maximum around the stylus axis, deg (default: 0).
+    pub lobe_phase_deg: f64,
+    /// Axial pretravel, µm (default: 0).
+    pub pretravel_axial_um: f64,
+    /// Unidirectional repeatability, 2σ, µm (default: 0).
+    pub repeatability_2sigma_um: f64,
+}
+
+/// `[controller]`.
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RawController {
+    /// Approach speed, mm/s (default: 10).
+    pub approach_speed_mm_s: f64,
+    /// Servo cycle, ms; 0 = a perfect position latch (default: 0).
+    pub cycle_ms: f64,
+    /// Input latency, ms (default: 0).
+    pub latency_ms: f64,
+    /// `latched` or `after_stop` (default: `latched`).
+    pub recording: String,
+    /// Deceleration of the stop, mm/s² (default: 1000).
+    pub deceleration_mm_s2: f64,
+}
+
+impl Default for RawController {
+    fn default() -> Self {
+        RawController {
+            approach_speed_mm_s: 10.0,
+            cycle_ms: 0.0,
+            latency_ms: 0.0,
+            recording: "latched".into(),
+            deceleration_mm_s2: 1000.0,
+        }
+    }
+}
+
+/// `[robot_noise]`.
+#[derive(Debug, Clone, PartialEq, Default, Deserialize, Serialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RawRobotNoise {
+    /// ISO 9283 pose repeatability RP, mm; per-move isotropic Gaussian with
+    /// σ = RP/3.615 per axis (default: 0).
+    pub repeatability_rp_mm: f64,
+    /// Joint encoder noise of the recorded angles, σ, deg (default: 0).
+    pub joint_encoder_sigma_deg: f64,
+}
+
+/// `[operator]`.
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RawOperator {
+    /// Alignment error across the line of sight, σ per axis, mm (default: 0).
+    pub lateral_sigma_mm: f64,
+    /// Alignment error along the line of sight, σ, mm (default: 0).
+    pub depth_sigma_mm: f64,
+    /// Jog increment, mm; 0 = continuous jogging (default: 0).
+    pub jog_increment_mm: f64,
+    /// Pin push / wobble: lateral displacement of the pin tip while aligning, σ per axis,
+    /// mm (default: 0).
+    pub pin_wobble_sigma_mm: f64,
+    /// The operator's line of sight, base frame (default: (0, 1, 0), looking at the cell
+    /// from the front).
+    pub view_direction: [f64; 3],
+}
+
+impl Default for RawOperator {
+    fn default() -> Self {
+        RawOperator {
+            lateral_sigma_mm: 0.0,
+            depth_sigma_mm: 0.0,
+            jog_increment_mm: 0.0,
+            pin_wobble_sigma_mm: 0.0,
+            view_direction: [0.0, 1.0, 0.0],
+        }
+    }
+}
+
+/// `[procedure]`.
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RawProcedure {
+    /// Flange orientations, KUKA A, B, C in deg, one group each (default: the paper's
+    /// Table 1).
+    pub orientations_abc_deg: Vec<[f64; 3]>,
+    /// Instead of the list: this many orientations drawn at random within a cone of
+    /// `random_cone_deg` around "tool down", with the run's seed (default: 0 = use the
+    /// list).
+    pub random_orientations: usize,
+    /// Half-angle of the random cone, deg (default: 30).
+    pub random_cone_deg: f64,
+    /// Touches per group: 1 at the pole and the rest evenly around it (default: 5).
+    pub touches_per_group: usize,
+    /// Polar angle of the ring of touches around the pole, deg (default: 45; an assumed
+    /// reading of the paper's 5 touches).
+    pub ring_polar_deg: f64,
+    /// `radial` (toward the sphere centre) or `axial` (every touch along the stylus axis)
+    /// (default: `radial`).
+    pub approach: String,
+    /// Stand-off before the touch, mm (default: 5).
+    pub standoff_mm: f64,
+    /// Retract distance after the touch, mm (default: 5).
+    pub retract_mm: f64,
+}
+
+impl Default for RawProcedure {
+    fn default() -> Self {
+        RawProcedure {
+            orientations_abc_deg: vec![
+                [-180.0, 0.0, -180.0],
+                [0.0, 0.0, -180.0],
+                [-180.0, 0.0, 180.0],
+                [-180.0, 0.0, 90.0],
+            ],
+            random_orientations: 0,
+            random_cone_deg: 30.0,
+            touches_per_group: 5,
+            ring_polar_deg: 45.0,
+            approach: "radial".into(),
+            standoff_mm: 5.0,
+            retract_mm: 5.0,
+        }
+    }
+}
