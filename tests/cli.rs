@@ -191,3 +191,89 @@ proptest! {
         }
     }
 }
+
+#[test]
+fn simulate_exports_a_log_that_calibrate_reads_back() {
+    let dir = temp_dir("simulate");
+    let out_csv = dir.join("exact.csv");
+    let scenario = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/exact.toml");
+    let out = tcpcal(&[
+        "simulate",
+        scenario.to_str().unwrap(),
+        "--export",
+        out_csv.to_str().unwrap(),
+        "--seed",
+        "5",
+    ]);
+    let (stdout, err) = text(&out);
+    assert!(out.status.success(), "{err}");
+    assert!(stdout.contains("rows"), "{stdout}");
+    let log = std::fs::read_to_string(&out_csv).unwrap();
+    assert!(
+        log.contains("# truth: stylus=main tcp_mm=")
+            && log.contains("# truth: sphere_center_mm=")
+            && log.contains("seed 5")
+    );
+    for method in ["joint", "virtual-reference", "stacked", "four-point"] {
+        let out = tcpcal(&[
+            "calibrate",
+            out_csv.to_str().unwrap(),
+            "--method",
+            method,
+            "--json",
+        ]);
+        let (stdout, err) = text(&out);
+        assert!(out.status.success(), "{method}: {err}");
+        let v: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+        for s in v["styli"].as_array().unwrap() {
+            let e = s["true_error_mm"].as_f64().unwrap();
+            assert!(e < 1e-6, "{method} {}: {e}", s["name"]);
+        }
+    }
+}
+
+#[test]
+fn bad_scenarios_exit_2_naming_the_key() {
+    let dir = temp_dir("bad-scenario");
+    for (name, toml_text, needles) in [
+        (
+            "typo",
+            "[probe]\npretravel_lateral_umm = 1.0\n",
+            vec!["pretravel_lateral_umm", "line 2"],
+        ),
+        ("type", "[sphere]\nradius_mm = \"big\"\n", vec!["radius_mm"]),
+        (
+            "negative",
+            "[sphere]\nradius_mm = -3.0\n",
+            vec!["sphere.radius_mm", "line 2", "positive"],
+        ),
+        (
+            "urdf",
+            "[robot]\nurdf = \"robots/nope.urdf\"\n",
+            vec!["robot.urdf", "nope.urdf"],
+        ),
+        (
+            "recording",
+            "[controller]\nrecording = \"later\"\n",
+            vec!["controller.recording", "later"],
+        ),
+    ] {
+        let path = dir.join(format!("{name}.toml"));
+        std::fs::write(&path, toml_text).unwrap();
+        let out = tcpcal(&[
+            "simulate",
+            path.to_str().unwrap(),
+            "--export",
+            dir.join("x.csv").to_str().unwrap(),
+        ]);
+        let (_, err) = text(&out);
+        assert_eq!(out.status.code(), Some(2), "{name}: {err}");
+        for n in needles {
+            assert!(err.contains(n), "{name}: `{n}` not in {err}");
+        }
+        assert!(
+            !dir.join("x.csv").exists(),
+            "{name}: a results file was written"
+        );
+    }
+}

@@ -9,6 +9,7 @@ mod allocation;
 
 mod calibration;
 mod cli;
+mod probing;
 mod reference_logs;
 mod robot;
 mod rotations;

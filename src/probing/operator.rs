@@ -106,7 +106,7 @@ impl OperatorModel {
             let step = target - tip;
             p += step;
             q = ik(&p, &q)?;
-            if step.amax() < 1e-14 {
+            if step.amax() < super::touch::CONTACT_TOLERANCE {
                 break;
             }
         }

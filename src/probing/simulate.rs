@@ -58,11 +58,14 @@ pub fn simulate_calibration<R: Rng + ?Sized>(
 ) -> Result<SimulatedCalibration> {
     let mut builder = TouchLogBuilder::new();
     let mut faults = Vec::new();
-    let mut seed = procedure.ik_seed;
+    let mut seed;
     for &k in styli {
         let stylus = &world.tool.styli[k];
         let axis = (stylus.ball_center - stylus.stem_from).normalize();
         for group in 0..procedure.orientations.len() {
+            // Every group starts from the procedure's seed pose, so that one group's
+            // wrist turns do not carry over into the next group's branch choice.
+            seed = procedure.ik_seed;
             let label = (group + 1).to_string();
             if kinds.sphere {
                 for target in procedure.group_targets(group, &axis) {

@@ -6,7 +6,7 @@
 //! repeatability noise. The world's shape casts find the first contact along the move; if
 //! it is not the intended ball on the sphere the touch is a collision fault. The contact
 //! instant is then refined through the exact kinematics (a fixed point on the path
-//! parameter that stops below 1e-14 m), the probe triggers after its pretravel, the
+//! parameter that stops below [`CONTACT_TOLERANCE`]), the probe triggers after its pretravel, the
 //! controller sees the trigger at its next servo tick after the input latency and records
 //! either that pose (`latched`) or the pose after stopping (`after_stop`); the recorded
 //! pose is the nominal forward kinematics of the recorded (optionally noisy) joints.
@@ -67,6 +67,11 @@ impl std::fmt::Display for TouchFault {
     }
 }
 
+/// The contact refinement stops when a step is below this, metres (2e-9 mm): above the
+/// inverse kinematics' own tolerance (1e-12 m for the iterative solver), far below any
+/// physical effect.
+pub const CONTACT_TOLERANCE: f64 = 2e-12;
+
 /// How far past the planned contact the move goes before it counts as a miss, metres.
 pub const SEARCH_BEYOND: f64 = 3e-3;
 
@@ -126,7 +131,7 @@ pub fn simulate_touch<R: Rng + ?Sized>(
     };
     if !first.is_ball_on_sphere(stylus) || first.penetrating_at_start {
         return Err(TouchFault::Collision(format!(
-            "{} touches the {} first{}",
+            "{} touches {} first{}",
             world.describe_part(first.moving),
             first.scene.describe(),
             if first.penetrating_at_start {
@@ -152,7 +157,7 @@ pub fn simulate_touch<R: Rng + ?Sized>(
             return Err(TouchFault::Miss("the true ball passes the sphere".into()));
         };
         s += step;
-        if step.abs() < 1e-14 {
+        if step.abs() < CONTACT_TOLERANCE {
             converged = true;
             break;
         }

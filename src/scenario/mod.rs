@@ -46,6 +46,8 @@ pub struct Scenario {
     pub styli: Vec<usize>,
     /// The scene.
     pub scene: SceneConfig,
+    /// Whether pin alignments (the manual method) are simulated.
+    pub pin_enabled: bool,
     /// Probe pretravel.
     pub pretravel: PretravelModel,
     /// Controller.
@@ -381,6 +383,7 @@ impl Scenario {
             tool,
             styli,
             scene,
+            pin_enabled: raw.pin.enabled,
             pretravel,
             controller,
             robot_noise,

@@ -131,12 +131,16 @@ impl Default for RawSphere {
 pub struct RawPin {
     /// The pin's tip in the base frame, mm (default: (450, 700, 250); assumed).
     pub tip_mm: [f64; 3],
+    /// Whether the procedure also aligns every stylus on the pin in every orientation
+    /// (the manual four-point method) (default: true).
+    pub enabled: bool,
 }
 
 impl Default for RawPin {
     fn default() -> Self {
         RawPin {
             tip_mm: [450.0, 700.0, 250.0],
+            enabled: true,
         }
     }
 }

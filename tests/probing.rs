@@ -1,0 +1,303 @@
+//! Simulated probing through the full physics: exactness with every error source off on
+//! every shipped robot, the effect of each error source against its analytic value,
+//! collision faults, unreachable poses and determinism.
+
+use std::path::Path;
+use tcpcal::calibration::{CalibrationOptions, Method, SphereFit, calibrate};
+use tcpcal::commands::simulate::{probing_models, trial_world};
+use tcpcal::math::{Vec3, to_mm};
+use tcpcal::probing::simulate::{CalibrationKinds, SimulatedCalibration, simulate_calibration};
+use tcpcal::probing::trial_rng;
+use tcpcal::scenario::Scenario;
+use tcpcal::touchlog::{TouchLog, format_touch_log};
+
+/// A scenario from TOML text (paths relative to the source tree).
+fn scenario(text: &str) -> Scenario {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/test.toml");
+    Scenario::from_toml_str(text, &path).unwrap_or_else(|e| panic!("{e}"))
+}
+
+fn simulate(s: &Scenario, seed: u64, trial: u64) -> SimulatedCalibration {
+    let mut rng = trial_rng(seed, trial);
+    let world = trial_world(s, &mut rng).unwrap();
+    simulate_calibration(
+        &world,
+        &s.procedure,
+        &probing_models(s),
+        &s.operator,
+        &s.styli,
+        CalibrationKinds {
+            sphere: true,
+            pin: s.pin_enabled,
+        },
+        &mut rng,
+    )
+    .unwrap_or_else(|e| panic!("{e}"))
+}
+
+fn tcp_error_mm(log: &TouchLog, method: Method, fit: SphereFit) -> Vec<(String, Vec3)> {
+    let r = calibrate(
+        log,
+        &CalibrationOptions {
+            method,
+            sphere_fit: fit,
+            ..Default::default()
+        },
+    )
+    .unwrap_or_else(|e| panic!("{method}: {e}"));
+    r.styli
+        .iter()
+        .map(|s| {
+            let truth = log.truth.tcp.iter().find(|(n, _)| *n == s.name).unwrap().1;
+            (s.name.clone(), (s.tcp - truth) * 1e3)
+        })
+        .collect()
+}
+
+const UR10E: &str = r#"
+[tool]
+styli = ["main", "upper", "lower"]
+"#;
+
+const UR5E: &str = r#"
+[robot]
+urdf = "robots/ur5e.urdf"
+[sphere]
+center_mm = [200.0, 550.0, 150.0]
+[pin]
+tip_mm = [300.0, 400.0, 200.0]
+"#;
+
+const KR6: &str = r#"
+[robot]
+urdf = "robots/kr6_r900_sixx.urdf"
+ik_seed_deg = [0.0, -90.0, 90.0, 0.0, 90.0, 0.0]
+[sphere]
+center_mm = [550.0, 0.0, 150.0]
+[pin]
+tip_mm = [500.0, 200.0, 200.0]
+"#;
+
+#[test]
+fn every_error_source_off_recovers_the_truth_on_every_robot() {
+    for (robot, text) in [("UR10e", UR10E), ("UR5e", UR5E), ("KR 6 R900", KR6)] {
+        let s = scenario(text);
+        let sim = simulate(&s, 1, 0);
+        assert!(sim.faults.is_empty(), "{robot}: {:?}", sim.faults);
+        for method in Method::ALL {
+            for (name, e) in tcp_error_mm(&sim.log, method, SphereFit::Algebraic) {
+                assert!(
+                    e.norm() < 1e-6,
+                    "{robot} {method} {name}: error {:e} mm",
+                    e.norm()
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn shipped_exact_scenario_is_exact() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/exact.toml");
+    let s = Scenario::load(&path).unwrap();
+    let sim = simulate(&s, s.seed, 0);
+    assert!(sim.faults.is_empty(), "{:?}", sim.faults);
+    for method in Method::ALL {
+        for (name, e) in tcp_error_mm(&sim.log, method, SphereFit::Algebraic) {
+            assert!(e.norm() < 1e-6, "{method} {name}: {:e} mm", e.norm());
+        }
+    }
+}
+
+#[test]
+fn radial_constant_overtravel_keeps_centres_and_shrinks_the_radius() {
+    // 2 ms latency at 10 mm/s, no servo cycle: every touch overtravels 0.02 mm radially.
+    let s = scenario("[controller]\nlatency_ms = 2.0\n[pin]\nenabled = false\n");
+    let overtravel_mm = 10.0 * 2e-3;
+    let sim = simulate(&s, 1, 0);
+    for (name, e) in tcp_error_mm(&sim.log, Method::VirtualReference, SphereFit::Algebraic) {
+        assert!(
+            e.norm() < 1e-6,
+            "{name}: the centres moved: {:e} mm",
+            e.norm()
+        );
+    }
+    let r = calibrate(
+        &sim.log,
+        &CalibrationOptions {
+            method: Method::VirtualReference,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let rho_mm = 12.5 + 3.0; // sphere + main ball
+    for g in &r.styli[0].groups {
+        let shrink = rho_mm - to_mm(g.radius.unwrap());
+        assert!(
+            (shrink - overtravel_mm).abs() < 1e-6,
+            "group {}: radius shrank by {shrink} mm",
+            g.label
+        );
+    }
+}
+
+#[test]
+fn axial_approach_biases_the_tcp_along_the_stylus_by_the_overtravel() {
+    // Every touch moves along the stylus axis a, so each group's recorded points are the
+    // true ones shifted by o·(R·a): every virtual reference point moves by o·R·a, i.e.
+    // P_i = c − R_i·(t − o·a), and the two-step TCP comes out as t − o·a.
+    let s = scenario(
+        "[controller]\nlatency_ms = 2.0\n[procedure]\napproach = \"axial\"\n[pin]\nenabled = false\n",
+    );
+    let o_mm = 10.0 * 2e-3;
+    let stylus = &s.tool.styli[0];
+    let axis = (stylus.ball_center - stylus.stem_from).normalize();
+    let sim = simulate(&s, 1, 0);
+    for method in [Method::VirtualReference, Method::Stacked] {
+        for (name, e) in tcp_error_mm(&sim.log, method, SphereFit::Algebraic) {
+            let expected = -axis * o_mm;
+            assert!(
+                (e - expected).norm() < 1e-6,
+                "{method} {name}: bias {e:?}, expected {expected:?}"
+            );
+        }
+    }
+}
+
+#[test]
+fn after_stop_records_the_stopping_distance_further() {
+    let base = "[pin]\nenabled = false\n[controller]\napproach_speed_mm_s = 20.0\ndeceleration_mm_s2 = 500.0\n";
+    let latched = simulate(&scenario(base), 1, 0).log;
+    let stopped = simulate(
+        &scenario(&format!("{base}recording = \"after_stop\"\n")),
+        1,
+        0,
+    )
+    .log;
+    let stop_mm = 20.0 * 20.0 / (2.0 * 500.0);
+    let approach = latched.approach.as_ref().unwrap();
+    for i in 0..latched.len() {
+        let d = (stopped.positions[i] - latched.positions[i]) * 1e3;
+        assert!(
+            (d - approach[i] * stop_mm).norm() < 1e-9,
+            "touch {i}: {d:?}"
+        );
+    }
+}
+
+#[test]
+fn kinematic_errors_bias_the_tcp_while_repeats_stay_close() {
+    // One true robot with joint-origin errors, four repeated calibrations with a little
+    // robot noise: the paper's repeatability figure (distance from the mean of the
+    // repeats) stays small while the true error does not. The check is the ordering,
+    // not a tuned number.
+    let s = scenario(
+        "[robot.kinematic_errors]\norigin_translation_mm = { normal = { mean = 0.0, std = 0.3 } }\norigin_rotation_deg = { normal = { mean = 0.0, std = 0.02 } }\n[robot_noise]\nrepeatability_rp_mm = 0.01\n[pin]\nenabled = false\n",
+    );
+    let mut rng = trial_rng(7, 0);
+    let world = trial_world(&s, &mut rng).unwrap();
+    let mut estimates = Vec::new();
+    for _ in 0..4 {
+        let sim = simulate_calibration(
+            &world,
+            &s.procedure,
+            &probing_models(&s),
+            &s.operator,
+            &s.styli,
+            CalibrationKinds {
+                sphere: true,
+                pin: false,
+            },
+            &mut rng,
+        )
+        .unwrap();
+        let r = calibrate(
+            &sim.log,
+            &CalibrationOptions {
+                method: Method::VirtualReference,
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        estimates.push(r.styli[0].tcp);
+    }
+    let truth = s.tool.styli[0].ball_center;
+    let mean = estimates.iter().sum::<Vec3>() / 4.0;
+    let repeatability = estimates.iter().map(|e| (e - mean).norm()).sum::<f64>() / 4.0;
+    let true_error = (mean - truth).norm();
+    assert!(
+        true_error > 5.0 * repeatability,
+        "true error {true_error:e} m vs repeatability {repeatability:e} m"
+    );
+}
+
+#[test]
+fn a_stem_hitting_the_sphere_is_a_collision_fault() {
+    // Touches at 120° from the pole: the stem passes through the sphere before the ball
+    // reaches it.
+    let s = scenario("[procedure]\nring_polar_deg = 120.0\n[pin]\nenabled = false\n");
+    let sim = simulate(&s, 1, 0);
+    assert!(!sim.faults.is_empty());
+    assert!(
+        sim.faults.iter().all(|f| f.contains("collision fault")
+            && f.contains("stem of stylus `main`")
+            && f.contains("calibration sphere")),
+        "{:?}",
+        sim.faults
+    );
+    // Faulty touches never reach the log: only the poles remain.
+    assert_eq!(sim.log.len(), 4);
+}
+
+#[test]
+fn an_unreachable_orientation_is_an_error_naming_it() {
+    let s = scenario("[sphere]\ncenter_mm = [245.1, 1250.0, 284.0]\n[pin]\nenabled = false\n");
+    let mut rng = trial_rng(1, 0);
+    let world = trial_world(&s, &mut rng).unwrap();
+    let err = simulate_calibration(
+        &world,
+        &s.procedure,
+        &probing_models(&s),
+        &s.operator,
+        &s.styli,
+        CalibrationKinds {
+            sphere: true,
+            pin: false,
+        },
+        &mut rng,
+    )
+    .unwrap_err();
+    let msg = err.to_string();
+    assert!(
+        msg.contains("orientation 1 (A, B, C = -180.0°, 0.0°, -180.0°)")
+            && msg.contains("unreachable"),
+        "{msg}"
+    );
+}
+
+#[test]
+fn same_seed_gives_a_bit_identical_log() {
+    let text = "[tool]\nstyli = [\"main\", \"upper\"]\n[robot_noise]\nrepeatability_rp_mm = 0.05\n[probe]\nrepeatability_2sigma_um = 1.0\nlobe_amplitude_um = 1.0\n[controller]\ncycle_ms = 2.0\n[operator]\nlateral_sigma_mm = 0.1\n[robot.kinematic_errors]\norigin_translation_mm = { normal = { mean = 0.0, std = 0.1 } }\n";
+    let s = scenario(text);
+    let a = format_touch_log(&simulate(&s, 42, 3).log);
+    let b = format_touch_log(&simulate(&s, 42, 3).log);
+    let c = format_touch_log(&simulate(&s, 42, 4).log);
+    assert_eq!(a, b);
+    assert_ne!(a, c);
+}
+
+#[test]
+fn manual_alignment_with_operator_noise_scatters_like_its_model() {
+    // The operator's error is the only error: the four-point TCP moves by an amount of
+    // the order of the alignment error, and the sphere method stays exact.
+    let s = scenario("[operator]\nlateral_sigma_mm = 0.1\ndepth_sigma_mm = 0.2\n");
+    let sim = simulate(&s, 3, 0);
+    let fp = tcp_error_mm(&sim.log, Method::FourPoint, SphereFit::Algebraic);
+    assert!(
+        fp[0].1.norm() > 0.01 && fp[0].1.norm() < 2.0,
+        "{:?}",
+        fp[0].1
+    );
+    let vr = tcp_error_mm(&sim.log, Method::VirtualReference, SphereFit::Algebraic);
+    assert!(vr[0].1.norm() < 1e-6);
+}
