@@ -176,10 +176,10 @@ fn after_stop_records_the_stopping_distance_further() {
     .log;
     let stop_mm = 20.0 * 20.0 / (2.0 * 500.0);
     let approach = latched.approach.as_ref().unwrap();
-    for i in 0..latched.len() {
+    for (i, a) in approach.iter().enumerate() {
         let d = (stopped.positions[i] - latched.positions[i]) * 1e3;
         assert!(
-            (d - approach[i] * stop_mm).norm() < 1e-9,
+            (d - a * stop_mm).norm() < 1e-9,
             "touch {i}: {d:?}"
         );
     }
