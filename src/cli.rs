@@ -37,6 +37,38 @@ pub enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Run a scenario's Monte Carlo study; exit 1 when a gate fails.
+    Run {
+        /// The scenario (TOML).
+        scenario: PathBuf,
+        /// Number of trials (overrides the scenario).
+        #[arg(long)]
+        trials: Option<u64>,
+        /// Random seed (overrides the scenario).
+        #[arg(long)]
+        seed: Option<u64>,
+        /// Worker threads (default: all cores).
+        #[arg(long)]
+        threads: Option<usize>,
+        /// Output directory (default: results/<scenario name>/).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// No progress bar.
+        #[arg(long)]
+        quiet: bool,
+        /// Run only shard K of N of the trials (write a mergeable partial result).
+        #[arg(long, value_name = "K/N")]
+        shard: Option<String>,
+    },
+    /// Combine shard directories into one result.
+    Merge {
+        /// The shards' output directories.
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+        /// Where to write the merged result.
+        #[arg(long)]
+        out: PathBuf,
+    },
     /// Simulate one calibration of a scenario and write its raw touches as a touch log.
     Simulate {
         /// The scenario (TOML).

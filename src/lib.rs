@@ -28,6 +28,7 @@ pub mod report;
 pub mod robot;
 pub mod scenario;
 pub mod stats;
+pub mod study;
 pub mod tool;
 pub mod touchlog;
 pub mod world;

@@ -9,8 +9,34 @@ use std::io::Write;
 use std::process::ExitCode;
 use tcpcal::commands;
 
-fn run(cli: Cli) -> tcpcal::Result<String> {
+/// What a command printed and the exit code it asks for.
+fn run(cli: Cli) -> tcpcal::Result<(String, u8)> {
+    let text = |r: tcpcal::Result<String>| r.map(|t| (t, 0));
     match cli.command {
+        Command::Run {
+            scenario,
+            trials,
+            seed,
+            threads,
+            out,
+            quiet,
+            shard,
+        } => {
+            let report = commands::run::run(&commands::run::RunArgs {
+                scenario,
+                trials,
+                seed,
+                threads,
+                out,
+                quiet,
+                shard,
+            })?;
+            Ok((report.text, if report.gates_pass { 0 } else { 1 }))
+        }
+        Command::Merge { dirs, out } => {
+            let report = commands::run::merge(&dirs, &out)?;
+            Ok((report.text, if report.gates_pass { 0 } else { 1 }))
+        }
         Command::Calibrate {
             touches,
             method,
@@ -18,31 +44,31 @@ fn run(cli: Cli) -> tcpcal::Result<String> {
             sphere_radius_mm,
             ball_radius_mm,
             json,
-        } => commands::calibrate::calibrate(&commands::calibrate::CalibrateArgs {
+        } => text(commands::calibrate::calibrate(&commands::calibrate::CalibrateArgs {
             touches,
             method,
             sphere_fit,
             sphere_radius_mm,
             ball_radius_mm,
             json,
-        }),
+        })),
         Command::Simulate {
             scenario,
             export,
             seed,
-        } => commands::simulate::simulate(&scenario, &export, seed),
+        } => text(commands::simulate::simulate(&scenario, &export, seed)),
         Command::Robot { command } => match command {
             RobotCommand::Fk {
                 urdf,
                 joints_deg,
                 json,
-            } => commands::robot::fk(&urdf, &joints_deg, json),
+            } => text(commands::robot::fk(&urdf, &joints_deg, json)),
             RobotCommand::Ik {
                 urdf,
                 pose_mm_deg,
                 seed_deg,
                 json,
-            } => commands::robot::ik(&urdf, &pose_mm_deg, seed_deg.as_deref(), json),
+            } => text(commands::robot::ik(&urdf, &pose_mm_deg, seed_deg.as_deref(), json)),
         },
     }
 }
@@ -56,10 +82,10 @@ fn main() -> ExitCode {
         }
     };
     match run(cli) {
-        Ok(text) => {
+        Ok((text, code)) => {
             let mut out = std::io::stdout().lock();
             let _ = out.write_all(text.as_bytes());
-            ExitCode::SUCCESS
+            ExitCode::from(code)
         }
         Err(e) => {
             eprintln!("error: {e}");

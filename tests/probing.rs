@@ -178,10 +178,7 @@ fn after_stop_records_the_stopping_distance_further() {
     let approach = latched.approach.as_ref().unwrap();
     for (i, a) in approach.iter().enumerate() {
         let d = (stopped.positions[i] - latched.positions[i]) * 1e3;
-        assert!(
-            (d - a * stop_mm).norm() < 1e-9,
-            "touch {i}: {d:?}"
-        );
+        assert!((d - a * stop_mm).norm() < 1e-9, "touch {i}: {d:?}");
     }
 }
 

@@ -3,4 +3,5 @@
 
 pub mod calibrate;
 pub mod robot;
+pub mod run;
 pub mod simulate;

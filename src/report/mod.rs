@@ -3,6 +3,9 @@
 
 pub mod calibration_json;
 pub mod calibration_text;
+pub mod plots;
+pub mod summary_json;
+pub mod summary_md;
 
 use crate::error::{Error, Result};
 use std::path::Path;

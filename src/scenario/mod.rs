@@ -9,6 +9,7 @@ pub mod raw;
 
 pub use raw::RawScenario;
 
+use crate::calibration::{Method, SphereFit};
 use crate::error::{Error, Result};
 use crate::math::{Mat3, Vec3, abc_to_matrix, deg, mm, rot_x, vec_mm};
 use crate::probing::controller::{ControllerModel, RecordingMode};
@@ -58,6 +59,95 @@ pub struct Scenario {
     pub operator: OperatorModel,
     /// Orientations and touch pattern.
     pub procedure: Procedure,
+    /// The Monte Carlo study.
+    pub study: StudySpec,
+}
+
+/// How many trials.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Trials {
+    /// Exactly this many.
+    Fixed(u64),
+    /// JCGM 101 §7.9 adaptive: stop when the watched figures are stable to `digits`
+    /// significant digits.
+    Adaptive {
+        /// Significant digits.
+        digits: u32,
+    },
+}
+
+/// One method of a study: a `calibrate` method with its sphere fit.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct MethodSpec {
+    /// The name as written (`virtual-reference:geometric`); the key in the results.
+    pub name: String,
+    /// The method.
+    pub method: Method,
+    /// The sphere fit of a two-step method.
+    pub sphere_fit: SphereFit,
+}
+
+/// A validated gate.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GateSpec {
+    /// The figure (`true_error_mm.p95`, `ratio:repeatability_mm.mean`, …).
+    pub metric: String,
+    /// The method's name.
+    pub method: String,
+    /// The stylus.
+    pub stylus: String,
+    /// The denominator method of a ratio.
+    pub over: Option<String>,
+    /// Lower bound.
+    pub min: Option<f64>,
+    /// Upper bound.
+    pub max: Option<f64>,
+}
+
+/// The validated study settings.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StudySpec {
+    /// Trials.
+    pub trials: Trials,
+    /// The figure the adaptive procedure watches.
+    pub adaptive_metric: String,
+    /// Calibrations per trial on the same robot, M.
+    pub repeats: usize,
+    /// Methods to compare.
+    pub methods: Vec<MethodSpec>,
+    /// Verification measurements per stylus, K.
+    pub verification_measurements: usize,
+    /// Orientations of the verification measurements.
+    pub verification_orientations: Vec<Mat3>,
+    /// Gates.
+    pub gates: Vec<GateSpec>,
+    /// Write `trials.csv`.
+    pub trials_csv: bool,
+    /// Write plots.
+    pub plots: bool,
+}
+
+/// The figures a gate or the adaptive procedure may name.
+pub const METRICS: [&str; 6] = [
+    "true_error_mm",
+    "error_x_mm",
+    "error_y_mm",
+    "error_z_mm",
+    "repeatability_mm",
+    "verification_center_error_mm",
+];
+/// The statistics of a figure.
+pub const STATISTICS: [&str; 5] = ["mean", "std", "p50", "p95", "max"];
+
+fn valid_metric(metric: &str) -> bool {
+    let metric = metric.strip_prefix("ratio:").unwrap_or(metric);
+    if metric == "coverage_95" || metric == "failures" || metric == "verification_spread_mm.mean" {
+        return true;
+    }
+    match metric.split_once('.') {
+        Some((m, s)) => METRICS.contains(&m) && STATISTICS.contains(&s),
+        None => false,
+    }
 }
 
 /// The 1-based line of `dotted` (`"probe.lobe_amplitude_um"`) in TOML text, when it is
@@ -372,7 +462,9 @@ impl Scenario {
             retract: mm(positive("procedure.retract_mm", pr.retract_mm)?),
             ik_seed: raw.robot.ik_seed_deg.map(deg).into(),
         };
+        let study = validate_study(&raw, &bad)?;
         Ok(Scenario {
+            study,
             file: path.to_path_buf(),
             name: raw.name.clone(),
             seed: raw.seed,
@@ -397,4 +489,101 @@ impl Scenario {
     pub fn resolved_toml(&self) -> String {
         toml::to_string_pretty(&self.raw).unwrap_or_else(|e| format!("# cannot print: {e}\n"))
     }
+}
+
+fn validate_study(raw: &RawScenario, bad: &dyn Fn(&str, String) -> Error) -> Result<StudySpec> {
+    let st = &raw.study;
+    let trials = match &st.trials {
+        raw::RawTrials::Count(0) => return Err(bad("study.trials", "must be at least 1".into())),
+        raw::RawTrials::Count(n) => Trials::Fixed(*n),
+        raw::RawTrials::Mode(m) if m == "adaptive" => {
+            if !(1..=6).contains(&st.adaptive_digits) {
+                return Err(bad("study.adaptive_digits", format!("{} must be 1 to 6", st.adaptive_digits)));
+            }
+            Trials::Adaptive { digits: st.adaptive_digits }
+        }
+        raw::RawTrials::Mode(m) => {
+            return Err(bad("study.trials", format!("`{m}` is neither a number nor \"adaptive\"")));
+        }
+    };
+    if st.repeats == 0 {
+        return Err(bad("study.repeats", "must be at least 1".into()));
+    }
+    if st.methods.is_empty() {
+        return Err(bad("study.methods", "name at least one method".into()));
+    }
+    let mut methods = Vec::new();
+    for name in &st.methods {
+        let (m, f) = name.split_once(':').unwrap_or((name.as_str(), "algebraic"));
+        let method: Method = m.parse().map_err(|e: String| bad("study.methods", e))?;
+        let sphere_fit: SphereFit = f.parse().map_err(|e: String| bad("study.methods", e))?;
+        if methods.iter().any(|x: &MethodSpec| x.name == *name) {
+            return Err(bad("study.methods", format!("`{name}` is listed twice")));
+        }
+        methods.push(MethodSpec {
+            name: name.clone(),
+            method,
+            sphere_fit,
+        });
+    }
+    if !METRICS.contains(&st.adaptive_metric.as_str()) {
+        return Err(bad("study.adaptive_metric", format!("`{}` is not one of {}", st.adaptive_metric, METRICS.join(", "))));
+    }
+    let v = &raw.verification;
+    let verification_orientations = v
+        .orientations_abc_deg
+        .iter()
+        .map(|a| abc_to_matrix(deg(a[0]), deg(a[1]), deg(a[2])))
+        .collect::<Vec<_>>();
+    if v.measurements > 0 && verification_orientations.is_empty() {
+        return Err(bad("verification.orientations_abc_deg", "give at least one orientation".into()));
+    }
+    let mut gates = Vec::new();
+    for (i, g) in raw.gates.iter().enumerate() {
+        let key = |k: &str| format!("gates[{i}].{k}");
+        if !valid_metric(&g.metric) {
+            return Err(bad(
+                &key("metric"),
+                format!(
+                    "`{}` is not a figure: use METRIC.STAT with METRIC one of {} and STAT one of {}, or coverage_95, failures, verification_spread_mm.mean (optionally prefixed `ratio:`)",
+                    g.metric,
+                    METRICS.join(", "),
+                    STATISTICS.join(", ")
+                ),
+            ));
+        }
+        for m in std::iter::once(&g.method).chain(g.over.iter()) {
+            if !methods.iter().any(|x| x.name == *m) {
+                return Err(bad(&key("method"), format!("`{m}` is not among study.methods")));
+            }
+        }
+        if g.metric.starts_with("ratio:") != g.over.is_some() {
+            return Err(bad(&key("over"), "a `ratio:` metric needs `over` (and only a ratio takes it)".into()));
+        }
+        if !raw.tool.styli.contains(&g.stylus) {
+            return Err(bad(&key("stylus"), format!("`{}` is not among tool.styli", g.stylus)));
+        }
+        if g.min.is_none() && g.max.is_none() {
+            return Err(bad(&key("max"), "give `min`, `max` or both".into()));
+        }
+        gates.push(GateSpec {
+            metric: g.metric.clone(),
+            method: g.method.clone(),
+            stylus: g.stylus.clone(),
+            over: g.over.clone(),
+            min: g.min,
+            max: g.max,
+        });
+    }
+    Ok(StudySpec {
+        trials,
+        adaptive_metric: st.adaptive_metric.clone(),
+        repeats: st.repeats,
+        methods,
+        verification_measurements: v.measurements,
+        verification_orientations,
+        gates,
+        trials_csv: raw.outputs.trials_csv,
+        plots: raw.outputs.plots,
+    })
 }

@@ -33,6 +33,14 @@ pub struct RawScenario {
     pub operator: RawOperator,
     /// Orientations and touch pattern.
     pub procedure: RawProcedure,
+    /// The Monte Carlo study: trials, repeats, methods.
+    pub study: RawStudy,
+    /// Verification measurements after calibrating (the paper's Tables 3 and 4).
+    pub verification: RawVerification,
+    /// Accuracy gates.
+    pub gates: Vec<RawGate>,
+    /// What to write.
+    pub outputs: RawOutputs,
 }
 
 impl Default for RawScenario {
@@ -50,6 +58,10 @@ impl Default for RawScenario {
             robot_noise: RawRobotNoise::default(),
             operator: RawOperator::default(),
             procedure: RawProcedure::default(),
+            study: RawStudy::default(),
+            verification: RawVerification::default(),
+            gates: Vec::new(),
+            outputs: RawOutputs::default(),
         }
     }
 }
@@ -273,6 +285,113 @@ impl Default for RawProcedure {
             approach: "radial".into(),
             standoff_mm: 5.0,
             retract_mm: 5.0,
+        }
+    }
+}
+
+/// `trials`: a number, or `"adaptive"` (JCGM 101 §7.9).
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(untagged)]
+pub enum RawTrials {
+    /// A fixed number of trials.
+    Count(u64),
+    /// `"adaptive"`.
+    Mode(String),
+}
+
+/// `[study]`.
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RawStudy {
+    /// Trials: a number or `"adaptive"` (default: 1000).
+    pub trials: RawTrials,
+    /// Significant digits wanted by the adaptive procedure (default: 2).
+    pub adaptive_digits: u32,
+    /// The metric the adaptive procedure watches, `METRIC` of the first method and stylus
+    /// (default: `true_error_mm`).
+    pub adaptive_metric: String,
+    /// Calibrations repeated on the same robot in one trial, M (default: 4, as the paper).
+    pub repeats: usize,
+    /// Methods to compare, by their `calibrate` names, optionally with a sphere fit:
+    /// `virtual-reference`, `virtual-reference:geometric`, `stacked`, `joint`,
+    /// `four-point` (default: `["four-point", "virtual-reference", "joint"]`).
+    pub methods: Vec<String>,
+}
+
+impl Default for RawStudy {
+    fn default() -> Self {
+        RawStudy {
+            trials: RawTrials::Count(1000),
+            adaptive_digits: 2,
+            adaptive_metric: "true_error_mm".into(),
+            repeats: 4,
+            methods: vec!["four-point".into(), "virtual-reference".into(), "joint".into()],
+        }
+    }
+}
+
+/// `[verification]`.
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RawVerification {
+    /// Sphere-centre measurements per stylus after calibrating, K (default: 0 = none).
+    pub measurements: usize,
+    /// Flange orientations of the measurements, A, B, C deg; measurement k uses
+    /// orientation k mod len (default: the first calibration orientation).
+    pub orientations_abc_deg: Vec<[f64; 3]>,
+}
+
+impl Default for RawVerification {
+    fn default() -> Self {
+        RawVerification {
+            measurements: 0,
+            orientations_abc_deg: vec![[-180.0, 0.0, -180.0]],
+        }
+    }
+}
+
+/// `[[gates]]`: a bound on one summary figure.
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawGate {
+    /// The figure, e.g. `true_error_mm.p95`, `repeatability_mm.mean`, `coverage_95`,
+    /// `failures`, or `ratio:repeatability_mm.mean` (this method's over `over`'s).
+    pub metric: String,
+    /// The method, as named in `study.methods`.
+    pub method: String,
+    /// The stylus (default: `main`).
+    #[serde(default = "default_stylus")]
+    pub stylus: String,
+    /// For a `ratio:` metric, the method in the denominator.
+    #[serde(default)]
+    pub over: Option<String>,
+    /// Lower bound (inclusive).
+    #[serde(default)]
+    pub min: Option<f64>,
+    /// Upper bound (inclusive).
+    #[serde(default)]
+    pub max: Option<f64>,
+}
+
+fn default_stylus() -> String {
+    "main".into()
+}
+
+/// `[outputs]`.
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RawOutputs {
+    /// Write `trials.csv`, one row per calibration (default: false).
+    pub trials_csv: bool,
+    /// Write SVG plots (default: true).
+    pub plots: bool,
+}
+
+impl Default for RawOutputs {
+    fn default() -> Self {
+        RawOutputs {
+            trials_csv: false,
+            plots: true,
         }
     }
 }

@@ -1,0 +1,216 @@
+//! `tcpcal run SCENARIO.toml`: a Monte Carlo study with its outputs and gates, and
+//! `tcpcal merge`: shards combined.
+
+use crate::error::{Error, Result};
+use crate::report::plots::{error_distribution_svg, scatter_svg};
+use crate::report::summary_json::summary_json;
+use crate::report::summary_md::summary_md;
+use crate::report::write_atomic;
+use crate::scenario::Scenario;
+use crate::study::gates::{GateResult, describe, evaluate};
+use crate::study::summary::StudyStats;
+use crate::study::{RunOptions, StudyRun, run as run_study};
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+/// The arguments of `run`.
+#[derive(Debug, Clone, Default)]
+pub struct RunArgs {
+    /// The scenario file.
+    pub scenario: PathBuf,
+    /// Trials override.
+    pub trials: Option<u64>,
+    /// Seed override.
+    pub seed: Option<u64>,
+    /// Worker threads.
+    pub threads: Option<usize>,
+    /// Output directory (default: `results/<name>/`).
+    pub out: Option<PathBuf>,
+    /// No progress bar.
+    pub quiet: bool,
+    /// Shard `k/n`.
+    pub shard: Option<String>,
+}
+
+/// What `run` did: the text to print and whether every gate passed.
+#[derive(Debug, Clone)]
+pub struct RunReport {
+    /// What to print.
+    pub text: String,
+    /// Whether every gate passed.
+    pub gates_pass: bool,
+    /// The output directory.
+    pub out: PathBuf,
+}
+
+/// A shard's mergeable result (`partial.json`).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Partial {
+    /// The scenario's name.
+    pub scenario: String,
+    /// The scenario file.
+    pub scenario_file: PathBuf,
+    /// The seed.
+    pub seed: u64,
+    /// The total number of trials of the whole run.
+    pub total_trials: u64,
+    /// This shard, `(k, n)`.
+    pub shard: (u64, u64),
+    /// The statistics.
+    pub stats: StudyStats,
+    /// Wall time of this shard, seconds.
+    pub elapsed_s: f64,
+}
+
+fn parse_shard(text: &str) -> Result<(u64, u64)> {
+    let bad = || Error::Usage { flag: "--shard".into(), message: format!("`{text}` is not K/N with 1 ≤ K ≤ N") };
+    let (k, n) = text.split_once('/').ok_or_else(bad)?;
+    let (k, n): (u64, u64) = (k.trim().parse().map_err(|_| bad())?, n.trim().parse().map_err(|_| bad())?);
+    if k == 0 || n == 0 || k > n {
+        return Err(bad());
+    }
+    Ok((k, n))
+}
+
+/// Writes every output of a finished study to `out` and returns the gate results.
+///
+/// # Errors
+/// When a file cannot be written.
+pub fn write_outputs(scenario: &Scenario, run: &StudyRun, out: &Path) -> Result<Vec<GateResult>> {
+    let gates = evaluate(&scenario.study.gates, &run.stats);
+    let json = summary_json(&scenario.name, run, &gates, true);
+    let text = serde_json::to_string_pretty(&json).unwrap_or_default() + "\n";
+    write_atomic(&out.join("summary.json"), text.as_bytes())?;
+    write_atomic(
+        &out.join("summary.md"),
+        summary_md(&scenario.name, &scenario.raw.description, run, &gates).as_bytes(),
+    )?;
+    write_atomic(&out.join("scenario.used.toml"), scenario.resolved_toml().as_bytes())?;
+    if scenario.study.plots {
+        let title = format!("{}: true TCP error, {} trials", scenario.name, run.stats.trials);
+        write_atomic(&out.join("error_distribution.svg"), error_distribution_svg(run, &out.join("error_distribution.svg"), &title)?.as_bytes())?;
+        let title = format!("{}: TCP estimate − truth (first {} calibrations)", scenario.name, crate::study::SAMPLES);
+        write_atomic(&out.join("tcp_scatter.svg"), scatter_svg(run, &out.join("tcp_scatter.svg"), &title)?.as_bytes())?;
+    }
+    Ok(gates)
+}
+
+/// Runs `run`.
+///
+/// # Errors
+/// Bad scenario or flags, or files that cannot be written.
+pub fn run(args: &RunArgs) -> Result<RunReport> {
+    let scenario = Scenario::load(&args.scenario)?;
+    let shard = args.shard.as_deref().map(parse_shard).transpose()?;
+    if args.trials == Some(0) {
+        return Err(Error::Usage { flag: "--trials".into(), message: "must be at least 1".into() });
+    }
+    let out = args.out.clone().unwrap_or_else(|| Path::new("results").join(&scenario.name));
+    std::fs::create_dir_all(&out).map_err(|source| Error::Io { path: out.clone(), action: "cannot create the output directory", source })?;
+    let csv_tmp = out.join(format!("trials.csv.{}.tmp", std::process::id()));
+    let csv: Option<Box<dyn std::io::Write>> = if scenario.study.trials_csv {
+        let f = std::fs::File::create(&csv_tmp).map_err(|source| Error::Io { path: csv_tmp.clone(), action: "cannot write", source })?;
+        Some(Box::new(std::io::BufWriter::new(f)))
+    } else {
+        None
+    };
+    let options = RunOptions { trials: args.trials, seed: args.seed, threads: args.threads, shard, progress: !args.quiet };
+    let result = run_study(&scenario, &options, csv);
+    let run = match result {
+        Ok(r) => r,
+        Err(e) => {
+            let _ = std::fs::remove_file(&csv_tmp);
+            return Err(e);
+        }
+    };
+    if scenario.study.trials_csv {
+        std::fs::rename(&csv_tmp, out.join("trials.csv")).map_err(|source| Error::Io { path: out.join("trials.csv"), action: "cannot move into place", source })?;
+    }
+    if let Some((k, n)) = shard {
+        let total = args.trials.unwrap_or(match scenario.study.trials {
+            crate::scenario::Trials::Fixed(t) => t,
+            crate::scenario::Trials::Adaptive { .. } => 0,
+        });
+        let partial = Partial {
+            scenario: scenario.name.clone(),
+            scenario_file: scenario.file.clone(),
+            seed: run.seed,
+            total_trials: total,
+            shard: (k, n),
+            stats: run.stats.clone(),
+            elapsed_s: run.elapsed_s,
+        };
+        let text = serde_json::to_string(&partial).unwrap_or_default();
+        write_atomic(&out.join("partial.json"), text.as_bytes())?;
+    }
+    let gates = write_outputs(&scenario, &run, &out)?;
+    Ok(report(&scenario, &run, &gates, &out))
+}
+
+fn report(scenario: &Scenario, run: &StudyRun, gates: &[GateResult], out: &Path) -> RunReport {
+    let mut text = format!(
+        "{}: {} trials in {:.2} s ({:.0} trials/s); results in {}\n",
+        scenario.name,
+        run.stats.trials,
+        run.elapsed_s,
+        run.stats.trials as f64 / run.elapsed_s.max(1e-9),
+        out.display()
+    );
+    if let Some(f) = &run.stats.first_failure {
+        text.push_str(&format!("{} trials could not run; first: {f}\n", run.stats.failed_trials));
+    }
+    text.push_str(&summary_md(&scenario.name, "", run, &[]).lines().skip(2).collect::<Vec<_>>().join("\n"));
+    text.push('\n');
+    for g in gates {
+        text.push_str(&describe(g));
+        text.push('\n');
+    }
+    RunReport { text, gates_pass: gates.iter().all(|g| g.pass), out: out.to_path_buf() }
+}
+
+/// Runs `merge`: combines the `partial.json` of every shard directory into one result.
+///
+/// # Errors
+/// Missing or inconsistent shards.
+pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<RunReport> {
+    let mut partials = Vec::new();
+    for d in dirs {
+        let path = d.join("partial.json");
+        let text = std::fs::read_to_string(&path).map_err(|source| Error::Io { path: path.clone(), action: "cannot read shard", source })?;
+        let p: Partial = serde_json::from_str(&text).map_err(|e| Error::Config { file: path.clone(), key: None, message: format!("not a tcpcal shard: {e}") })?;
+        partials.push(p);
+    }
+    partials.sort_by_key(|p| p.shard.0);
+    let Some(first) = partials.first() else {
+        return Err(Error::Usage { flag: "DIR".into(), message: "give at least one shard directory".into() });
+    };
+    let n = first.shard.1;
+    let mut seen = vec![false; n as usize];
+    for p in &partials {
+        if p.scenario != first.scenario || p.seed != first.seed || p.total_trials != first.total_trials || p.shard.1 != n {
+            return Err(Error::Usage { flag: "DIR".into(), message: "the shards come from different runs (scenario, seed, trials or shard count differ)".into() });
+        }
+        let k = p.shard.0 as usize - 1;
+        if std::mem::replace(&mut seen[k], true) {
+            return Err(Error::Usage { flag: "DIR".into(), message: format!("shard {}/{n} is given twice", k + 1) });
+        }
+    }
+    if let Some(k) = seen.iter().position(|s| !s) {
+        return Err(Error::Usage { flag: "DIR".into(), message: format!("shard {}/{n} is missing", k + 1) });
+    }
+    let scenario = Scenario::load(&first.scenario_file)?;
+    let mut stats = partials[0].stats.clone();
+    for p in &partials[1..] {
+        stats.merge(&p.stats);
+    }
+    let run = StudyRun {
+        stats,
+        seed: first.seed,
+        elapsed_s: partials.iter().map(|p| p.elapsed_s).fold(0.0, f64::max),
+        adaptive_batches: 0,
+        samples: vec![Vec::new(); partials[0].stats.methods.len()],
+    };
+    std::fs::create_dir_all(out).map_err(|source| Error::Io { path: out.to_path_buf(), action: "cannot create the output directory", source })?;
+    let gates = write_outputs(&scenario, &run, out)?;
+    Ok(report(&scenario, &run, &gates, out))
+}

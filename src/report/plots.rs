@@ -1,0 +1,132 @@
+//! SVG plots of a study (plotters, SVG backend): the distribution of the true TCP error
+//! per method, and the TCP estimates scattered around the truth (x–y and x–z) per method.
+
+use crate::error::{Error, Result};
+use crate::study::StudyRun;
+use plotters::prelude::*;
+use std::path::Path;
+
+const COLORS: [RGBColor; 6] = [
+    RGBColor(31, 119, 180),
+    RGBColor(214, 39, 40),
+    RGBColor(44, 160, 44),
+    RGBColor(255, 127, 14),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+];
+
+fn plot_error<E: std::fmt::Display>(path: &Path) -> impl Fn(E) -> Error + '_ {
+    move |e| Error::Io {
+        path: path.to_path_buf(),
+        action: "cannot draw the plot",
+        source: std::io::Error::other(e.to_string()),
+    }
+}
+
+/// The true-error distribution of the first stylus, one curve per method (share of
+/// calibrations per bin against the error in mm, log-spaced bins).
+pub fn error_distribution_svg(run: &StudyRun, path: &Path, title: &str) -> Result<String> {
+    let st = &run.stats;
+    let err = plot_error(path);
+    // Common log-spaced bins from the smallest p0.1 to the largest max.
+    let lo = st.sets.iter().filter_map(|m| m.first()).map(|s| s.true_error_mm.quantile(0.001)).filter(|v| *v > 0.0).fold(f64::INFINITY, f64::min);
+    let hi = st.sets.iter().filter_map(|m| m.first()).map(|s| s.true_error_mm.max()).fold(0.0, f64::max);
+    // Without spread (noise-free runs) show a fixed decade range around the values.
+    let (lo, hi) = if lo.is_finite() && hi > lo { (lo, hi) } else { (1e-12, 1e-6) };
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (800, 480)).into_drawing_area();
+        root.fill(&WHITE).map_err(&err)?;
+        let (l0, l1) = (lo.log10().floor(), hi.log10().ceil());
+        let bins = 60;
+        let edges: Vec<f64> = (0..=bins).map(|i| 10f64.powf(l0 + (l1 - l0) * i as f64 / bins as f64)).collect();
+        let mut curves = Vec::new();
+        let mut ymax: f64 = 0.0;
+        for (mi, m) in st.methods.iter().enumerate() {
+            let Some(set) = st.sets[mi].first() else { continue };
+            let total = set.true_error_mm.count().max(1) as f64;
+            let mut counts = vec![0u64; bins];
+            for (a, b, c) in set.true_error_mm.histogram().bins() {
+                let mid = 0.5 * (a + b);
+                if let Some(i) = edges.windows(2).position(|w| mid >= w[0] && mid < w[1]) {
+                    counts[i] += c;
+                }
+            }
+            let pts: Vec<(f64, f64)> = (0..bins).map(|i| ((edges[i] * edges[i + 1]).sqrt(), counts[i] as f64 / total)).collect();
+            ymax = ymax.max(pts.iter().map(|p| p.1).fold(0.0, f64::max));
+            curves.push((m.clone(), pts));
+        }
+        let mut chart = ChartBuilder::on(&root)
+            .caption(title, ("sans-serif", 20))
+            .margin(15)
+            .x_label_area_size(45)
+            .y_label_area_size(60)
+            .build_cartesian_2d((edges[0]..edges[bins]).log_scale(), 0.0..ymax * 1.1)
+            .map_err(&err)?;
+        chart
+            .configure_mesh()
+            .x_desc(format!("true TCP error of stylus `{}` (mm, log scale)", st.styli.first().map_or("", |s| s.as_str())))
+            .y_desc("share of calibrations per bin")
+            .draw()
+            .map_err(&err)?;
+        for (i, (name, pts)) in curves.into_iter().enumerate() {
+            let color = COLORS[i % COLORS.len()];
+            chart
+                .draw_series(LineSeries::new(pts, color.stroke_width(2)))
+                .map_err(&err)?
+                .label(name)
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2)));
+        }
+        chart.configure_series_labels().border_style(BLACK).background_style(WHITE).draw().map_err(&err)?;
+        root.present().map_err(&err)?;
+    }
+    Ok(svg)
+}
+
+/// The TCP errors (estimate − truth) of the first stylus, x–y and x–z, per method.
+pub fn scatter_svg(run: &StudyRun, path: &Path, title: &str) -> Result<String> {
+    let st = &run.stats;
+    let err = plot_error(path);
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (1000, 480)).into_drawing_area();
+        root.fill(&WHITE).map_err(&err)?;
+        let root = root.titled(title, ("sans-serif", 20)).map_err(&err)?;
+        let halves = root.split_evenly((1, 2));
+        let extent = run
+            .samples
+            .iter()
+            .flatten()
+            .flat_map(|p| p.iter().map(|v| v.abs()))
+            .fold(0.0f64, f64::max)
+            .max(1e-9)
+            * 1.1;
+        for (h, (axis, j)) in halves.iter().zip([("y", 1usize), ("z", 2usize)]) {
+            let mut chart = ChartBuilder::on(h)
+                .margin(15)
+                .x_label_area_size(45)
+                .y_label_area_size(60)
+                .build_cartesian_2d(-extent..extent, -extent..extent)
+                .map_err(&err)?;
+            chart
+                .configure_mesh()
+                .x_desc("x error (mm)")
+                .y_desc(format!("{axis} error (mm)"))
+                .draw()
+                .map_err(&err)?;
+            for (mi, name) in st.methods.iter().enumerate() {
+                let color = COLORS[mi % COLORS.len()];
+                let pts = run.samples.get(mi).cloned().unwrap_or_default();
+                chart
+                    .draw_series(pts.iter().map(|p| Circle::new((p[0], p[j]), 2, color.mix(0.5).filled())))
+                    .map_err(&err)?
+                    .label(name.clone())
+                    .legend(move |(x, y)| Circle::new((x + 10, y), 4, color.filled()));
+            }
+            chart.draw_series(std::iter::once(Cross::new((0.0, 0.0), 8, BLACK.stroke_width(2)))).map_err(&err)?;
+            chart.configure_series_labels().border_style(BLACK).background_style(WHITE).draw().map_err(&err)?;
+        }
+        root.present().map_err(&err)?;
+    }
+    Ok(svg)
+}

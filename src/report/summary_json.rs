@@ -1,0 +1,70 @@
+//! `summary.json`, the contract other tools read:
+//! `{"scenario", "seed", "trials", "methods": {METHOD: {STYLUS: {"true_error_mm": {"mean",
+//! "std", "p50", "p95", "max"}, "repeatability_mm": {"mean", "p50", "p95"}, "coverage_95",
+//! "failures", …}}}, "gates": [{"metric", "method", "stylus", "min", "max", "value",
+//! "pass"}]}`; timing under `elapsed_s` and `trials_per_s`.
+
+use crate::study::StudyRun;
+use crate::study::accumulator::Statistic;
+use crate::study::gates::GateResult;
+use serde_json::{Map, Value, json};
+
+fn full(s: &Statistic) -> Value {
+    json!({"mean": s.mean(), "std": s.std(), "p50": s.quantile(0.5), "p95": s.quantile(0.95), "max": s.max(), "count": s.count()})
+}
+
+/// Builds `summary.json` (without timing when `timing` is false, for comparisons).
+pub fn summary_json(scenario: &str, run: &StudyRun, gates: &[GateResult], timing: bool) -> Value {
+    let st = &run.stats;
+    let mut methods = Map::new();
+    for (mi, m) in st.methods.iter().enumerate() {
+        let mut styli = Map::new();
+        for (si, s) in st.styli.iter().enumerate() {
+            let set = &st.sets[mi][si];
+            let r = &set.repeatability_mm;
+            let mut o = json!({
+                "true_error_mm": full(&set.true_error_mm),
+                "error_x_mm": full(&set.error_x_mm),
+                "error_y_mm": full(&set.error_y_mm),
+                "error_z_mm": full(&set.error_z_mm),
+                "repeatability_mm": {"mean": r.mean(), "p50": r.quantile(0.5), "p95": r.quantile(0.95), "max": r.max()},
+                "coverage_95": set.coverage_95(),
+                "calibrations": set.calibrations,
+                "failures": set.failures,
+            });
+            if set.verification_center_error_mm.count() > 0 {
+                o["verification_center_error_mm"] = full(&set.verification_center_error_mm);
+                o["verification_spread_mm"] = full(&set.verification_spread_mm);
+            }
+            styli.insert(s.clone(), o);
+        }
+        methods.insert(m.clone(), Value::Object(styli));
+    }
+    let gates: Vec<Value> = gates
+        .iter()
+        .map(|g| {
+            json!({"metric": g.gate.metric, "method": g.gate.method, "over": g.gate.over, "stylus": g.gate.stylus,
+                   "min": g.gate.min, "max": g.gate.max, "value": g.value, "pass": g.pass})
+        })
+        .collect();
+    let mut out = json!({
+        "scenario": scenario,
+        "seed": run.seed,
+        "trials": st.trials,
+        "failed_trials": st.failed_trials,
+        "collision_faults": st.faults,
+        "methods": Value::Object(methods),
+        "gates": gates,
+    });
+    if let Some(f) = &st.first_failure {
+        out["first_failure"] = json!(f);
+    }
+    if run.adaptive_batches > 0 {
+        out["adaptive_batches"] = json!(run.adaptive_batches);
+    }
+    if timing {
+        out["elapsed_s"] = json!(run.elapsed_s);
+        out["trials_per_s"] = json!(st.trials as f64 / run.elapsed_s.max(1e-9));
+    }
+    out
+}

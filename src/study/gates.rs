@@ -1,0 +1,51 @@
+//! Accuracy gates: bounds on summary figures that make `tcpcal run` exit 1 when missed.
+
+use super::summary::StudyStats;
+use crate::scenario::GateSpec;
+
+/// A gate with its value.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GateResult {
+    /// The gate.
+    pub gate: GateSpec,
+    /// The figure's value (NaN when it could not be computed).
+    pub value: f64,
+    /// Whether it is within the bounds.
+    pub pass: bool,
+}
+
+/// Evaluates every gate.
+pub fn evaluate(gates: &[GateSpec], stats: &StudyStats) -> Vec<GateResult> {
+    gates
+        .iter()
+        .map(|g| {
+            let figure = |method: &str, name: &str| stats.set(method, &g.stylus).and_then(|s| s.figure(name)).unwrap_or(f64::NAN);
+            let value = match (g.metric.strip_prefix("ratio:"), &g.over) {
+                (Some(name), Some(over)) => figure(&g.method, name) / figure(over, name),
+                _ => figure(&g.method, &g.metric),
+            };
+            let pass = value.is_finite() && g.min.is_none_or(|m| value >= m) && g.max.is_none_or(|m| value <= m);
+            GateResult { gate: g.clone(), value, pass }
+        })
+        .collect()
+}
+
+/// One line per gate: `PASS`/`FAIL`, the figure, its value and its bounds.
+pub fn describe(r: &GateResult) -> String {
+    let g = &r.gate;
+    let over = g.over.as_ref().map(|o| format!(" / {o}")).unwrap_or_default();
+    let bounds = match (g.min, g.max) {
+        (Some(a), Some(b)) => format!("in [{a}, {b}]"),
+        (Some(a), None) => format!(">= {a}"),
+        (None, Some(b)) => format!("<= {b}"),
+        (None, None) => String::new(),
+    };
+    format!(
+        "{} gate {} of {}{over}, stylus {}: {:.6} (must be {bounds})",
+        if r.pass { "PASS" } else { "FAIL" },
+        g.metric,
+        g.method,
+        g.stylus,
+        r.value
+    )
+}

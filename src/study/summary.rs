@@ -1,0 +1,166 @@
+//! The statistics of a study, accumulated trial by trial, and the figures they give.
+
+use super::accumulator::Statistic;
+use super::trial::TrialOutcome;
+use crate::math::to_mm;
+use serde::{Deserialize, Serialize};
+
+/// The statistics of one method and stylus (millimetres).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct MetricSet {
+    /// |estimate − truth| of every calibration.
+    pub true_error_mm: Statistic,
+    /// Estimate − truth, x component.
+    pub error_x_mm: Statistic,
+    /// y component.
+    pub error_y_mm: Statistic,
+    /// z component.
+    pub error_z_mm: Statistic,
+    /// The paper's repeatability figure, one value per trial.
+    pub repeatability_mm: Statistic,
+    /// Verification: |mean measured centre − true centre|, one value per trial.
+    pub verification_center_error_mm: Statistic,
+    /// Verification: spread of the measured centres, one value per trial.
+    pub verification_spread_mm: Statistic,
+    /// Calibrations whose 95 % region covered the truth.
+    pub covered: u64,
+    /// Calibrations that gave a result.
+    pub calibrations: u64,
+    /// Calibrations that failed (an error instead of a result).
+    pub failures: u64,
+}
+
+impl MetricSet {
+    /// The figure a gate or report names (`true_error_mm`, …).
+    pub fn statistic(&self, metric: &str) -> Option<&Statistic> {
+        Some(match metric {
+            "true_error_mm" => &self.true_error_mm,
+            "error_x_mm" => &self.error_x_mm,
+            "error_y_mm" => &self.error_y_mm,
+            "error_z_mm" => &self.error_z_mm,
+            "repeatability_mm" => &self.repeatability_mm,
+            "verification_center_error_mm" => &self.verification_center_error_mm,
+            "verification_spread_mm" => &self.verification_spread_mm,
+            _ => return None,
+        })
+    }
+
+    /// The fraction of calibrations whose 95 % region covered the truth.
+    pub fn coverage_95(&self) -> f64 {
+        if self.calibrations == 0 { f64::NAN } else { self.covered as f64 / self.calibrations as f64 }
+    }
+
+    /// A figure by its full name: `METRIC.STAT`, `coverage_95` or `failures`.
+    pub fn figure(&self, name: &str) -> Option<f64> {
+        match name {
+            "coverage_95" => Some(self.coverage_95()),
+            "failures" => Some(self.failures as f64),
+            _ => {
+                let (metric, stat) = name.split_once('.')?;
+                self.statistic(metric)?.get(stat)
+            }
+        }
+    }
+
+    fn merge(&mut self, o: &MetricSet) {
+        self.true_error_mm.merge(&o.true_error_mm);
+        self.error_x_mm.merge(&o.error_x_mm);
+        self.error_y_mm.merge(&o.error_y_mm);
+        self.error_z_mm.merge(&o.error_z_mm);
+        self.repeatability_mm.merge(&o.repeatability_mm);
+        self.verification_center_error_mm.merge(&o.verification_center_error_mm);
+        self.verification_spread_mm.merge(&o.verification_spread_mm);
+        self.covered += o.covered;
+        self.calibrations += o.calibrations;
+        self.failures += o.failures;
+    }
+}
+
+/// The accumulated statistics of a study (or of a shard of one).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct StudyStats {
+    /// Method names, in scenario order.
+    pub methods: Vec<String>,
+    /// Stylus names, in scenario order.
+    pub styli: Vec<String>,
+    /// `sets[method][stylus]`.
+    pub sets: Vec<Vec<MetricSet>>,
+    /// Trials run.
+    pub trials: u64,
+    /// Trials that could not run (an unreachable pose), with the first message.
+    pub failed_trials: u64,
+    /// The first failed trial's message.
+    pub first_failure: Option<String>,
+    /// Touches that gave no pose.
+    pub faults: u64,
+}
+
+impl StudyStats {
+    /// Empty statistics for these methods and styli.
+    pub fn new(methods: Vec<String>, styli: Vec<String>) -> Self {
+        let sets = vec![vec![MetricSet::default(); styli.len()]; methods.len()];
+        StudyStats { methods, styli, sets, ..StudyStats::default() }
+    }
+
+    /// Adds one trial.
+    pub fn add(&mut self, t: &TrialOutcome) {
+        self.trials += 1;
+        self.faults += t.faults;
+        if let Some(e) = &t.error {
+            self.failed_trials += 1;
+            if self.first_failure.is_none() {
+                self.first_failure = Some(format!("trial {}: {e}", t.index));
+            }
+            return;
+        }
+        for (mi, per_method) in t.results.iter().enumerate() {
+            for (si, r) in per_method.iter().enumerate() {
+                let set = &mut self.sets[mi][si];
+                for rep in &r.repeats {
+                    match rep {
+                        Some(c) => {
+                            set.calibrations += 1;
+                            set.covered += u64::from(c.covered);
+                            set.true_error_mm.add(to_mm(c.error.norm()));
+                            set.error_x_mm.add(to_mm(c.error.x));
+                            set.error_y_mm.add(to_mm(c.error.y));
+                            set.error_z_mm.add(to_mm(c.error.z));
+                        }
+                        None => set.failures += 1,
+                    }
+                }
+                if let Some(v) = r.repeatability {
+                    set.repeatability_mm.add(to_mm(v));
+                }
+                if let Some(v) = r.verification_center_error {
+                    set.verification_center_error_mm.add(to_mm(v));
+                }
+                if let Some(v) = r.verification_spread {
+                    set.verification_spread_mm.add(to_mm(v));
+                }
+            }
+        }
+    }
+
+    /// Adds another shard's statistics (same methods and styli).
+    pub fn merge(&mut self, o: &StudyStats) {
+        self.trials += o.trials;
+        self.failed_trials += o.failed_trials;
+        self.faults += o.faults;
+        if self.first_failure.is_none() {
+            self.first_failure.clone_from(&o.first_failure);
+        }
+        for (a, b) in self.sets.iter_mut().zip(&o.sets) {
+            for (x, y) in a.iter_mut().zip(b) {
+                x.merge(y);
+            }
+        }
+    }
+
+    /// The set of a method and stylus by name.
+    pub fn set(&self, method: &str, stylus: &str) -> Option<&MetricSet> {
+        let mi = self.methods.iter().position(|m| m == method)?;
+        let si = self.styli.iter().position(|s| s == stylus)?;
+        Some(&self.sets[mi][si])
+    }
+}

@@ -1,0 +1,170 @@
+//! One Monte Carlo trial: draw a true robot, calibrate it M times with every method
+//! (common random numbers: the same robot and the same simulated touches for every
+//! method), and optionally verify each calibration by measuring the sphere.
+
+use crate::calibration::{CalibrationOptions, Method, calibrate, sphere_fit_algebraic::fit_algebraic};
+use crate::math::Vec3;
+use crate::probing::procedure::Procedure;
+use crate::probing::simulate::{CalibrationKinds, simulate_calibration};
+use crate::probing::touch::{ProbingModels, simulate_touch};
+use crate::probing::trial_rng;
+use crate::robot::Robot;
+use crate::scenario::Scenario;
+use crate::world::World;
+use rand::Rng;
+
+/// One calibration of one stylus by one method.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CalibrationResult {
+    /// The estimated TCP, metres.
+    pub tcp: Vec3,
+    /// Estimate − truth, metres.
+    pub error: Vec3,
+    /// Whether the reported 95 % region covers the truth.
+    pub covered: bool,
+}
+
+/// What one trial gave for one method and stylus.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct MethodStylusTrial {
+    /// One entry per repeat: the result, or `None` when the calibration failed.
+    pub repeats: Vec<Option<CalibrationResult>>,
+    /// The paper's repeatability figure: the mean distance of the repeats from their mean
+    /// (metres), when at least two succeeded.
+    pub repeatability: Option<f64>,
+    /// Verification of the first repeat: |mean measured centre − true centre| (metres).
+    pub verification_center_error: Option<f64>,
+    /// Verification: the mean distance of the K measured centres from their mean.
+    pub verification_spread: Option<f64>,
+}
+
+/// The outcome of one trial: `results[method][stylus]` in scenario order.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct TrialOutcome {
+    /// The trial's index.
+    pub index: u64,
+    /// Per method, per stylus.
+    pub results: Vec<Vec<MethodStylusTrial>>,
+    /// Touches that gave no pose (collision faults, misses).
+    pub faults: u64,
+    /// Why the trial could not run at all (an unreachable pose), if so.
+    pub error: Option<String>,
+}
+
+/// Everything a trial needs that does not change between trials.
+pub struct TrialContext<'a> {
+    /// The scenario.
+    pub scenario: &'a Scenario,
+    /// The seed of the run.
+    pub seed: u64,
+    /// Probing models.
+    pub models: ProbingModels,
+    /// What to simulate.
+    pub kinds: CalibrationKinds,
+    /// The verification procedure (its orientations are the verification orientations).
+    pub verification: Procedure,
+}
+
+impl<'a> TrialContext<'a> {
+    /// The context of a scenario run with `seed`.
+    pub fn new(scenario: &'a Scenario, seed: u64) -> Self {
+        let methods = &scenario.study.methods;
+        let mut verification = scenario.procedure.clone();
+        verification.orientations = scenario.study.verification_orientations.clone();
+        TrialContext {
+            scenario,
+            seed,
+            models: ProbingModels {
+                pretravel: scenario.pretravel,
+                controller: scenario.controller,
+                noise: scenario.robot_noise,
+            },
+            kinds: CalibrationKinds {
+                sphere: methods.iter().any(|m| m.method.uses_sphere()),
+                pin: methods.iter().any(|m| m.method == Method::FourPoint),
+            },
+            verification,
+        }
+    }
+
+    /// Runs trial `index` in `world` (whose true robot it replaces).
+    pub fn run(&self, world: &mut World, index: u64) -> TrialOutcome {
+        let s = self.scenario;
+        let mut rng = trial_rng(self.seed, index);
+        let errors = s.kinematic_errors.draw(&mut rng);
+        world.robot = Robot::with_errors(s.robot.model.clone(), errors);
+        let methods = &s.study.methods;
+        let mut outcome = TrialOutcome {
+            index,
+            results: vec![vec![MethodStylusTrial::default(); s.styli.len()]; methods.len()],
+            ..TrialOutcome::default()
+        };
+        for repeat in 0..s.study.repeats {
+            let sim = match simulate_calibration(world, &s.procedure, &self.models, &s.operator, &s.styli, self.kinds, &mut rng) {
+                Ok(sim) => sim,
+                Err(e) => {
+                    outcome.error = Some(e.to_string());
+                    return outcome;
+                }
+            };
+            outcome.faults += sim.faults.len() as u64;
+            for (mi, m) in methods.iter().enumerate() {
+                let options = CalibrationOptions { method: m.method, sphere_fit: m.sphere_fit, ..CalibrationOptions::default() };
+                let calibration = calibrate(&sim.log, &options).ok();
+                for (si, &k) in s.styli.iter().enumerate() {
+                    let stylus = &world.tool.styli[k];
+                    let result = calibration.as_ref().and_then(|c| c.stylus(&stylus.name)).map(|c| CalibrationResult {
+                        tcp: c.tcp,
+                        error: c.tcp - stylus.ball_center,
+                        covered: c.covers_95(&stylus.ball_center),
+                    });
+                    let slot = &mut outcome.results[mi][si];
+                    slot.repeats.push(result);
+                    if repeat == 0 && s.study.verification_measurements > 0 {
+                        if let Some(r) = result {
+                            if let Some((err, spread)) = self.verify(world, k, &r.tcp, &mut rng) {
+                                slot.verification_center_error = Some(err);
+                                slot.verification_spread = Some(spread);
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        for per_method in &mut outcome.results {
+            for slot in per_method {
+                let tcps: Vec<Vec3> = slot.repeats.iter().flatten().map(|r| r.tcp).collect();
+                if tcps.len() >= 2 {
+                    let mean = tcps.iter().sum::<Vec3>() / tcps.len() as f64;
+                    slot.repeatability = Some(tcps.iter().map(|t| (t - mean).norm()).sum::<f64>() / tcps.len() as f64);
+                }
+            }
+        }
+        outcome
+    }
+
+    /// Measures the sphere centre K times with stylus `k` using the calibrated TCP
+    /// `tcp`: each measurement probes the verification pattern, turns the recorded flange
+    /// poses into ball centres with `tcp`, and fits a sphere. Returns the distance of the
+    /// mean centre from the true one and the mean distance of the centres from their
+    /// mean; `None` if a measurement fails.
+    fn verify<R: Rng + ?Sized>(&self, world: &World, k: usize, tcp: &Vec3, rng: &mut R) -> Option<(f64, f64)> {
+        let stylus = &world.tool.styli[k];
+        let axis = (stylus.ball_center - stylus.stem_from).normalize();
+        let n = self.scenario.study.verification_measurements;
+        let groups = self.verification.orientations.len();
+        let mut centers = Vec::with_capacity(n);
+        let mut seed = self.verification.ik_seed;
+        for j in 0..n {
+            let mut points = Vec::with_capacity(self.verification.touches_per_group);
+            for target in self.verification.group_targets(j % groups, &axis) {
+                let touch = simulate_touch(world, &self.models, k, &target, self.verification.standoff, &mut seed, rng).ok()?;
+                points.push(touch.recorded.rotation * tcp + touch.recorded.translation);
+            }
+            centers.push(fit_algebraic(&points).ok()?.center);
+        }
+        let mean = centers.iter().sum::<Vec3>() / n as f64;
+        let spread = centers.iter().map(|c| (c - mean).norm()).sum::<f64>() / n as f64;
+        Some(((mean - world.scene.sphere_center).norm(), spread))
+    }
+}
