@@ -44,14 +44,16 @@ fn run(cli: Cli) -> tcpcal::Result<(String, u8)> {
             sphere_radius_mm,
             ball_radius_mm,
             json,
-        } => text(commands::calibrate::calibrate(&commands::calibrate::CalibrateArgs {
-            touches,
-            method,
-            sphere_fit,
-            sphere_radius_mm,
-            ball_radius_mm,
-            json,
-        })),
+        } => text(commands::calibrate::calibrate(
+            &commands::calibrate::CalibrateArgs {
+                touches,
+                method,
+                sphere_fit,
+                sphere_radius_mm,
+                ball_radius_mm,
+                json,
+            },
+        )),
         Command::Simulate {
             scenario,
             export,
@@ -68,7 +70,12 @@ fn run(cli: Cli) -> tcpcal::Result<(String, u8)> {
                 pose_mm_deg,
                 seed_deg,
                 json,
-            } => text(commands::robot::ik(&urdf, &pose_mm_deg, seed_deg.as_deref(), json)),
+            } => text(commands::robot::ik(
+                &urdf,
+                &pose_mm_deg,
+                seed_deg.as_deref(),
+                json,
+            )),
         },
     }
 }

@@ -14,6 +14,7 @@ mod reference_logs;
 mod robot;
 mod rotations;
 mod sphere_fit;
+mod study;
 mod touchlog;
 mod uncertainty;
 mod world;

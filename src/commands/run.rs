@@ -63,9 +63,15 @@ pub struct Partial {
 }
 
 fn parse_shard(text: &str) -> Result<(u64, u64)> {
-    let bad = || Error::Usage { flag: "--shard".into(), message: format!("`{text}` is not K/N with 1 ≤ K ≤ N") };
+    let bad = || Error::Usage {
+        flag: "--shard".into(),
+        message: format!("`{text}` is not K/N with 1 ≤ K ≤ N"),
+    };
     let (k, n) = text.split_once('/').ok_or_else(bad)?;
-    let (k, n): (u64, u64) = (k.trim().parse().map_err(|_| bad())?, n.trim().parse().map_err(|_| bad())?);
+    let (k, n): (u64, u64) = (
+        k.trim().parse().map_err(|_| bad())?,
+        n.trim().parse().map_err(|_| bad())?,
+    );
     if k == 0 || n == 0 || k > n {
         return Err(bad());
     }
@@ -85,12 +91,28 @@ pub fn write_outputs(scenario: &Scenario, run: &StudyRun, out: &Path) -> Result<
         &out.join("summary.md"),
         summary_md(&scenario.name, &scenario.raw.description, run, &gates).as_bytes(),
     )?;
-    write_atomic(&out.join("scenario.used.toml"), scenario.resolved_toml().as_bytes())?;
+    write_atomic(
+        &out.join("scenario.used.toml"),
+        scenario.resolved_toml().as_bytes(),
+    )?;
     if scenario.study.plots {
-        let title = format!("{}: true TCP error, {} trials", scenario.name, run.stats.trials);
-        write_atomic(&out.join("error_distribution.svg"), error_distribution_svg(run, &out.join("error_distribution.svg"), &title)?.as_bytes())?;
-        let title = format!("{}: TCP estimate − truth (first {} calibrations)", scenario.name, crate::study::SAMPLES);
-        write_atomic(&out.join("tcp_scatter.svg"), scatter_svg(run, &out.join("tcp_scatter.svg"), &title)?.as_bytes())?;
+        let title = format!(
+            "{}: true TCP error, {} trials",
+            scenario.name, run.stats.trials
+        );
+        write_atomic(
+            &out.join("error_distribution.svg"),
+            error_distribution_svg(run, &out.join("error_distribution.svg"), &title)?.as_bytes(),
+        )?;
+        let title = format!(
+            "{}: TCP estimate − truth (first {} calibrations)",
+            scenario.name,
+            crate::study::SAMPLES
+        );
+        write_atomic(
+            &out.join("tcp_scatter.svg"),
+            scatter_svg(run, &out.join("tcp_scatter.svg"), &title)?.as_bytes(),
+        )?;
     }
     Ok(gates)
 }
@@ -103,18 +125,38 @@ pub fn run(args: &RunArgs) -> Result<RunReport> {
     let scenario = Scenario::load(&args.scenario)?;
     let shard = args.shard.as_deref().map(parse_shard).transpose()?;
     if args.trials == Some(0) {
-        return Err(Error::Usage { flag: "--trials".into(), message: "must be at least 1".into() });
+        return Err(Error::Usage {
+            flag: "--trials".into(),
+            message: "must be at least 1".into(),
+        });
     }
-    let out = args.out.clone().unwrap_or_else(|| Path::new("results").join(&scenario.name));
-    std::fs::create_dir_all(&out).map_err(|source| Error::Io { path: out.clone(), action: "cannot create the output directory", source })?;
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| Path::new("results").join(&scenario.name));
+    std::fs::create_dir_all(&out).map_err(|source| Error::Io {
+        path: out.clone(),
+        action: "cannot create the output directory",
+        source,
+    })?;
     let csv_tmp = out.join(format!("trials.csv.{}.tmp", std::process::id()));
     let csv: Option<Box<dyn std::io::Write>> = if scenario.study.trials_csv {
-        let f = std::fs::File::create(&csv_tmp).map_err(|source| Error::Io { path: csv_tmp.clone(), action: "cannot write", source })?;
+        let f = std::fs::File::create(&csv_tmp).map_err(|source| Error::Io {
+            path: csv_tmp.clone(),
+            action: "cannot write",
+            source,
+        })?;
         Some(Box::new(std::io::BufWriter::new(f)))
     } else {
         None
     };
-    let options = RunOptions { trials: args.trials, seed: args.seed, threads: args.threads, shard, progress: !args.quiet };
+    let options = RunOptions {
+        trials: args.trials,
+        seed: args.seed,
+        threads: args.threads,
+        shard,
+        progress: !args.quiet,
+    };
     let result = run_study(&scenario, &options, csv);
     let run = match result {
         Ok(r) => r,
@@ -124,7 +166,11 @@ pub fn run(args: &RunArgs) -> Result<RunReport> {
         }
     };
     if scenario.study.trials_csv {
-        std::fs::rename(&csv_tmp, out.join("trials.csv")).map_err(|source| Error::Io { path: out.join("trials.csv"), action: "cannot move into place", source })?;
+        std::fs::rename(&csv_tmp, out.join("trials.csv")).map_err(|source| Error::Io {
+            path: out.join("trials.csv"),
+            action: "cannot move into place",
+            source,
+        })?;
     }
     if let Some((k, n)) = shard {
         let total = args.trials.unwrap_or(match scenario.study.trials {
@@ -157,15 +203,28 @@ fn report(scenario: &Scenario, run: &StudyRun, gates: &[GateResult], out: &Path)
         out.display()
     );
     if let Some(f) = &run.stats.first_failure {
-        text.push_str(&format!("{} trials could not run; first: {f}\n", run.stats.failed_trials));
+        text.push_str(&format!(
+            "{} trials could not run; first: {f}\n",
+            run.stats.failed_trials
+        ));
     }
-    text.push_str(&summary_md(&scenario.name, "", run, &[]).lines().skip(2).collect::<Vec<_>>().join("\n"));
+    text.push_str(
+        &summary_md(&scenario.name, "", run, &[])
+            .lines()
+            .skip(2)
+            .collect::<Vec<_>>()
+            .join("\n"),
+    );
     text.push('\n');
     for g in gates {
         text.push_str(&describe(g));
         text.push('\n');
     }
-    RunReport { text, gates_pass: gates.iter().all(|g| g.pass), out: out.to_path_buf() }
+    RunReport {
+        text,
+        gates_pass: gates.iter().all(|g| g.pass),
+        out: out.to_path_buf(),
+    }
 }
 
 /// Runs `merge`: combines the `partial.json` of every shard directory into one result.
@@ -176,27 +235,48 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<RunReport> {
     let mut partials = Vec::new();
     for d in dirs {
         let path = d.join("partial.json");
-        let text = std::fs::read_to_string(&path).map_err(|source| Error::Io { path: path.clone(), action: "cannot read shard", source })?;
-        let p: Partial = serde_json::from_str(&text).map_err(|e| Error::Config { file: path.clone(), key: None, message: format!("not a tcpcal shard: {e}") })?;
+        let text = std::fs::read_to_string(&path).map_err(|source| Error::Io {
+            path: path.clone(),
+            action: "cannot read shard",
+            source,
+        })?;
+        let p: Partial = serde_json::from_str(&text).map_err(|e| Error::Config {
+            file: path.clone(),
+            key: None,
+            message: format!("not a tcpcal shard: {e}"),
+        })?;
         partials.push(p);
     }
     partials.sort_by_key(|p| p.shard.0);
     let Some(first) = partials.first() else {
-        return Err(Error::Usage { flag: "DIR".into(), message: "give at least one shard directory".into() });
+        return Err(Error::Usage {
+            flag: "DIR".into(),
+            message: "give at least one shard directory".into(),
+        });
     };
     let n = first.shard.1;
     let mut seen = vec![false; n as usize];
     for p in &partials {
-        if p.scenario != first.scenario || p.seed != first.seed || p.total_trials != first.total_trials || p.shard.1 != n {
+        if p.scenario != first.scenario
+            || p.seed != first.seed
+            || p.total_trials != first.total_trials
+            || p.shard.1 != n
+        {
             return Err(Error::Usage { flag: "DIR".into(), message: "the shards come from different runs (scenario, seed, trials or shard count differ)".into() });
         }
         let k = p.shard.0 as usize - 1;
         if std::mem::replace(&mut seen[k], true) {
-            return Err(Error::Usage { flag: "DIR".into(), message: format!("shard {}/{n} is given twice", k + 1) });
+            return Err(Error::Usage {
+                flag: "DIR".into(),
+                message: format!("shard {}/{n} is given twice", k + 1),
+            });
         }
     }
     if let Some(k) = seen.iter().position(|s| !s) {
-        return Err(Error::Usage { flag: "DIR".into(), message: format!("shard {}/{n} is missing", k + 1) });
+        return Err(Error::Usage {
+            flag: "DIR".into(),
+            message: format!("shard {}/{n} is missing", k + 1),
+        });
     }
     let scenario = Scenario::load(&first.scenario_file)?;
     let mut stats = partials[0].stats.clone();
@@ -210,7 +290,11 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<RunReport> {
         adaptive_batches: 0,
         samples: vec![Vec::new(); partials[0].stats.methods.len()],
     };
-    std::fs::create_dir_all(out).map_err(|source| Error::Io { path: out.to_path_buf(), action: "cannot create the output directory", source })?;
+    std::fs::create_dir_all(out).map_err(|source| Error::Io {
+        path: out.to_path_buf(),
+        action: "cannot create the output directory",
+        source,
+    })?;
     let gates = write_outputs(&scenario, &run, out)?;
     Ok(report(&scenario, &run, &gates, out))
 }

@@ -29,21 +29,40 @@ pub fn error_distribution_svg(run: &StudyRun, path: &Path, title: &str) -> Resul
     let st = &run.stats;
     let err = plot_error(path);
     // Common log-spaced bins from the smallest p0.1 to the largest max.
-    let lo = st.sets.iter().filter_map(|m| m.first()).map(|s| s.true_error_mm.quantile(0.001)).filter(|v| *v > 0.0).fold(f64::INFINITY, f64::min);
-    let hi = st.sets.iter().filter_map(|m| m.first()).map(|s| s.true_error_mm.max()).fold(0.0, f64::max);
+    let lo = st
+        .sets
+        .iter()
+        .filter_map(|m| m.first())
+        .map(|s| s.true_error_mm.quantile(0.001))
+        .filter(|v| *v > 0.0)
+        .fold(f64::INFINITY, f64::min);
+    let hi = st
+        .sets
+        .iter()
+        .filter_map(|m| m.first())
+        .map(|s| s.true_error_mm.max())
+        .fold(0.0, f64::max);
     // Without spread (noise-free runs) show a fixed decade range around the values.
-    let (lo, hi) = if lo.is_finite() && hi > lo { (lo, hi) } else { (1e-12, 1e-6) };
+    let (lo, hi) = if lo.is_finite() && hi > lo {
+        (lo, hi)
+    } else {
+        (1e-12, 1e-6)
+    };
     let mut svg = String::new();
     {
         let root = SVGBackend::with_string(&mut svg, (800, 480)).into_drawing_area();
         root.fill(&WHITE).map_err(&err)?;
         let (l0, l1) = (lo.log10().floor(), hi.log10().ceil());
         let bins = 60;
-        let edges: Vec<f64> = (0..=bins).map(|i| 10f64.powf(l0 + (l1 - l0) * i as f64 / bins as f64)).collect();
+        let edges: Vec<f64> = (0..=bins)
+            .map(|i| 10f64.powf(l0 + (l1 - l0) * i as f64 / bins as f64))
+            .collect();
         let mut curves = Vec::new();
         let mut ymax: f64 = 0.0;
         for (mi, m) in st.methods.iter().enumerate() {
-            let Some(set) = st.sets[mi].first() else { continue };
+            let Some(set) = st.sets[mi].first() else {
+                continue;
+            };
             let total = set.true_error_mm.count().max(1) as f64;
             let mut counts = vec![0u64; bins];
             for (a, b, c) in set.true_error_mm.histogram().bins() {
@@ -52,7 +71,9 @@ pub fn error_distribution_svg(run: &StudyRun, path: &Path, title: &str) -> Resul
                     counts[i] += c;
                 }
             }
-            let pts: Vec<(f64, f64)> = (0..bins).map(|i| ((edges[i] * edges[i + 1]).sqrt(), counts[i] as f64 / total)).collect();
+            let pts: Vec<(f64, f64)> = (0..bins)
+                .map(|i| ((edges[i] * edges[i + 1]).sqrt(), counts[i] as f64 / total))
+                .collect();
             ymax = ymax.max(pts.iter().map(|p| p.1).fold(0.0, f64::max));
             curves.push((m.clone(), pts));
         }
@@ -65,7 +86,10 @@ pub fn error_distribution_svg(run: &StudyRun, path: &Path, title: &str) -> Resul
             .map_err(&err)?;
         chart
             .configure_mesh()
-            .x_desc(format!("true TCP error of stylus `{}` (mm, log scale)", st.styli.first().map_or("", |s| s.as_str())))
+            .x_desc(format!(
+                "true TCP error of stylus `{}` (mm, log scale)",
+                st.styli.first().map_or("", |s| s.as_str())
+            ))
             .y_desc("share of calibrations per bin")
             .draw()
             .map_err(&err)?;
@@ -75,9 +99,16 @@ pub fn error_distribution_svg(run: &StudyRun, path: &Path, title: &str) -> Resul
                 .draw_series(LineSeries::new(pts, color.stroke_width(2)))
                 .map_err(&err)?
                 .label(name)
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2)));
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
+                });
         }
-        chart.configure_series_labels().border_style(BLACK).background_style(WHITE).draw().map_err(&err)?;
+        chart
+            .configure_series_labels()
+            .border_style(BLACK)
+            .background_style(WHITE)
+            .draw()
+            .map_err(&err)?;
         root.present().map_err(&err)?;
     }
     Ok(svg)
@@ -118,13 +149,27 @@ pub fn scatter_svg(run: &StudyRun, path: &Path, title: &str) -> Result<String> {
                 let color = COLORS[mi % COLORS.len()];
                 let pts = run.samples.get(mi).cloned().unwrap_or_default();
                 chart
-                    .draw_series(pts.iter().map(|p| Circle::new((p[0], p[j]), 2, color.mix(0.5).filled())))
+                    .draw_series(
+                        pts.iter()
+                            .map(|p| Circle::new((p[0], p[j]), 2, color.mix(0.5).filled())),
+                    )
                     .map_err(&err)?
                     .label(name.clone())
                     .legend(move |(x, y)| Circle::new((x + 10, y), 4, color.filled()));
             }
-            chart.draw_series(std::iter::once(Cross::new((0.0, 0.0), 8, BLACK.stroke_width(2)))).map_err(&err)?;
-            chart.configure_series_labels().border_style(BLACK).background_style(WHITE).draw().map_err(&err)?;
+            chart
+                .draw_series(std::iter::once(Cross::new(
+                    (0.0, 0.0),
+                    8,
+                    BLACK.stroke_width(2),
+                )))
+                .map_err(&err)?;
+            chart
+                .configure_series_labels()
+                .border_style(BLACK)
+                .background_style(WHITE)
+                .draw()
+                .map_err(&err)?;
         }
         root.present().map_err(&err)?;
     }

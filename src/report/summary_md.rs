@@ -5,7 +5,12 @@ use crate::study::gates::{GateResult, describe};
 use std::fmt::Write as _;
 
 /// Builds `summary.md`.
-pub fn summary_md(scenario: &str, description: &str, run: &StudyRun, gates: &[GateResult]) -> String {
+pub fn summary_md(
+    scenario: &str,
+    description: &str,
+    run: &StudyRun,
+    gates: &[GateResult],
+) -> String {
     let st = &run.stats;
     let mut out = String::new();
     let _ = writeln!(out, "# {scenario}\n");
@@ -17,7 +22,10 @@ pub fn summary_md(scenario: &str, description: &str, run: &StudyRun, gates: &[Ga
         "{} trials, seed {}; {} trials could not run; {} touches were collision faults or misses.\n",
         st.trials, run.seed, st.failed_trials, st.faults
     );
-    let _ = writeln!(out, "| method | stylus | true error mean (mm) | p50 | p95 | max | repeatability mean (mm) | p95 | coverage 95 % | failures |");
+    let _ = writeln!(
+        out,
+        "| method | stylus | true error mean (mm) | p50 | p95 | max | repeatability mean (mm) | p95 | coverage 95 % | failures |"
+    );
     let _ = writeln!(out, "|---|---|---|---|---|---|---|---|---|---|");
     for (mi, m) in st.methods.iter().enumerate() {
         for (si, s) in st.styli.iter().enumerate() {
@@ -42,12 +50,23 @@ pub fn summary_md(scenario: &str, description: &str, run: &StudyRun, gates: &[Ga
         .methods
         .iter()
         .enumerate()
-        .flat_map(|(mi, m)| st.styli.iter().enumerate().map(move |(si, s)| (mi, si, m, s)))
+        .flat_map(|(mi, m)| {
+            st.styli
+                .iter()
+                .enumerate()
+                .map(move |(si, s)| (mi, si, m, s))
+        })
         .filter(|(mi, si, ..)| st.sets[*mi][*si].verification_center_error_mm.count() > 0)
         .collect();
     if !verified.is_empty() {
-        let _ = writeln!(out, "\nVerification (the sphere centre measured with the calibrated TCP):\n");
-        let _ = writeln!(out, "| method | stylus | centre error mean (mm) | p95 | spread mean (mm) |");
+        let _ = writeln!(
+            out,
+            "\nVerification (the sphere centre measured with the calibrated TCP):\n"
+        );
+        let _ = writeln!(
+            out,
+            "| method | stylus | centre error mean (mm) | p95 | spread mean (mm) |"
+        );
         let _ = writeln!(out, "|---|---|---|---|---|");
         for (mi, si, m, s) in verified {
             let set = &st.sets[mi][si];

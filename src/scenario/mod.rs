@@ -498,12 +498,20 @@ fn validate_study(raw: &RawScenario, bad: &dyn Fn(&str, String) -> Error) -> Res
         raw::RawTrials::Count(n) => Trials::Fixed(*n),
         raw::RawTrials::Mode(m) if m == "adaptive" => {
             if !(1..=6).contains(&st.adaptive_digits) {
-                return Err(bad("study.adaptive_digits", format!("{} must be 1 to 6", st.adaptive_digits)));
+                return Err(bad(
+                    "study.adaptive_digits",
+                    format!("{} must be 1 to 6", st.adaptive_digits),
+                ));
             }
-            Trials::Adaptive { digits: st.adaptive_digits }
+            Trials::Adaptive {
+                digits: st.adaptive_digits,
+            }
         }
         raw::RawTrials::Mode(m) => {
-            return Err(bad("study.trials", format!("`{m}` is neither a number nor \"adaptive\"")));
+            return Err(bad(
+                "study.trials",
+                format!("`{m}` is neither a number nor \"adaptive\""),
+            ));
         }
     };
     if st.repeats == 0 {
@@ -527,7 +535,14 @@ fn validate_study(raw: &RawScenario, bad: &dyn Fn(&str, String) -> Error) -> Res
         });
     }
     if !METRICS.contains(&st.adaptive_metric.as_str()) {
-        return Err(bad("study.adaptive_metric", format!("`{}` is not one of {}", st.adaptive_metric, METRICS.join(", "))));
+        return Err(bad(
+            "study.adaptive_metric",
+            format!(
+                "`{}` is not one of {}",
+                st.adaptive_metric,
+                METRICS.join(", ")
+            ),
+        ));
     }
     let v = &raw.verification;
     let verification_orientations = v
@@ -536,7 +551,10 @@ fn validate_study(raw: &RawScenario, bad: &dyn Fn(&str, String) -> Error) -> Res
         .map(|a| abc_to_matrix(deg(a[0]), deg(a[1]), deg(a[2])))
         .collect::<Vec<_>>();
     if v.measurements > 0 && verification_orientations.is_empty() {
-        return Err(bad("verification.orientations_abc_deg", "give at least one orientation".into()));
+        return Err(bad(
+            "verification.orientations_abc_deg",
+            "give at least one orientation".into(),
+        ));
     }
     let mut gates = Vec::new();
     for (i, g) in raw.gates.iter().enumerate() {
@@ -554,14 +572,23 @@ fn validate_study(raw: &RawScenario, bad: &dyn Fn(&str, String) -> Error) -> Res
         }
         for m in std::iter::once(&g.method).chain(g.over.iter()) {
             if !methods.iter().any(|x| x.name == *m) {
-                return Err(bad(&key("method"), format!("`{m}` is not among study.methods")));
+                return Err(bad(
+                    &key("method"),
+                    format!("`{m}` is not among study.methods"),
+                ));
             }
         }
         if g.metric.starts_with("ratio:") != g.over.is_some() {
-            return Err(bad(&key("over"), "a `ratio:` metric needs `over` (and only a ratio takes it)".into()));
+            return Err(bad(
+                &key("over"),
+                "a `ratio:` metric needs `over` (and only a ratio takes it)".into(),
+            ));
         }
         if !raw.tool.styli.contains(&g.stylus) {
-            return Err(bad(&key("stylus"), format!("`{}` is not among tool.styli", g.stylus)));
+            return Err(bad(
+                &key("stylus"),
+                format!("`{}` is not among tool.styli", g.stylus),
+            ));
         }
         if g.min.is_none() && g.max.is_none() {
             return Err(bad(&key("max"), "give `min`, `max` or both".into()));

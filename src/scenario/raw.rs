@@ -325,7 +325,11 @@ impl Default for RawStudy {
             adaptive_digits: 2,
             adaptive_metric: "true_error_mm".into(),
             repeats: 4,
-            methods: vec!["four-point".into(), "virtual-reference".into(), "joint".into()],
+            methods: vec![
+                "four-point".into(),
+                "virtual-reference".into(),
+                "joint".into(),
+            ],
         }
     }
 }

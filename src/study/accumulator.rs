@@ -164,7 +164,11 @@ impl Histogram {
         if self.zeros > 0 {
             out.push((0.0, 0.0, self.zeros));
         }
-        out.extend(self.positive.iter().map(|(b, c)| (((*b as f64) * w).exp(), ((*b as f64 + 1.0) * w).exp(), *c)));
+        out.extend(
+            self.positive
+                .iter()
+                .map(|(b, c)| (((*b as f64) * w).exp(), ((*b as f64 + 1.0) * w).exp(), *c)),
+        );
         out
     }
 }
@@ -218,7 +222,11 @@ impl Statistic {
 
     /// The mean.
     pub fn mean(&self) -> f64 {
-        if self.count == 0 { f64::NAN } else { self.sum.value() / self.count as f64 }
+        if self.count == 0 {
+            f64::NAN
+        } else {
+            self.sum.value() / self.count as f64
+        }
     }
 
     /// The sample standard deviation.

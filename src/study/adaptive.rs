@@ -36,7 +36,10 @@ pub struct AdaptiveRule {
 impl AdaptiveRule {
     /// A rule for `digits` significant digits.
     pub fn new(digits: u32) -> Self {
-        AdaptiveRule { digits, batches: Vec::new() }
+        AdaptiveRule {
+            digits,
+            batches: Vec::new(),
+        }
     }
 
     /// Records a batch; returns whether to stop.
@@ -63,7 +66,13 @@ impl AdaptiveRule {
     fn spread(&self, f: impl Fn(&BatchSummary) -> f64) -> f64 {
         let h = self.batches.len() as f64;
         let mean = self.batches.iter().map(&f).sum::<f64>() / h;
-        (self.batches.iter().map(|b| (f(b) - mean).powi(2)).sum::<f64>() / (h * (h - 1.0))).sqrt()
+        (self
+            .batches
+            .iter()
+            .map(|b| (f(b) - mean).powi(2))
+            .sum::<f64>()
+            / (h * (h - 1.0)))
+            .sqrt()
     }
 
     /// Whether the batches so far are enough.

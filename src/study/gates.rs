@@ -19,13 +19,24 @@ pub fn evaluate(gates: &[GateSpec], stats: &StudyStats) -> Vec<GateResult> {
     gates
         .iter()
         .map(|g| {
-            let figure = |method: &str, name: &str| stats.set(method, &g.stylus).and_then(|s| s.figure(name)).unwrap_or(f64::NAN);
+            let figure = |method: &str, name: &str| {
+                stats
+                    .set(method, &g.stylus)
+                    .and_then(|s| s.figure(name))
+                    .unwrap_or(f64::NAN)
+            };
             let value = match (g.metric.strip_prefix("ratio:"), &g.over) {
                 (Some(name), Some(over)) => figure(&g.method, name) / figure(over, name),
                 _ => figure(&g.method, &g.metric),
             };
-            let pass = value.is_finite() && g.min.is_none_or(|m| value >= m) && g.max.is_none_or(|m| value <= m);
-            GateResult { gate: g.clone(), value, pass }
+            let pass = value.is_finite()
+                && g.min.is_none_or(|m| value >= m)
+                && g.max.is_none_or(|m| value <= m);
+            GateResult {
+                gate: g.clone(),
+                value,
+                pass,
+            }
         })
         .collect()
 }
@@ -33,7 +44,11 @@ pub fn evaluate(gates: &[GateSpec], stats: &StudyStats) -> Vec<GateResult> {
 /// One line per gate: `PASS`/`FAIL`, the figure, its value and its bounds.
 pub fn describe(r: &GateResult) -> String {
     let g = &r.gate;
-    let over = g.over.as_ref().map(|o| format!(" / {o}")).unwrap_or_default();
+    let over = g
+        .over
+        .as_ref()
+        .map(|o| format!(" / {o}"))
+        .unwrap_or_default();
     let bounds = match (g.min, g.max) {
         (Some(a), Some(b)) => format!("in [{a}, {b}]"),
         (Some(a), None) => format!(">= {a}"),

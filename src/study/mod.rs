@@ -129,7 +129,11 @@ fn run_range(
 /// The header of `trials.csv`.
 pub const TRIALS_CSV_HEADER: &str = "trial,repeat,method,stylus,tcp_x_mm,tcp_y_mm,tcp_z_mm,error_x_mm,error_y_mm,error_z_mm,true_error_mm,covered_95\n";
 
-fn write_trial_rows(w: &mut dyn Write, stats: &StudyStats, o: &TrialOutcome) -> std::io::Result<()> {
+fn write_trial_rows(
+    w: &mut dyn Write,
+    stats: &StudyStats,
+    o: &TrialOutcome,
+) -> std::io::Result<()> {
     for (mi, per_method) in o.results.iter().enumerate() {
         for (si, r) in per_method.iter().enumerate() {
             for (rep, c) in r.repeats.iter().enumerate() {
@@ -162,39 +166,80 @@ fn write_trial_rows(w: &mut dyn Write, stats: &StudyStats, o: &TrialOutcome) -> 
 ///
 /// # Errors
 /// When the world cannot be built, the thread pool cannot start, or `csv` fails.
-pub fn run(scenario: &Scenario, options: &RunOptions, mut csv: Option<Box<dyn Write>>) -> Result<StudyRun> {
+pub fn run(
+    scenario: &Scenario,
+    options: &RunOptions,
+    mut csv: Option<Box<dyn Write>>,
+) -> Result<StudyRun> {
     let seed = options.seed.unwrap_or(scenario.seed);
     let ctx = TrialContext::new(scenario, seed);
     if ctx.kinds.pin && !scenario.pin_enabled {
         return Err(Error::Config {
             file: scenario.file.clone(),
             key: Some("pin.enabled".into()),
-            message: "study.methods includes four-point, which needs the pin: set pin.enabled = true".into(),
+            message:
+                "study.methods includes four-point, which needs the pin: set pin.enabled = true"
+                    .into(),
         });
     }
-    let threads = options.threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())).max(1);
+    let threads = options
+        .threads
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
+        .max(1);
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
-        .map_err(|e| Error::Usage { flag: "--threads".into(), message: e.to_string() })?;
+        .map_err(|e| Error::Usage {
+            flag: "--threads".into(),
+            message: e.to_string(),
+        })?;
     let worlds = (0..threads)
-        .map(|_| World::new(scenario.robot.clone(), scenario.tool.clone(), scenario.scene).map(Mutex::new))
+        .map(|_| {
+            World::new(
+                scenario.robot.clone(),
+                scenario.tool.clone(),
+                scenario.scene,
+            )
+            .map(Mutex::new)
+        })
         .collect::<Result<Vec<_>>>()?;
-    let names = |v: &[crate::scenario::MethodSpec]| v.iter().map(|m| m.name.clone()).collect::<Vec<_>>();
-    let styli: Vec<String> = scenario.styli.iter().map(|&k| scenario.tool.styli[k].name.clone()).collect();
+    let names =
+        |v: &[crate::scenario::MethodSpec]| v.iter().map(|m| m.name.clone()).collect::<Vec<_>>();
+    let styli: Vec<String> = scenario
+        .styli
+        .iter()
+        .map(|&k| scenario.tool.styli[k].name.clone())
+        .collect();
     let mut stats = StudyStats::new(names(&scenario.study.methods), styli);
     if let Some(w) = csv.as_mut() {
-        w.write_all(TRIALS_CSV_HEADER.as_bytes()).map_err(|source| Error::Io { path: "trials.csv".into(), action: "cannot write", source })?;
+        w.write_all(TRIALS_CSV_HEADER.as_bytes())
+            .map_err(|source| Error::Io {
+                path: "trials.csv".into(),
+                action: "cannot write",
+                source,
+            })?;
     }
     let started = std::time::Instant::now();
     let mut adaptive_batches = 0;
     let mut samples = vec![Vec::new(); stats.methods.len()];
-    let fixed = options.trials.map(Trials::Fixed).unwrap_or(scenario.study.trials);
+    let fixed = options
+        .trials
+        .map(Trials::Fixed)
+        .unwrap_or(scenario.study.trials);
     match fixed {
         Trials::Fixed(total) => {
             let range = shard_range(total, options.shard);
             let bar = progress_bar(options.progress, range.end - range.start);
-            run_range(&ctx, &worlds, &pool, range, &mut stats, &mut samples, &mut csv, bar.as_ref())?;
+            run_range(
+                &ctx,
+                &worlds,
+                &pool,
+                range,
+                &mut stats,
+                &mut samples,
+                &mut csv,
+                bar.as_ref(),
+            )?;
             if let Some(b) = bar {
                 b.finish_and_clear();
             }
@@ -207,9 +252,21 @@ pub fn run(scenario: &Scenario, options: &RunOptions, mut csv: Option<Box<dyn Wr
             loop {
                 let h = rule.batches() as u64;
                 let mut batch_stats = StudyStats::new(stats.methods.clone(), stats.styli.clone());
-                run_range(&ctx, &worlds, &pool, h * batch..(h + 1) * batch, &mut batch_stats, &mut samples, &mut csv, bar.as_ref())?;
+                run_range(
+                    &ctx,
+                    &worlds,
+                    &pool,
+                    h * batch..(h + 1) * batch,
+                    &mut batch_stats,
+                    &mut samples,
+                    &mut csv,
+                    bar.as_ref(),
+                )?;
                 stats.merge(&batch_stats);
-                let s = batch_stats.sets[0][0].statistic(&watched).cloned().unwrap_or_default();
+                let s = batch_stats.sets[0][0]
+                    .statistic(&watched)
+                    .cloned()
+                    .unwrap_or_default();
                 let stop = rule.add(BatchSummary {
                     estimate: s.mean(),
                     uncertainty: s.std(),
@@ -230,7 +287,11 @@ pub fn run(scenario: &Scenario, options: &RunOptions, mut csv: Option<Box<dyn Wr
         }
     }
     if let Some(mut w) = csv {
-        w.flush().map_err(|source| Error::Io { path: "trials.csv".into(), action: "cannot write", source })?;
+        w.flush().map_err(|source| Error::Io {
+            path: "trials.csv".into(),
+            action: "cannot write",
+            source,
+        })?;
     }
     Ok(StudyRun {
         stats,
@@ -247,7 +308,9 @@ fn progress_bar(wanted: bool, length: u64) -> Option<indicatif::ProgressBar> {
         return None;
     }
     let bar = indicatif::ProgressBar::new(length);
-    if let Ok(style) = indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} trials, {per_sec}, eta {eta}") {
+    if let Ok(style) =
+        indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} trials, {per_sec}, eta {eta}")
+    {
         bar.set_style(style);
     }
     Some(bar)

@@ -47,7 +47,11 @@ impl MetricSet {
 
     /// The fraction of calibrations whose 95 % region covered the truth.
     pub fn coverage_95(&self) -> f64 {
-        if self.calibrations == 0 { f64::NAN } else { self.covered as f64 / self.calibrations as f64 }
+        if self.calibrations == 0 {
+            f64::NAN
+        } else {
+            self.covered as f64 / self.calibrations as f64
+        }
     }
 
     /// A figure by its full name: `METRIC.STAT`, `coverage_95` or `failures`.
@@ -68,7 +72,8 @@ impl MetricSet {
         self.error_y_mm.merge(&o.error_y_mm);
         self.error_z_mm.merge(&o.error_z_mm);
         self.repeatability_mm.merge(&o.repeatability_mm);
-        self.verification_center_error_mm.merge(&o.verification_center_error_mm);
+        self.verification_center_error_mm
+            .merge(&o.verification_center_error_mm);
         self.verification_spread_mm.merge(&o.verification_spread_mm);
         self.covered += o.covered;
         self.calibrations += o.calibrations;
@@ -99,7 +104,12 @@ impl StudyStats {
     /// Empty statistics for these methods and styli.
     pub fn new(methods: Vec<String>, styli: Vec<String>) -> Self {
         let sets = vec![vec![MetricSet::default(); styli.len()]; methods.len()];
-        StudyStats { methods, styli, sets, ..StudyStats::default() }
+        StudyStats {
+            methods,
+            styli,
+            sets,
+            ..StudyStats::default()
+        }
     }
 
     /// Adds one trial.

@@ -2,7 +2,9 @@
 //! (common random numbers: the same robot and the same simulated touches for every
 //! method), and optionally verify each calibration by measuring the sphere.
 
-use crate::calibration::{CalibrationOptions, Method, calibrate, sphere_fit_algebraic::fit_algebraic};
+use crate::calibration::{
+    CalibrationOptions, Method, calibrate, sphere_fit_algebraic::fit_algebraic,
+};
 use crate::math::Vec3;
 use crate::probing::procedure::Procedure;
 use crate::probing::simulate::{CalibrationKinds, simulate_calibration};
@@ -100,7 +102,15 @@ impl<'a> TrialContext<'a> {
             ..TrialOutcome::default()
         };
         for repeat in 0..s.study.repeats {
-            let sim = match simulate_calibration(world, &s.procedure, &self.models, &s.operator, &s.styli, self.kinds, &mut rng) {
+            let sim = match simulate_calibration(
+                world,
+                &s.procedure,
+                &self.models,
+                &s.operator,
+                &s.styli,
+                self.kinds,
+                &mut rng,
+            ) {
                 Ok(sim) => sim,
                 Err(e) => {
                     outcome.error = Some(e.to_string());
@@ -109,15 +119,22 @@ impl<'a> TrialContext<'a> {
             };
             outcome.faults += sim.faults.len() as u64;
             for (mi, m) in methods.iter().enumerate() {
-                let options = CalibrationOptions { method: m.method, sphere_fit: m.sphere_fit, ..CalibrationOptions::default() };
+                let options = CalibrationOptions {
+                    method: m.method,
+                    sphere_fit: m.sphere_fit,
+                    ..CalibrationOptions::default()
+                };
                 let calibration = calibrate(&sim.log, &options).ok();
                 for (si, &k) in s.styli.iter().enumerate() {
                     let stylus = &world.tool.styli[k];
-                    let result = calibration.as_ref().and_then(|c| c.stylus(&stylus.name)).map(|c| CalibrationResult {
-                        tcp: c.tcp,
-                        error: c.tcp - stylus.ball_center,
-                        covered: c.covers_95(&stylus.ball_center),
-                    });
+                    let result = calibration
+                        .as_ref()
+                        .and_then(|c| c.stylus(&stylus.name))
+                        .map(|c| CalibrationResult {
+                            tcp: c.tcp,
+                            error: c.tcp - stylus.ball_center,
+                            covered: c.covers_95(&stylus.ball_center),
+                        });
                     let slot = &mut outcome.results[mi][si];
                     slot.repeats.push(result);
                     if repeat == 0 && s.study.verification_measurements > 0 {
@@ -136,7 +153,9 @@ impl<'a> TrialContext<'a> {
                 let tcps: Vec<Vec3> = slot.repeats.iter().flatten().map(|r| r.tcp).collect();
                 if tcps.len() >= 2 {
                     let mean = tcps.iter().sum::<Vec3>() / tcps.len() as f64;
-                    slot.repeatability = Some(tcps.iter().map(|t| (t - mean).norm()).sum::<f64>() / tcps.len() as f64);
+                    slot.repeatability = Some(
+                        tcps.iter().map(|t| (t - mean).norm()).sum::<f64>() / tcps.len() as f64,
+                    );
                 }
             }
         }
@@ -148,7 +167,13 @@ impl<'a> TrialContext<'a> {
     /// poses into ball centres with `tcp`, and fits a sphere. Returns the distance of the
     /// mean centre from the true one and the mean distance of the centres from their
     /// mean; `None` if a measurement fails.
-    fn verify<R: Rng + ?Sized>(&self, world: &World, k: usize, tcp: &Vec3, rng: &mut R) -> Option<(f64, f64)> {
+    fn verify<R: Rng + ?Sized>(
+        &self,
+        world: &World,
+        k: usize,
+        tcp: &Vec3,
+        rng: &mut R,
+    ) -> Option<(f64, f64)> {
         let stylus = &world.tool.styli[k];
         let axis = (stylus.ball_center - stylus.stem_from).normalize();
         let n = self.scenario.study.verification_measurements;
@@ -158,7 +183,16 @@ impl<'a> TrialContext<'a> {
         for j in 0..n {
             let mut points = Vec::with_capacity(self.verification.touches_per_group);
             for target in self.verification.group_targets(j % groups, &axis) {
-                let touch = simulate_touch(world, &self.models, k, &target, self.verification.standoff, &mut seed, rng).ok()?;
+                let touch = simulate_touch(
+                    world,
+                    &self.models,
+                    k,
+                    &target,
+                    self.verification.standoff,
+                    &mut seed,
+                    rng,
+                )
+                .ok()?;
                 points.push(touch.recorded.rotation * tcp + touch.recorded.translation);
             }
             centers.push(fit_algebraic(&points).ok()?.center);

@@ -1,0 +1,305 @@
+//! Monte Carlo studies: determinism over threads and shards, gates, adaptive stopping,
+//! and every shipped scenario.
+
+use crate::util::{tcpcal, temp_dir, text};
+use rand::SeedableRng;
+use rand_distr::{Distribution, StandardNormal};
+use std::path::{Path, PathBuf};
+use tcpcal::study::accumulator::Statistic;
+use tcpcal::study::adaptive::{AdaptiveRule, BatchSummary, batch_size};
+
+const SMOKE: &str = r#"
+name = "smoke"
+[robot_noise]
+repeatability_rp_mm = 0.05
+[operator]
+lateral_sigma_mm = 0.1
+[controller]
+cycle_ms = 2.0
+[study]
+trials = 40
+repeats = 2
+methods = ["four-point", "virtual-reference", "joint"]
+[outputs]
+trials_csv = true
+plots = false
+[[gates]]
+metric = "true_error_mm.p95"
+method = "joint"
+max = 1.0
+"#;
+
+fn write_scenario(dir: &Path, text: &str) -> PathBuf {
+    let path = dir.join("scenario.toml");
+    // Make the shipped robot and tool paths resolvable from the temp dir.
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+fn summary_without_timing(dir: &Path) -> serde_json::Value {
+    let mut v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    let o = v.as_object_mut().unwrap();
+    o.remove("elapsed_s");
+    o.remove("trials_per_s");
+    v
+}
+
+#[test]
+fn threads_and_shards_give_identical_results() {
+    let dir = temp_dir("determinism");
+    let scenario = write_scenario(&dir, SMOKE);
+    let s = scenario.to_str().unwrap();
+    let run = |args: &[&str]| {
+        let out = tcpcal(args);
+        let (stdout, err) = text(&out);
+        assert!(out.status.success(), "{args:?}: {stdout}{err}");
+    };
+    let one = dir.join("one");
+    let two = dir.join("two");
+    run(&[
+        "run",
+        s,
+        "--threads",
+        "1",
+        "--quiet",
+        "--out",
+        one.to_str().unwrap(),
+    ]);
+    run(&[
+        "run",
+        s,
+        "--threads",
+        "2",
+        "--quiet",
+        "--out",
+        two.to_str().unwrap(),
+    ]);
+    assert_eq!(summary_without_timing(&one), summary_without_timing(&two));
+    assert_eq!(
+        std::fs::read(one.join("trials.csv")).unwrap(),
+        std::fs::read(two.join("trials.csv")).unwrap()
+    );
+    let a = dir.join("a");
+    let b = dir.join("b");
+    run(&[
+        "run",
+        s,
+        "--shard",
+        "1/2",
+        "--quiet",
+        "--out",
+        a.to_str().unwrap(),
+    ]);
+    run(&[
+        "run",
+        s,
+        "--shard",
+        "2/2",
+        "--threads",
+        "1",
+        "--quiet",
+        "--out",
+        b.to_str().unwrap(),
+    ]);
+    let merged = dir.join("merged");
+    run(&[
+        "merge",
+        a.to_str().unwrap(),
+        b.to_str().unwrap(),
+        "--out",
+        merged.to_str().unwrap(),
+    ]);
+    assert_eq!(
+        summary_without_timing(&one),
+        summary_without_timing(&merged)
+    );
+    let v = summary_without_timing(&one);
+    assert_eq!(v["trials"], 40);
+    assert!(
+        v["methods"]["joint"]["main"]["true_error_mm"]["mean"]
+            .as_f64()
+            .unwrap()
+            > 0.0
+    );
+}
+
+#[test]
+fn a_failing_gate_exits_1_and_names_itself() {
+    let dir = temp_dir("gate");
+    let text_in = SMOKE.replace("max = 1.0", "max = 0.000001");
+    let scenario = write_scenario(&dir, &text_in);
+    let out = tcpcal(&[
+        "run",
+        scenario.to_str().unwrap(),
+        "--quiet",
+        "--trials",
+        "10",
+        "--out",
+        dir.join("o").to_str().unwrap(),
+    ]);
+    let (stdout, err) = text(&out);
+    assert_eq!(out.status.code(), Some(1), "{stdout}{err}");
+    assert!(
+        stdout.contains("FAIL gate true_error_mm.p95 of joint, stylus main"),
+        "{stdout}"
+    );
+    let v = summary_without_timing(&dir.join("o"));
+    assert_eq!(v["gates"][0]["pass"], false);
+}
+
+#[test]
+fn bad_scenarios_exit_2_with_line_and_key() {
+    let dir = temp_dir("bad-run");
+    for (name, edit, needles) in [
+        (
+            "typo",
+            ("[study]", "[study]\ntrails = 3"),
+            vec!["trails", "line"],
+        ),
+        ("type", ("trials = 40", "trials = \"many\""), vec!["many"]),
+        (
+            "negative",
+            ("[robot_noise]", "[sphere]\nradius_mm = -1.0\n[robot_noise]"),
+            vec!["sphere.radius_mm", "line 4"],
+        ),
+        (
+            "method",
+            ("\"joint\"]", "\"jiont\"]"),
+            vec!["study.methods", "jiont"],
+        ),
+        (
+            "urdf",
+            (
+                "[robot_noise]",
+                "[robot]\nurdf = \"missing.urdf\"\n[robot_noise]",
+            ),
+            vec!["robot.urdf", "missing.urdf", "line 4"],
+        ),
+        (
+            "gate",
+            (
+                "metric = \"true_error_mm.p95\"",
+                "metric = \"true_error_mm.p97\"",
+            ),
+            vec!["gates[0].metric"],
+        ),
+    ] {
+        let scenario = write_scenario(&dir, &SMOKE.replace(edit.0, edit.1));
+        let out = tcpcal(&[
+            "run",
+            scenario.to_str().unwrap(),
+            "--quiet",
+            "--out",
+            dir.join("o").to_str().unwrap(),
+        ]);
+        let (_, err) = text(&out);
+        assert_eq!(out.status.code(), Some(2), "{name}: {err}");
+        for n in needles {
+            assert!(err.contains(n), "{name}: `{n}` not in {err}");
+        }
+    }
+}
+
+#[test]
+fn every_shipped_scenario_runs_and_its_gates_pass() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
+    let mut files: Vec<PathBuf> = walk(&root);
+    files.sort();
+    assert!(!files.is_empty());
+    let dir = temp_dir("shipped");
+    for f in files {
+        let out_dir = dir.join(f.file_stem().unwrap());
+        let out = tcpcal(&[
+            "run",
+            f.to_str().unwrap(),
+            "--trials",
+            "30",
+            "--quiet",
+            "--out",
+            out_dir.to_str().unwrap(),
+        ]);
+        let (stdout, err) = text(&out);
+        assert!(out.status.success(), "{}: {stdout}{err}", f.display());
+        assert!(out_dir.join("summary.json").exists());
+    }
+}
+
+fn walk(dir: &Path) -> Vec<PathBuf> {
+    let mut out = Vec::new();
+    for e in std::fs::read_dir(dir).unwrap().flatten() {
+        let p = e.path();
+        if p.is_dir() {
+            out.extend(walk(&p));
+        } else if p.extension().is_some_and(|x| x == "toml") {
+            out.push(p);
+        }
+    }
+    out
+}
+
+/// Batch summaries of `batches` batches of standard normal values.
+fn normal_batches(seed: u64, rule: &mut AdaptiveRule, max_batches: usize) -> usize {
+    let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
+    let m = batch_size(0.95);
+    for _ in 0..max_batches {
+        let mut s = Statistic::default();
+        for _ in 0..m {
+            let z: f64 = StandardNormal.sample(&mut rng);
+            s.add(z);
+        }
+        if rule.add(BatchSummary {
+            estimate: s.mean(),
+            uncertainty: s.std(),
+            low: s.quantile(0.025),
+            high: s.quantile(0.975),
+        }) {
+            return rule.batches();
+        }
+    }
+    max_batches
+}
+
+#[test]
+fn adaptive_stopping_stops_where_the_theory_says() {
+    assert_eq!(batch_size(0.95), 10_000);
+    // For N(0, 1), u = 1: with 2 digits δ = 0.05; the batch-to-batch spread of the 2.5 %
+    // quantile of 10⁴ values is √(0.025·0.975/10⁴)/φ(1.96) ≈ 0.027, so s = 0.027/√h and
+    // the rule 2s ≤ δ holds on average from h ≈ 1.2; with s itself estimated from a
+    // handful of batches it stops within the first few checks.
+    let mut rule = AdaptiveRule::new(2);
+    assert!((rule.tolerance(1.0) - 0.05).abs() < 1e-15);
+    let h = normal_batches(1, &mut rule, 50);
+    assert!((2..=6).contains(&h), "2 digits: stopped after {h} batches");
+    // With 3 digits δ = 0.005: the quantile ends need h ≥ (2·0.027/0.005)² ≈ 115 batches.
+    let mut rule = AdaptiveRule::new(3);
+    let h = normal_batches(2, &mut rule, 400);
+    assert!(
+        (70..=200).contains(&h),
+        "3 digits: stopped after {h} batches"
+    );
+}
+
+#[test]
+fn exact_sums_do_not_depend_on_order() {
+    let values: Vec<f64> = (0..1000)
+        .map(|i| ((i * 7919) % 1000) as f64 * 1e-3 + 1e12 * ((i % 3) as f64 - 1.0))
+        .collect();
+    let mut a = Statistic::default();
+    let mut b = Statistic::default();
+    for v in &values {
+        a.add(*v);
+    }
+    let (left, right) = values.split_at(337);
+    let mut c = Statistic::default();
+    for v in right.iter().rev() {
+        b.add(*v);
+    }
+    for v in left {
+        c.add(*v);
+    }
+    b.merge(&c);
+    assert_eq!(a.mean().to_bits(), b.mean().to_bits());
+    assert_eq!(a.std().to_bits(), b.std().to_bits());
+    assert_eq!(a.quantile(0.95).to_bits(), b.quantile(0.95).to_bits());
+}
