@@ -35,6 +35,7 @@ pub fn summary_json(scenario: &str, run: &StudyRun, gates: &[GateResult], timing
             if set.verification_center_error_mm.count() > 0 {
                 o["verification_center_error_mm"] = full(&set.verification_center_error_mm);
                 o["verification_spread_mm"] = full(&set.verification_spread_mm);
+                o["verification_vs_calibration_mm"] = full(&set.verification_vs_calibration_mm);
             }
             styli.insert(s.clone(), o);
         }

@@ -65,16 +65,18 @@ pub fn summary_md(
         );
         let _ = writeln!(
             out,
-            "| method | stylus | centre error mean (mm) | p95 | spread mean (mm) |"
+            "| method | stylus | centre − truth, mean (mm) | p95 | centre − calibration's own centre, mean (mm) | p95 | spread mean (mm) |"
         );
-        let _ = writeln!(out, "|---|---|---|---|---|");
+        let _ = writeln!(out, "|---|---|---|---|---|---|---|");
         for (mi, si, m, s) in verified {
             let set = &st.sets[mi][si];
             let _ = writeln!(
                 out,
-                "| {m} | {s} | {:.4} | {:.4} | {:.4} |",
+                "| {m} | {s} | {:.4} | {:.4} | {:.4} | {:.4} | {:.4} |",
                 set.verification_center_error_mm.mean(),
                 set.verification_center_error_mm.quantile(0.95),
+                set.verification_vs_calibration_mm.mean(),
+                set.verification_vs_calibration_mm.quantile(0.95),
                 set.verification_spread_mm.mean()
             );
         }

@@ -128,20 +128,22 @@ pub struct StudySpec {
 }
 
 /// The figures a gate or the adaptive procedure may name.
-pub const METRICS: [&str; 6] = [
+pub const METRICS: [&str; 8] = [
     "true_error_mm",
     "error_x_mm",
     "error_y_mm",
     "error_z_mm",
     "repeatability_mm",
     "verification_center_error_mm",
+    "verification_vs_calibration_mm",
+    "verification_spread_mm",
 ];
 /// The statistics of a figure.
 pub const STATISTICS: [&str; 5] = ["mean", "std", "p50", "p95", "max"];
 
 fn valid_metric(metric: &str) -> bool {
     let metric = metric.strip_prefix("ratio:").unwrap_or(metric);
-    if metric == "coverage_95" || metric == "failures" || metric == "verification_spread_mm.mean" {
+    if metric == "coverage_95" || metric == "failures" {
         return true;
     }
     match metric.split_once('.') {
@@ -563,7 +565,7 @@ fn validate_study(raw: &RawScenario, bad: &dyn Fn(&str, String) -> Error) -> Res
             return Err(bad(
                 &key("metric"),
                 format!(
-                    "`{}` is not a figure: use METRIC.STAT with METRIC one of {} and STAT one of {}, or coverage_95, failures, verification_spread_mm.mean (optionally prefixed `ratio:`)",
+                    "`{}` is not a figure: use METRIC.STAT with METRIC one of {} and STAT one of {}, or coverage_95, failures (optionally prefixed `ratio:`)",
                     g.metric,
                     METRICS.join(", "),
                     STATISTICS.join(", ")

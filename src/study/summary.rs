@@ -22,6 +22,8 @@ pub struct MetricSet {
     pub verification_center_error_mm: Statistic,
     /// Verification: spread of the measured centres, one value per trial.
     pub verification_spread_mm: Statistic,
+    /// Verification: |mean measured centre − the calibration's own centre|, per trial.
+    pub verification_vs_calibration_mm: Statistic,
     /// Calibrations whose 95 % region covered the truth.
     pub covered: u64,
     /// Calibrations that gave a result.
@@ -41,6 +43,7 @@ impl MetricSet {
             "repeatability_mm" => &self.repeatability_mm,
             "verification_center_error_mm" => &self.verification_center_error_mm,
             "verification_spread_mm" => &self.verification_spread_mm,
+            "verification_vs_calibration_mm" => &self.verification_vs_calibration_mm,
             _ => return None,
         })
     }
@@ -75,6 +78,8 @@ impl MetricSet {
         self.verification_center_error_mm
             .merge(&o.verification_center_error_mm);
         self.verification_spread_mm.merge(&o.verification_spread_mm);
+        self.verification_vs_calibration_mm
+            .merge(&o.verification_vs_calibration_mm);
         self.covered += o.covered;
         self.calibrations += o.calibrations;
         self.failures += o.failures;
@@ -147,6 +152,9 @@ impl StudyStats {
                 }
                 if let Some(v) = r.verification_spread {
                     set.verification_spread_mm.add(to_mm(v));
+                }
+                if let Some(v) = r.verification_vs_calibration {
+                    set.verification_vs_calibration_mm.add(to_mm(v));
                 }
             }
         }

@@ -24,6 +24,8 @@ pub struct CalibrationResult {
     pub error: Vec3,
     /// Whether the reported 95 % region covers the truth.
     pub covered: bool,
+    /// The calibration's own sphere centre (reference point), base frame, metres.
+    pub reference: Vec3,
 }
 
 /// What one trial gave for one method and stylus.
@@ -38,6 +40,10 @@ pub struct MethodStylusTrial {
     pub verification_center_error: Option<f64>,
     /// Verification: the mean distance of the K measured centres from their mean.
     pub verification_spread: Option<f64>,
+    /// Verification: |mean measured centre − the calibration's own sphere centre|: what a
+    /// cell that knows its sphere only through the robot can measure (the paper's
+    /// Table 3 reference was measured by the same robot).
+    pub verification_vs_calibration: Option<f64>,
 }
 
 /// The outcome of one trial: `results[method][stylus]` in scenario order.
@@ -134,13 +140,17 @@ impl<'a> TrialContext<'a> {
                             tcp: c.tcp,
                             error: c.tcp - stylus.ball_center,
                             covered: c.covers_95(&stylus.ball_center),
+                            reference: c.reference_point,
                         });
                     let slot = &mut outcome.results[mi][si];
                     slot.repeats.push(result);
                     if repeat == 0 && s.study.verification_measurements > 0 {
                         if let Some(r) = result {
-                            if let Some((err, spread)) = self.verify(world, k, &r.tcp, &mut rng) {
-                                slot.verification_center_error = Some(err);
+                            if let Some((mean, spread)) = self.verify(world, k, &r.tcp, &mut rng) {
+                                slot.verification_center_error =
+                                    Some((mean - world.scene.sphere_center).norm());
+                                slot.verification_vs_calibration =
+                                    Some((mean - r.reference).norm());
                                 slot.verification_spread = Some(spread);
                             }
                         }
@@ -164,16 +174,16 @@ impl<'a> TrialContext<'a> {
 
     /// Measures the sphere centre K times with stylus `k` using the calibrated TCP
     /// `tcp`: each measurement probes the verification pattern, turns the recorded flange
-    /// poses into ball centres with `tcp`, and fits a sphere. Returns the distance of the
-    /// mean centre from the true one and the mean distance of the centres from their
-    /// mean; `None` if a measurement fails.
+    /// poses into ball centres with `tcp`, and fits a sphere. Returns the mean measured
+    /// centre and the mean distance of the centres from it; `None` if a measurement
+    /// fails.
     fn verify<R: Rng + ?Sized>(
         &self,
         world: &World,
         k: usize,
         tcp: &Vec3,
         rng: &mut R,
-    ) -> Option<(f64, f64)> {
+    ) -> Option<(Vec3, f64)> {
         let stylus = &world.tool.styli[k];
         let axis = (stylus.ball_center - stylus.stem_from).normalize();
         let n = self.scenario.study.verification_measurements;
@@ -199,6 +209,6 @@ impl<'a> TrialContext<'a> {
         }
         let mean = centers.iter().sum::<Vec3>() / n as f64;
         let spread = centers.iter().map(|c| (c - mean).norm()).sum::<f64>() / n as f64;
-        Some(((mean - world.scene.sphere_center).norm(), spread))
+        Some((mean, spread))
     }
 }
