@@ -40,10 +40,9 @@ pub struct Chain {
     pub upper_rad: [f64; JOINT_COUNT],
 }
 
-/// `m ← m·Rz(angle)`: only the first two columns change.
+/// `m ← m·Rz(θ)` from `sin θ`, `cos θ`.
 #[inline(always)]
-fn rotate_about_local_z(m: &mut Mat3, angle: f64) {
-    let (s, c) = angle.sin_cos();
+fn rotate_columns(m: &mut Mat3, s: f64, c: f64) {
     for r in 0..3 {
         let a = m[(r, 0)];
         let b = m[(r, 1)];
@@ -54,22 +53,37 @@ fn rotate_about_local_z(m: &mut Mat3, angle: f64) {
 
 impl Chain {
     /// The flange pose in the base frame at joint angles `q` (radians).
+    ///
+    /// The six joint transforms `originᵢ·Rz(qᵢ)` are independent; they are multiplied as
+    /// a balanced tree `((T₁T₂)(T₃T₄))((T₅T₆)·flange)` so the dependent chain of products
+    /// is three deep instead of seven.
     #[inline]
     pub fn forward(&self, q: &Joints) -> Pose {
-        let mut m = Mat3::identity();
-        let mut p = Vec3::zeros();
-        for i in 0..JOINT_COUNT {
+        let (s, c) = self.joint_sin_cos(q);
+        let t: [Pose; JOINT_COUNT] = std::array::from_fn(|i| {
             let o = &self.origins[i];
-            p += m * o.translation;
-            m *= o.rotation;
-            rotate_about_local_z(&mut m, q[i] + self.zero_offsets_rad[i]);
-        }
-        Pose::new(m * self.flange.rotation, p + m * self.flange.translation)
+            let mut r = o.rotation;
+            rotate_columns(&mut r, s[i], c[i]);
+            Pose::new(r, o.translation)
+        });
+        let a = t[0].compose(&t[1]);
+        let b = t[2].compose(&t[3]);
+        let c = t[4].compose(&t[5]);
+        let c = c.compose(&self.flange);
+        a.compose(&b).compose(&c)
+    }
+
+    /// Sines and cosines of the joint angles plus zero offsets.
+    #[inline(always)]
+    fn joint_sin_cos(&self, q: &Joints) -> ([f64; JOINT_COUNT], [f64; JOINT_COUNT]) {
+        let angles: [f64; JOINT_COUNT] = std::array::from_fn(|i| q[i] + self.zero_offsets_rad[i]);
+        super::fast_trig::sin_cos6(&angles)
     }
 
     /// The frame of every joint after its rotation (the moving link frames), base frame.
     /// Link `i + 1`'s collision shapes are placed relative to entry `i`.
     pub fn joint_frames(&self, q: &Joints) -> [Pose; JOINT_COUNT] {
+        let (s, c) = self.joint_sin_cos(q);
         let mut frames = [Pose::identity(); JOINT_COUNT];
         let mut m = Mat3::identity();
         let mut p = Vec3::zeros();
@@ -77,7 +91,7 @@ impl Chain {
             let o = &self.origins[i];
             p += m * o.translation;
             m *= o.rotation;
-            rotate_about_local_z(&mut m, q[i] + self.zero_offsets_rad[i]);
+            rotate_columns(&mut m, s[i], c[i]);
             frames[i] = Pose::new(m, p);
         }
         frames
@@ -87,6 +101,7 @@ impl Chain {
     pub fn forward_with_jacobian(&self, q: &Joints) -> (Pose, Jacobian) {
         let mut m = Mat3::identity();
         let mut p = Vec3::zeros();
+        let (s, c) = self.joint_sin_cos(q);
         let mut axes = [Vec3::zeros(); JOINT_COUNT];
         let mut points = [Vec3::zeros(); JOINT_COUNT];
         for i in 0..JOINT_COUNT {
@@ -95,7 +110,7 @@ impl Chain {
             m *= o.rotation;
             axes[i] = m.column(2).into_owned();
             points[i] = p;
-            rotate_about_local_z(&mut m, q[i] + self.zero_offsets_rad[i]);
+            rotate_columns(&mut m, s[i], c[i]);
         }
         let flange = Pose::new(m * self.flange.rotation, p + m * self.flange.translation);
         let mut jac = Jacobian::zeros();

@@ -11,7 +11,7 @@
 use super::chain::{Chain, JOINT_COUNT, Joints};
 use super::ik_error::IkError;
 use super::pose::Pose;
-use crate::math::{Mat3, Vec3, rot_x, rot_z};
+use crate::math::{Mat3, Vec3, rot_x};
 use std::f64::consts::{FRAC_PI_2, PI, TAU};
 
 /// The D-H parameters of a UR arm, plus the fixed base and flange transforms of the
@@ -101,6 +101,9 @@ impl UrGeometry {
 
     /// Every closed-form solution of `flange = target` (joint angles wrapped to (−π, π],
     /// limits not applied). Singular wrists (`sin θ5 = 0`) take `θ6` from `theta6_hint`.
+    ///
+    /// Trigonometry is kept to the inverse functions that produce the angles (24 calls for
+    /// all eight branches); sines and cosines come from the geometry directly.
     pub fn solve_all(&self, target: &Pose, theta6_hint: f64) -> UrSolutions {
         let mut out = UrSolutions {
             joints: [Joints::zeros(); 8],
@@ -114,58 +117,98 @@ impl UrGeometry {
         let p = t06.translation;
         let z6 = r.column(2).into_owned();
         let p5 = p - z6 * self.d6;
-        let radial = p5.x.hypot(p5.y);
-        if radial < self.d4.abs() {
+        let radial = (p5.x * p5.x + p5.y * p5.y).sqrt();
+        if !(radial >= self.d4.abs()) || radial == 0.0 {
             return out;
         }
+        let (sin_psi, cos_psi) = (p5.y / radial, p5.x / radial);
+        let sin_phi = self.d4 / radial;
+        let cos_phi = (1.0 - sin_phi * sin_phi).max(0.0).sqrt();
         let psi = p5.y.atan2(p5.x);
-        let phi = (self.d4 / radial).clamp(-1.0, 1.0).asin();
-        for theta1 in [psi + phi, psi + PI - phi] {
-            let (s1, c1) = theta1.sin_cos();
+        let phi = sin_phi.asin();
+        // θ1 = ψ + φ and θ1 = ψ + π − φ, with their sines and cosines.
+        let shoulders = [
+            (psi + phi, sin_psi * cos_phi + cos_psi * sin_phi, cos_psi * cos_phi - sin_psi * sin_phi),
+            (
+                psi + PI - phi,
+                -(sin_psi * cos_phi - cos_psi * sin_phi),
+                -(cos_psi * cos_phi + sin_psi * sin_phi),
+            ),
+        ];
+        let (a2, a3, d5, d6) = (self.a2, self.a3, self.d5, self.d6);
+        for (theta1, s1, c1) in shoulders {
             let z1 = Vec3::new(s1, -c1, 0.0);
             let c5 = z6.dot(&z1);
             if c5.abs() > 1.0 + 1e-12 {
                 continue;
             }
-            let acos5 = c5.clamp(-1.0, 1.0).acos();
-            for theta5 in [acos5, -acos5] {
-                let s5 = theta5.sin();
-                let theta6 = if s5.abs() < 1e-12 {
-                    theta6_hint
+            let c5 = c5.clamp(-1.0, 1.0);
+            let w0 = r.column(0).dot(&z1);
+            let w1 = r.column(1).dot(&z1);
+            // z1ᵀR = (s5·c6, −s5·s6, c5): |sin θ5| from the first two, accurate near 0.
+            let s5_abs = (w0 * w0 + w1 * w1).sqrt();
+            let acos5 = s5_abs.atan2(c5);
+            // A = T01⁻¹·T06 with T01 = Rz(θ1)·Tz(d1)·Rx(π/2): R01 = [[c1, 0, s1], [s1, 0, −c1], [0, 1, 0]].
+            let r01 = Mat3::new(c1, 0.0, s1, s1, 0.0, -c1, 0.0, 1.0, 0.0);
+            let r10 = r01.transpose();
+            let a_rot = r10 * r;
+            let a_pos = r10 * (p - Vec3::new(0.0, 0.0, self.d1));
+            // The wrist flip (−θ5, θ6 + π) gives θ234 + π (R46' = Ry(π)·R46), so θ6 and
+            // θ234 need one atan2 each per shoulder.
+            let (theta6_up, s6_up, c6_up) = if s5_abs < 1e-12 {
+                let (s, c) = theta6_hint.sin_cos();
+                (theta6_hint, s, c)
+            } else {
+                let (y6, x6) = (-w1, w0);
+                let h = (y6 * y6 + x6 * x6).sqrt();
+                (y6.atan2(x6), y6 / h, x6 / h)
+            };
+            let mut theta234_up = f64::NAN;
+            for sign5 in [1.0, -1.0] {
+                let s5 = sign5 * s5_abs;
+                let theta5 = sign5 * acos5;
+                let flipped = sign5 < 0.0 && s5_abs >= 1e-12;
+                let (theta6, s6, c6) = if flipped {
+                    (theta6_up + PI, -s6_up, -c6_up)
                 } else {
-                    let w0 = r.column(0).dot(&z1);
-                    let w1 = r.column(1).dot(&z1);
-                    (-w1 / s5).atan2(w0 / s5)
+                    (theta6_up, s6_up, c6_up)
                 };
-                let t01 = Pose::new(
-                    rot_z(theta1) * rot_x(FRAC_PI_2),
-                    Vec3::new(0.0, 0.0, self.d1),
-                );
-                let t45 = Pose::new(
-                    rot_z(theta5) * rot_x(-FRAC_PI_2),
-                    rot_z(theta5) * Vec3::new(0.0, 0.0, self.d5),
-                );
-                let t56 = Pose::new(rot_z(theta6), Vec3::new(0.0, 0.0, self.d6));
-                let t14 = t01.inverse() * t06 * t56.inverse() * t45.inverse();
-                let theta234 = t14.rotation[(1, 0)].atan2(t14.rotation[(0, 0)]);
-                let x = t14.translation.x;
-                let y = t14.translation.y;
-                let c3 = (x * x + y * y - self.a2 * self.a2 - self.a3 * self.a3)
-                    / (2.0 * self.a2 * self.a3);
+                // T46 = T45·T56 = Rz(θ5)·Tz(d5)·Rx(−π/2)·Rz(θ6)·Tz(d6).
+                // Rz(θ5)·Rx(−π/2) = [[c5, 0, −s5], [s5, 0, c5], [0, −1, 0]].
+                let r45 = Mat3::new(c5, 0.0, -s5, s5, 0.0, c5, 0.0, -1.0, 0.0);
+                let r56 = Mat3::new(c6, -s6, 0.0, s6, c6, 0.0, 0.0, 0.0, 1.0);
+                let r46 = r45 * r56;
+                let p46 = Vec3::new(0.0, 0.0, d5) + r45.column(2) * d6;
+                // T14 = A·T46⁻¹.
+                let r14 = a_rot * r46.transpose();
+                let p14 = a_pos - r14 * p46;
+                let theta234 = if flipped && theta234_up.is_finite() {
+                    theta234_up + PI
+                } else {
+                    r14[(1, 0)].atan2(r14[(0, 0)])
+                };
+                if !flipped {
+                    theta234_up = theta234;
+                }
+                let (x, y) = (p14.x, p14.y);
+                let c3 = (x * x + y * y - a2 * a2 - a3 * a3) / (2.0 * a2 * a3);
                 if c3.abs() > 1.0 + 1e-12 {
                     continue;
                 }
-                let acos3 = c3.clamp(-1.0, 1.0).acos();
-                for theta3 in [acos3, -acos3] {
-                    let (s3, c3) = theta3.sin_cos();
-                    let theta2 =
-                        y.atan2(x) - (self.a3 * s3).atan2(self.a2 + self.a3 * c3);
+                let c3 = c3.clamp(-1.0, 1.0);
+                let s3_abs = (1.0 - c3 * c3).max(0.0).sqrt();
+                let acos3 = s3_abs.atan2(c3);
+                let alpha = y.atan2(x);
+                let beta = (a3 * s3_abs).atan2(a2 + a3 * c3);
+                for sign3 in [1.0, -1.0] {
+                    let theta3 = sign3 * acos3;
+                    let theta2 = alpha - sign3 * beta;
                     let theta4 = theta234 - theta2 - theta3;
-                    let mut q = Joints::from([theta1, theta2, theta3, theta4, theta5, theta6]);
+                    let raw = [theta1, theta2, theta3, theta4, theta5, theta6];
+                    let q = &mut out.joints[out.count];
                     for i in 0..JOINT_COUNT {
-                        q[i] = wrap_angle(q[i] - self.zero_offsets_rad[i]);
+                        q[i] = wrap_angle(raw[i] - self.zero_offsets_rad[i]);
                     }
-                    out.joints[out.count] = q;
                     out.count += 1;
                 }
             }
@@ -177,8 +220,20 @@ impl UrGeometry {
 /// An angle wrapped into (−π, π].
 #[inline]
 pub fn wrap_angle(a: f64) -> f64 {
-    let w = a - TAU * ((a + PI) / TAU).floor();
-    if w <= -PI { w + TAU } else { w }
+    if !a.is_finite() {
+        return a;
+    }
+    let mut w = a;
+    if w.abs() > 8.0 * PI {
+        w -= TAU * ((w + PI) / TAU).floor();
+    }
+    while w > PI {
+        w -= TAU;
+    }
+    while w <= -PI {
+        w += TAU;
+    }
+    w
 }
 
 /// `angle + 2πk` nearest to `reference` inside `[lower, upper]`, if any.

@@ -8,6 +8,7 @@
 pub mod chain;
 pub mod distribution;
 pub mod error_model;
+pub mod fast_trig;
 pub mod ik_dls;
 pub mod ik_error;
 pub mod ik_ur;
