@@ -56,6 +56,10 @@ impl UrSolutions {
 
 const STRUCTURE_TOLERANCE: f64 = 1e-9;
 
+/// Below this `|sin θ5|` the wrist is solved through the full transforms (consistent
+/// with the chosen θ6) instead of the direct wrist-axis formula.
+const WRIST_DIRECT_MIN_SIN: f64 = 1e-4;
+
 fn close(a: &Mat3, b: &Mat3) -> bool {
     (a - b).amax() < STRUCTURE_TOLERANCE
 }
@@ -164,6 +168,7 @@ impl UrGeometry {
                 (y6.atan2(x6), y6 / h, x6 / h)
             };
             let mut theta234_up = f64::NAN;
+            let z1_cross_z6 = z1.cross(&z6);
             for sign5 in [1.0, -1.0] {
                 let s5 = sign5 * s5_abs;
                 let theta5 = sign5 * acos5;
@@ -173,24 +178,33 @@ impl UrGeometry {
                 } else {
                     (theta6_up, s6_up, c6_up)
                 };
-                // T46 = T45·T56 = Rz(θ5)·Tz(d5)·Rx(−π/2)·Rz(θ6)·Tz(d6).
-                // Rz(θ5)·Rx(−π/2) = [[c5, 0, −s5], [s5, 0, c5], [0, −1, 0]].
-                let r45 = Mat3::new(c5, 0.0, -s5, s5, 0.0, c5, 0.0, -1.0, 0.0);
-                let r56 = Mat3::new(c6, -s6, 0.0, s6, c6, 0.0, 0.0, 0.0, 1.0);
-                let r46 = r45 * r56;
-                let p46 = Vec3::new(0.0, 0.0, d5) + r45.column(2) * d6;
-                // T14 = A·T46⁻¹.
-                let r14 = a_rot * r46.transpose();
-                let p14 = a_pos - r14 * p46;
-                let theta234 = if flipped && theta234_up.is_finite() {
-                    theta234_up + PI
+                let (theta234, x, y) = if s5_abs > WRIST_DIRECT_MIN_SIN {
+                    // Away from the wrist singularity: z4 = (z1 × z6)/sin θ5 and x4 = z1 × z4
+                    // (y4 = z1), so the wrist position and θ234 need no θ6.
+                    let z4 = z1_cross_z6 / s5;
+                    let p4 = p5 - z4 * d5;
+                    let x4 = z1.cross(&z4);
+                    let theta234 = if flipped && theta234_up.is_finite() {
+                        theta234_up + PI
+                    } else {
+                        x4.z.atan2(x4.x * c1 + x4.y * s1)
+                    };
+                    (theta234, c1 * p4.x + s1 * p4.y, p4.z - self.d1)
                 } else {
-                    r14[(1, 0)].atan2(r14[(0, 0)])
+                    // T46 = T45·T56 = Rz(θ5)·Tz(d5)·Rx(−π/2)·Rz(θ6)·Tz(d6), with
+                    // Rz(θ5)·Rx(−π/2) = [[c5, 0, −s5], [s5, 0, c5], [0, −1, 0]]; T14 = A·T46⁻¹.
+                    // Consistent with the chosen θ6, so exact even at the singularity.
+                    let r45 = Mat3::new(c5, 0.0, -s5, s5, 0.0, c5, 0.0, -1.0, 0.0);
+                    let r56 = Mat3::new(c6, -s6, 0.0, s6, c6, 0.0, 0.0, 0.0, 1.0);
+                    let r46 = r45 * r56;
+                    let p46 = Vec3::new(0.0, 0.0, d5) + r45.column(2) * d6;
+                    let r14 = a_rot * r46.transpose();
+                    let p14 = a_pos - r14 * p46;
+                    (r14[(1, 0)].atan2(r14[(0, 0)]), p14.x, p14.y)
                 };
                 if !flipped {
                     theta234_up = theta234;
                 }
-                let (x, y) = (p14.x, p14.y);
                 let c3 = (x * x + y * y - a2 * a2 - a3 * a3) / (2.0 * a2 * a3);
                 if c3.abs() > 1.0 + 1e-12 {
                     continue;
