@@ -8,7 +8,9 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use std::hint::black_box;
 use std::path::Path;
 use tcpcal::math::{Vec3, abc_to_matrix, deg, mm};
-use tcpcal::robot::{ChainEnds, DlsOptions, Joints, Pose, Robot, UrGeometry, load_urdf_file, solve_dls};
+use tcpcal::robot::{
+    ChainEnds, DlsOptions, Joints, Pose, Robot, UrGeometry, load_urdf_file, solve_dls,
+};
 use tcpcal::tool::Tool;
 use tcpcal::world::{SceneConfig, World};
 
@@ -17,7 +19,10 @@ fn root() -> &'static Path {
 }
 
 fn ur10e() -> Robot {
-    Robot::new(load_urdf_file(&root().join("robots/ur10e.urdf"), &ChainEnds::default()).expect("UR10e loads"))
+    Robot::new(
+        load_urdf_file(&root().join("robots/ur10e.urdf"), &ChainEnds::default())
+            .expect("UR10e loads"),
+    )
 }
 
 fn kinematics(c: &mut Criterion) {
@@ -32,9 +37,12 @@ fn kinematics(c: &mut Criterion) {
         b.iter(|| geometry.solve_all(black_box(&target), 0.0))
     });
 
-    let kuka = load_urdf_file(&root().join("robots/kr6_r900_sixx.urdf"), &ChainEnds::default())
-        .expect("KUKA loads")
-        .chain;
+    let kuka = load_urdf_file(
+        &root().join("robots/kr6_r900_sixx.urdf"),
+        &ChainEnds::default(),
+    )
+    .expect("KUKA loads")
+    .chain;
     let kq = Joints::from([0.2, -0.9, 0.8, 0.3, 0.7, 0.1]);
     let moved = kuka.forward(&kq).translated(&Vec3::new(mm(1.0), 0.0, 0.0));
     let options = DlsOptions::default();
@@ -54,10 +62,15 @@ fn tool_cast(c: &mut Criterion) {
     let r = abc_to_matrix(deg(-180.0), 0.0, deg(-180.0));
     // A 45° touch on the top of the sphere from 5 mm away, 7 mm of travel.
     let d = Vec3::new(0.0, 1.0, -1.0).normalize();
-    let ball = world.scene.sphere_center - d * (world.scene.sphere_radius + main.ball_radius + mm(5.0));
+    let ball =
+        world.scene.sphere_center - d * (world.scene.sphere_radius + main.ball_radius + mm(5.0));
     let flange = Pose::new(r, ball - r * main.ball_center);
     let travel = d * mm(7.0);
-    assert!(world.cast_tool(&flange, &travel).is_some_and(|h| h.is_ball_on_sphere(0)));
+    assert!(
+        world
+            .cast_tool(&flange, &travel)
+            .is_some_and(|h| h.is_ball_on_sphere(0))
+    );
     c.bench_function("cast_whole_tool_against_scene", |b| {
         b.iter(|| world.cast_tool(black_box(&flange), black_box(&travel)))
     });

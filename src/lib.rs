@@ -23,9 +23,9 @@ pub mod commands;
 pub mod error;
 pub mod math;
 pub mod report;
-pub mod touchlog;
 pub mod robot;
 pub mod tool;
+pub mod touchlog;
 pub mod world;
 
 pub use error::{Error, Result};

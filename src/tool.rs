@@ -180,12 +180,18 @@ impl Tool {
                 match b.radius_mm {
                     Some(r) if positive(r) => Ok(mm(r)),
                     Some(r) => Err(err(key("radius_mm"), format!("must be > 0 (got {r})"))),
-                    None => Err(err(key("radius_mm"), format!("is required for shape `{}`", b.shape))),
+                    None => Err(err(
+                        key("radius_mm"),
+                        format!("is required for shape `{}`", b.shape),
+                    )),
                 }
             };
             let unused = |present: bool, k: &str| -> Result<()> {
                 if present {
-                    Err(err(key(k), format!("does not apply to shape `{}`", b.shape)))
+                    Err(err(
+                        key(k),
+                        format!("does not apply to shape `{}`", b.shape),
+                    ))
                 } else {
                     Ok(())
                 }
@@ -194,8 +200,11 @@ impl Tool {
                 "cylinder" | "capsule" => {
                     unused(b.center_mm.is_some(), "center_mm")?;
                     unused(b.half_extents_mm.is_some(), "half_extents_mm")?;
-                    let (from, to, radius) =
-                        (need3(b.from_mm, "from_mm")?, need3(b.to_mm, "to_mm")?, need_radius()?);
+                    let (from, to, radius) = (
+                        need3(b.from_mm, "from_mm")?,
+                        need3(b.to_mm, "to_mm")?,
+                        need_radius()?,
+                    );
                     if (to - from).norm() < 1e-9 {
                         return Err(err(key("to_mm"), "must differ from from_mm".into()));
                     }
@@ -244,17 +253,26 @@ impl Tool {
             });
         }
         if raw.stylus.is_empty() {
-            return Err(err("stylus".into(), "the tool needs at least one [[stylus]]".into()));
+            return Err(err(
+                "stylus".into(),
+                "the tool needs at least one [[stylus]]".into(),
+            ));
         }
         let mut styli = Vec::new();
         for (i, s) in raw.stylus.iter().enumerate() {
             let key = |k: &str| format!("stylus[{i}].{k}");
-            for (k, v) in [("ball_center_mm", s.ball_center_mm), ("stem_from_mm", s.stem_from_mm)] {
+            for (k, v) in [
+                ("ball_center_mm", s.ball_center_mm),
+                ("stem_from_mm", s.stem_from_mm),
+            ] {
                 if !finite3(v) {
                     return Err(err(key(k), "must be finite".into()));
                 }
             }
-            for (k, v) in [("ball_radius_mm", s.ball_radius_mm), ("stem_radius_mm", s.stem_radius_mm)] {
+            for (k, v) in [
+                ("ball_radius_mm", s.ball_radius_mm),
+                ("stem_radius_mm", s.stem_radius_mm),
+            ] {
                 if !positive(v) {
                     return Err(err(key(k), format!("must be > 0 (got {v})")));
                 }
@@ -269,7 +287,10 @@ impl Tool {
                 ));
             }
             if s.name.is_empty() || names.contains(&s.name.as_str()) {
-                return Err(err(key("name"), format!("`{}` is empty or used twice", s.name)));
+                return Err(err(
+                    key("name"),
+                    format!("`{}` is empty or used twice", s.name),
+                ));
             }
             names.push(&s.name);
             let stylus = Stylus {

@@ -12,7 +12,9 @@ use tcpcal::robot::{
 };
 
 pub fn robot_path(file: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("robots").join(file)
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("robots")
+        .join(file)
 }
 
 pub fn load(file: &str) -> RobotModel {
@@ -144,7 +146,11 @@ fn kuka_zero_pose_flange_is_the_sum_of_its_joint_origins() {
     let chain = load("kr6_r900_sixx.urdf").chain;
     let flange = chain.forward(&Joints::zeros());
     let expected = Vec3::new(0.025 + 0.455 + 0.420 + 0.080, 0.0, 0.400 + 0.035);
-    assert!((flange.translation - expected).norm() < 1e-12, "{:?}", flange.translation);
+    assert!(
+        (flange.translation - expected).norm() < 1e-12,
+        "{:?}",
+        flange.translation
+    );
     // Flange z points out of the wrist, along base +x.
     assert!((flange.rotation.column(2) - Vec3::x()).norm() < 1e-12);
     assert!(UrGeometry::from_chain(&chain).is_none());
@@ -167,7 +173,10 @@ fn closed_form_near_the_wrist_singularity_and_at_joint_limits() {
         for s in all.as_slice() {
             assert!(chain.within_limits(s), "{s:?} outside limits");
             let (dp, dr) = pose_gap(&chain.forward(s), &target);
-            assert!(dp < 1e-9 && dr < 1e-9, "{q:?}: branch {s:?} misses by {dp} m {dr} rad");
+            assert!(
+                dp < 1e-9 && dr < 1e-9,
+                "{q:?}: branch {s:?} misses by {dp} m {dr} rad"
+            );
         }
         let (dp, dr) = pose_gap(&chain.forward(&all.joints[0]), &target);
         assert!(dp < 1e-9 && dr < 1e-9);
@@ -202,7 +211,10 @@ fn unreachable_targets_are_errors_that_say_so() {
     let kuka = load("kr6_r900_sixx.urdf").chain;
     let err = solve_dls(&kuka, &far, &Joints::zeros(), &DlsOptions::default()).unwrap_err();
     assert!(
-        matches!(err, IkError::Unreachable { .. } | IkError::Singular { .. } | IkError::JointLimit { .. }),
+        matches!(
+            err,
+            IkError::Unreachable { .. } | IkError::Singular { .. } | IkError::JointLimit { .. }
+        ),
         "{err}"
     );
 }
@@ -234,7 +246,14 @@ pub fn paper_flange_poses() -> Vec<Pose> {
 #[test]
 fn ur10e_reaches_the_paper_sphere_in_all_four_table1_orientations() {
     let robot = Robot::new(load("ur10e.urdf"));
-    let seed = Joints::from([deg(90.0), deg(-90.0), deg(90.0), deg(-90.0), deg(-90.0), 0.0]);
+    let seed = Joints::from([
+        deg(90.0),
+        deg(-90.0),
+        deg(90.0),
+        deg(-90.0),
+        deg(-90.0),
+        0.0,
+    ]);
     for (i, target) in paper_flange_poses().iter().enumerate() {
         let q = robot
             .inverse_nominal(target, &seed)
@@ -283,13 +302,19 @@ fn error_model_reads_toml_and_draws_reproducibly() {
     let mut b = rand::rngs::StdRng::seed_from_u64(7);
     let (ea, eb) = (model.draw(&mut a), model.draw(&mut b));
     assert_eq!(ea, eb);
-    assert!(ea.joint_zero_offset_rad.iter().all(|v| (v - deg(0.05)).abs() < 1e-15));
+    assert!(
+        ea.joint_zero_offset_rad
+            .iter()
+            .all(|v| (v - deg(0.05)).abs() < 1e-15)
+    );
     assert!(ea.origin_rotation_rad.iter().all(|v| v.amax() <= deg(0.01)));
     assert!(ea.origin_translation_m.iter().any(|v| v.norm() > 0.0));
-    let bad: Result<KinematicErrorModel, _> = toml::from_str("origin_translation_m = { fixed = 1.0 }");
+    let bad: Result<KinematicErrorModel, _> =
+        toml::from_str("origin_translation_m = { fixed = 1.0 }");
     assert!(bad.is_err(), "unknown keys are rejected");
     let negative: KinematicErrorModel =
-        toml::from_str("origin_rotation_deg = { normal = { mean = 0.0, std = -1.0 } }").expect("parses");
+        toml::from_str("origin_rotation_deg = { normal = { mean = 0.0, std = -1.0 } }")
+            .expect("parses");
     assert_eq!(negative.validate().unwrap_err().0, "origin_rotation_deg");
 }
 
@@ -314,7 +339,13 @@ fn six_joint_urdf(edit: impl Fn(usize) -> (String, bool)) -> String {
     }
     for i in 0..6 {
         let (kind, limit) = edit(i);
-        s += &joint_xml(&format!("j{}", i + 1), &kind, &format!("l{i}"), &format!("l{}", i + 1), limit);
+        s += &joint_xml(
+            &format!("j{}", i + 1),
+            &kind,
+            &format!("l{i}"),
+            &format!("l{}", i + 1),
+            limit,
+        );
     }
     s + "</robot>"
 }
@@ -344,15 +375,24 @@ fn malformed_urdfs_give_clear_errors() {
     assert!(missing.contains("/nonexistent/robot.urdf"), "{missing}");
 
     let xml = load_error("<robot name='x'><link name='a'></robot");
-    assert!(xml.contains("bad.urdf") && xml.contains("not a valid URDF"), "{xml}");
+    assert!(
+        xml.contains("bad.urdf") && xml.contains("not a valid URDF"),
+        "{xml}"
+    );
 
     let no_limit = load_error(&six_joint_urdf(|i| ("revolute".into(), i != 3)));
-    assert!(no_limit.contains("j4") && no_limit.contains("limit"), "{no_limit}");
+    assert!(
+        no_limit.contains("j4") && no_limit.contains("limit"),
+        "{no_limit}"
+    );
 
     let prismatic = load_error(&six_joint_urdf(|i| {
         (if i == 2 { "prismatic" } else { "revolute" }.into(), true)
     }));
-    assert!(prismatic.contains("j3") && prismatic.contains("not supported"), "{prismatic}");
+    assert!(
+        prismatic.contains("j3") && prismatic.contains("not supported"),
+        "{prismatic}"
+    );
 
     let five = load_error(&six_joint_urdf(|i| {
         (if i == 5 { "fixed" } else { "revolute" }.into(), true)
@@ -362,7 +402,10 @@ fn malformed_urdfs_give_clear_errors() {
     let mut branched = six_joint_urdf(|_| ("revolute".into(), true));
     branched = branched.replace(
         "</robot>",
-        &format!(r#"<link name="side"/>{}</robot>"#, joint_xml("jside", "fixed", "l2", "side", false)),
+        &format!(
+            r#"<link name="side"/>{}</robot>"#,
+            joint_xml("jside", "fixed", "l2", "side", false)
+        ),
     );
     let err = load_error(&branched);
     assert!(err.contains("branches") && err.contains("l2"), "{err}");
@@ -373,7 +416,8 @@ fn malformed_urdfs_give_clear_errors() {
     };
     assert!(load_urdf_str(&branched, Path::new("b.urdf"), &ends).is_ok());
 
-    let dangling = six_joint_urdf(|_| ("revolute".into(), true)).replace(r#"<link name="l3"/>"#, "");
+    let dangling =
+        six_joint_urdf(|_| ("revolute".into(), true)).replace(r#"<link name="l3"/>"#, "");
     let err = load_error(&dangling);
     assert!(err.contains("l3") && err.contains("not declared"), "{err}");
 
@@ -381,12 +425,15 @@ fn malformed_urdfs_give_clear_errors() {
         base_link: None,
         flange_link: Some("tool0".into()),
     };
-    let err = load_urdf_str(&six_joint_urdf(|_| ("revolute".into(), true)), Path::new("c.urdf"), &ends)
-        .unwrap_err()
-        .to_string();
+    let err = load_urdf_str(
+        &six_joint_urdf(|_| ("revolute".into(), true)),
+        Path::new("c.urdf"),
+        &ends,
+    )
+    .unwrap_err()
+    .to_string();
     assert!(err.contains("tool0"), "{err}");
 }
-
 
 #[test]
 fn robot_fk_command_prints_the_dh_flange_pose() {
@@ -444,12 +491,28 @@ fn robot_commands_reject_bad_input_with_named_errors() {
     let ur = robot_path("ur10e.urdf");
     let e = fk(&ur, &[0.0; 5], false).unwrap_err().to_string();
     assert!(e.contains("--joints-deg") && e.contains("6 values"), "{e}");
-    let e = fk(&ur, &[0.0, 0.0, f64::NAN, 0.0, 0.0, 0.0], false).unwrap_err().to_string();
+    let e = fk(&ur, &[0.0, 0.0, f64::NAN, 0.0, 0.0, 0.0], false)
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("not a finite"), "{e}");
-    let e = fk(Path::new("/nonexistent.urdf"), &[0.0; 6], false).unwrap_err().to_string();
+    let e = fk(Path::new("/nonexistent.urdf"), &[0.0; 6], false)
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("/nonexistent.urdf"), "{e}");
-    let e = ik(&ur, &[3000.0, 0.0, 0.0, 0.0, 0.0, 0.0], None, false).unwrap_err().to_string();
-    assert!(e.contains("--pose-mm-deg") && e.contains("unreachable"), "{e}");
-    let e = ik(&ur, &[500.0, 0.0, 0.0, 0.0, 0.0, 0.0], Some(&[0.0; 2]), false).unwrap_err().to_string();
+    let e = ik(&ur, &[3000.0, 0.0, 0.0, 0.0, 0.0, 0.0], None, false)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("--pose-mm-deg") && e.contains("unreachable"),
+        "{e}"
+    );
+    let e = ik(
+        &ur,
+        &[500.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+        Some(&[0.0; 2]),
+        false,
+    )
+    .unwrap_err()
+    .to_string();
     assert!(e.contains("--seed-deg"), "{e}");
 }

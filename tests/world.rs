@@ -13,7 +13,9 @@ use tcpcal::world::{
 };
 
 pub fn tool_path() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("tools").join("paper_probe.toml")
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tools")
+        .join("paper_probe.toml")
 }
 
 pub fn paper_world() -> World {
@@ -24,7 +26,14 @@ pub fn paper_world() -> World {
 
 /// An elbow-up UR10e configuration above the paper's sphere.
 pub fn paper_seed() -> Joints {
-    Joints::from([deg(-20.0), deg(-60.0), deg(-100.0), deg(-110.0), deg(90.0), 0.0])
+    Joints::from([
+        deg(-20.0),
+        deg(-60.0),
+        deg(-100.0),
+        deg(-110.0),
+        deg(90.0),
+        0.0,
+    ])
 }
 
 /// The paper's Table 1 orientations as matrices.
@@ -37,7 +46,11 @@ pub fn table1_orientations() -> Vec<Mat3> {
 
 /// Five approach directions for a stylus axis `axis`: straight along it and four at 45°.
 pub fn five_directions(axis: &Vec3) -> Vec<Vec3> {
-    let helper = if axis.x.abs() < 0.9 { Vec3::x() } else { Vec3::y() };
+    let helper = if axis.x.abs() < 0.9 {
+        Vec3::x()
+    } else {
+        Vec3::y()
+    };
     let e1 = axis.cross(&helper).normalize();
     let e2 = axis.cross(&e1);
     let s = std::f64::consts::FRAC_1_SQRT_2;
@@ -145,22 +158,34 @@ stem_radius_mm = 0.5
 
 #[test]
 fn malformed_tool_files_give_clear_errors() {
-    let missing = Tool::load(Path::new("/nonexistent/probe.toml")).unwrap_err().to_string();
+    let missing = Tool::load(Path::new("/nonexistent/probe.toml"))
+        .unwrap_err()
+        .to_string();
     assert!(missing.contains("/nonexistent/probe.toml"), "{missing}");
 
     let unknown = tool_error(&format!("name = \"t\"\n{GOOD_STYLUS}ball_radius = 1.0\n"));
-    assert!(unknown.contains("probe.toml") && unknown.contains("ball_radius"), "{unknown}");
+    assert!(
+        unknown.contains("probe.toml") && unknown.contains("ball_radius"),
+        "{unknown}"
+    );
 
-    let no_ball = tool_error("name = \"t\"\n[[stylus]]\nname = \"m\"\nball_center_mm = [0.0, 0.0, 1.0]\n");
+    let no_ball =
+        tool_error("name = \"t\"\n[[stylus]]\nname = \"m\"\nball_center_mm = [0.0, 0.0, 1.0]\n");
     assert!(no_ball.contains("ball_radius_mm"), "{no_ball}");
 
-    let thick = tool_error(&format!("name = \"t\"\n{}", GOOD_STYLUS.replace("0.5", "1.5")));
+    let thick = tool_error(&format!(
+        "name = \"t\"\n{}",
+        GOOD_STYLUS.replace("0.5", "1.5")
+    ));
     assert!(thick.contains("stylus[0].stem_radius_mm"), "{thick}");
 
     let shape = tool_error(&format!(
         "name = \"t\"\n[[body]]\nname = \"b\"\nshape = \"cone\"\n{GOOD_STYLUS}"
     ));
-    assert!(shape.contains("body[0].shape") && shape.contains("cone"), "{shape}");
+    assert!(
+        shape.contains("body[0].shape") && shape.contains("cone"),
+        "{shape}"
+    );
 
     let cylinder = tool_error(&format!(
         "name = \"t\"\n[[body]]\nname = \"b\"\nshape = \"cylinder\"\nfrom_mm = [0.0, 0.0, 0.0]\nto_mm = [0.0, 0.0, 5.0]\n{GOOD_STYLUS}"
@@ -184,7 +209,9 @@ fn touching_the_sphere_from_above_is_the_main_ball_at_the_analytic_distance() {
     let gap = mm(5.0);
     let ball = scene.sphere_center - down * (scene.sphere_radius + main.ball_radius + gap);
     let flange = Pose::new(r, ball - r * main.ball_center);
-    let hit = world.cast_tool(&flange, &(down * mm(10.0))).expect("touches");
+    let hit = world
+        .cast_tool(&flange, &(down * mm(10.0)))
+        .expect("touches");
     assert!(hit.is_ball_on_sphere(0), "{hit:?}");
     assert!((hit.distance_m - gap).abs() < 1e-12, "{}", hit.distance_m);
     assert!((hit.normal - Vec3::z()).norm() < 1e-9);
@@ -205,10 +232,17 @@ fn a_form_error_moves_the_contact_by_the_local_deviation() {
     let world = World::new(robot, tool, scene).expect("builds");
     // Along -x through the centre: contact direction u = +x, deviation = +amplitude.
     let start = scene.sphere_center + Vec3::new(0.05, 0.0, 0.0);
-    let e = world.ball_on_sphere(&start, &Vec3::new(-1.0, 0.0, 0.0), 1e-3).expect("hits");
+    let e = world
+        .ball_on_sphere(&start, &Vec3::new(-1.0, 0.0, 0.0), 1e-3)
+        .expect("hits");
     let expected = 0.05 - (scene.sphere_radius + 1e-3 + form.deviation(&Vec3::x()));
     assert!((form.deviation(&Vec3::x()) - 1e-6).abs() < 1e-18);
-    assert!((e.distance - expected).abs() < 1e-12, "{} vs {}", e.distance, expected);
+    assert!(
+        (e.distance - expected).abs() < 1e-12,
+        "{} vs {}",
+        e.distance,
+        expected
+    );
 }
 
 #[test]
@@ -258,7 +292,10 @@ fn an_approach_that_drives_the_stem_into_the_sphere_is_named() {
     let err = world.check_pose_set(&plan).unwrap_err().to_string();
     assert!(err.contains("the stem of stylus `main`"), "{err}");
     assert!(err.contains("the calibration sphere"), "{err}");
-    assert!(err.contains("orientation 1") && err.contains("direction 1"), "{err}");
+    assert!(
+        err.contains("orientation 1") && err.contains("direction 1"),
+        "{err}"
+    );
 }
 
 #[test]
@@ -282,14 +319,21 @@ fn an_unknown_stylus_and_a_blocked_start_pose_are_named() {
     let upward = [Vec3::new(0.0, 0.0, 1.0)];
     plan.approach_directions = &upward;
     let err = world.check_pose_set(&plan).unwrap_err().to_string();
-    assert!(err.contains("orientation 1") && err.contains("start pose"), "{err}");
+    assert!(
+        err.contains("orientation 1") && err.contains("start pose"),
+        "{err}"
+    );
     assert!(err.contains("the calibration sphere's stem"), "{err}");
 }
 
 #[test]
 fn a_link_driven_into_the_table_is_found() {
     let world = paper_world();
-    assert!(world.cast_links(&Joints::zeros(), &Joints::zeros()).is_none());
+    assert!(
+        world
+            .cast_links(&Joints::zeros(), &Joints::zeros())
+            .is_none()
+    );
     let hits: Vec<_> = [1.2, -1.2]
         .iter()
         .filter_map(|q2| {

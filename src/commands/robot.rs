@@ -59,7 +59,11 @@ pub fn fk(urdf: &Path, joints_deg: &[f64], json_output: bool) -> Result<String> 
     }
     let (a, b, c) = matrix_to_abc(&r);
     let mut out = String::new();
-    let _ = writeln!(out, "robot `{}`: flange in the base frame", robot.model.name);
+    let _ = writeln!(
+        out,
+        "robot `{}`: flange in the base frame",
+        robot.model.name
+    );
     let _ = writeln!(out, "  x, y, z = {:.6}, {:.6}, {:.6} mm", p.x, p.y, p.z);
     let _ = writeln!(
         out,
@@ -90,8 +94,17 @@ pub fn fk(urdf: &Path, joints_deg: &[f64], json_output: bool) -> Result<String> 
 /// # Errors
 /// The URDF cannot be read or is not a six-joint arm; wrong number of values; the pose
 /// is unreachable (the message says why).
-pub fn ik(urdf: &Path, pose_mm_deg: &[f64], seed_deg: Option<&[f64]>, json_output: bool) -> Result<String> {
-    let pose_values = six(pose_mm_deg, "--pose-mm-deg", "x, y, z in mm and A, B, C in degrees")?;
+pub fn ik(
+    urdf: &Path,
+    pose_mm_deg: &[f64],
+    seed_deg: Option<&[f64]>,
+    json_output: bool,
+) -> Result<String> {
+    let pose_values = six(
+        pose_mm_deg,
+        "--pose-mm-deg",
+        "x, y, z in mm and A, B, C in degrees",
+    )?;
     let seed = match seed_deg {
         Some(s) => joints_from_deg(&six(s, "--seed-deg", "j1..j6 in degrees")?),
         None => Joints::zeros(),
@@ -104,11 +117,13 @@ pub fn ik(urdf: &Path, pose_mm_deg: &[f64], seed_deg: Option<&[f64]>, json_outpu
     };
     let (solver, solutions): (&str, Vec<Joints>) = match &robot.ur {
         Some(g) => {
-            let all = solve_ur_within_limits(g, &robot.nominal, &target, &seed).map_err(unreachable)?;
+            let all =
+                solve_ur_within_limits(g, &robot.nominal, &target, &seed).map_err(unreachable)?;
             ("closed-form", all.as_slice().to_vec())
         }
         None => {
-            let q = solve_dls(&robot.nominal, &target, &seed, &DlsOptions::default()).map_err(unreachable)?;
+            let q = solve_dls(&robot.nominal, &target, &seed, &DlsOptions::default())
+                .map_err(unreachable)?;
             ("damped-least-squares", vec![q])
         }
     };

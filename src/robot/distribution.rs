@@ -68,12 +68,22 @@ impl Distribution {
     /// Checks the parameters: finite, `std ≥ 0`, `low ≤ high`. Returns what is wrong.
     pub fn validate(&self) -> Result<(), String> {
         match *self {
-            Distribution::Fixed(v) if !v.is_finite() => Err(format!("fixed value {v} is not finite")),
-            Distribution::Normal { mean, std } if !(mean.is_finite() && std.is_finite() && std >= 0.0) => {
-                Err(format!("normal needs a finite mean and std ≥ 0 (got mean {mean}, std {std})"))
+            Distribution::Fixed(v) if !v.is_finite() => {
+                Err(format!("fixed value {v} is not finite"))
             }
-            Distribution::Uniform { low, high } if !(low.is_finite() && high.is_finite() && low <= high) => {
-                Err(format!("uniform needs finite low ≤ high (got {low}, {high})"))
+            Distribution::Normal { mean, std }
+                if !(mean.is_finite() && std.is_finite() && std >= 0.0) =>
+            {
+                Err(format!(
+                    "normal needs a finite mean and std ≥ 0 (got mean {mean}, std {std})"
+                ))
+            }
+            Distribution::Uniform { low, high }
+                if !(low.is_finite() && high.is_finite() && low <= high) =>
+            {
+                Err(format!(
+                    "uniform needs finite low ≤ high (got {low}, {high})"
+                ))
             }
             _ => Ok(()),
         }

@@ -3,6 +3,9 @@
 //! kinematics spends most of its time here; the standard library's `sin_cos` makes two
 //! libm calls.
 
+// The constants are fdlibm's, quoted digit for digit.
+#![allow(clippy::excessive_precision)]
+
 const FRAC_2_PI: f64 = std::f64::consts::FRAC_2_PI;
 /// The first 33 bits of π/2.
 const PIO2_HI: f64 = 1.570_796_326_734_125_614_17;
@@ -39,7 +42,7 @@ fn kernel(r: f64) -> (f64, f64) {
 /// back to the standard library outside that range.
 #[inline]
 pub fn sin_cos(x: f64) -> (f64, f64) {
-    if !(x.abs() < 1e5) {
+    if x.is_nan() || x.abs() >= 1e5 {
         return x.sin_cos();
     }
     // Round to the nearest integer by the 1.5·2⁵² trick (no libm call).
@@ -108,9 +111,19 @@ mod unit_tests {
             x += 0.000_731;
         }
         assert!(worst < 5e-16, "worst error {worst}");
-        for x in [0.0, -0.0, 1e-300, std::f64::consts::FRAC_PI_2, std::f64::consts::PI, 1e6] {
+        for x in [
+            0.0,
+            -0.0,
+            1e-300,
+            std::f64::consts::FRAC_PI_2,
+            std::f64::consts::PI,
+            1e6,
+        ] {
             let (s, c) = sin_cos(x);
-            assert!((s - x.sin()).abs() < 5e-16 && (c - x.cos()).abs() < 5e-16, "{x}");
+            assert!(
+                (s - x.sin()).abs() < 5e-16 && (c - x.cos()).abs() < 5e-16,
+                "{x}"
+            );
         }
         assert!(sin_cos(f64::NAN).0.is_nan());
     }

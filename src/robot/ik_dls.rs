@@ -47,10 +47,7 @@ fn pose_error(current: &Pose, target: &Pose) -> Vector6<f64> {
 
 #[inline]
 fn split_norms(e: &Vector6<f64>) -> (f64, f64) {
-    (
-        e.fixed_rows::<3>(0).norm(),
-        e.fixed_rows::<3>(3).norm(),
-    )
+    (e.fixed_rows::<3>(0).norm(), e.fixed_rows::<3>(3).norm())
 }
 
 /// Solves `chain.forward(q) = target` from `seed`, keeping every joint inside its limits.

@@ -114,15 +114,14 @@ impl UrGeometry {
             count: 0,
         };
         // Target of D-H frame 6 in the D-H base frame.
-        let t06 = self.base.inverse()
-            * *target
-            * Pose::from_rotation(self.flange_rotation.transpose());
+        let t06 =
+            self.base.inverse() * *target * Pose::from_rotation(self.flange_rotation.transpose());
         let r = &t06.rotation;
         let p = t06.translation;
         let z6 = r.column(2).into_owned();
         let p5 = p - z6 * self.d6;
         let radial = (p5.x * p5.x + p5.y * p5.y).sqrt();
-        if !(radial >= self.d4.abs()) || radial == 0.0 {
+        if radial.is_nan() || radial < self.d4.abs() || radial == 0.0 {
             return out;
         }
         let (sin_psi, cos_psi) = (p5.y / radial, p5.x / radial);
@@ -132,7 +131,11 @@ impl UrGeometry {
         let phi = sin_phi.asin();
         // θ1 = ψ + φ and θ1 = ψ + π − φ, with their sines and cosines.
         let shoulders = [
-            (psi + phi, sin_psi * cos_phi + cos_psi * sin_phi, cos_psi * cos_phi - sin_psi * sin_phi),
+            (
+                psi + phi,
+                sin_psi * cos_phi + cos_psi * sin_phi,
+                cos_psi * cos_phi - sin_psi * sin_phi,
+            ),
             (
                 psi + PI - phi,
                 -(sin_psi * cos_phi - cos_psi * sin_phi),

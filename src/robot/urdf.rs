@@ -180,8 +180,10 @@ impl Loader<'_> {
                         None | Some([]) => break link,
                         Some([j]) => link = robot.joints[*j].child.link.clone(),
                         Some(many) => {
-                            let names: Vec<&str> =
-                                many.iter().map(|j| robot.joints[*j].name.as_str()).collect();
+                            let names: Vec<&str> = many
+                                .iter()
+                                .map(|j| robot.joints[*j].name.as_str())
+                                .collect();
                             return Err(self.error(
                                 format!("link `{link}`"),
                                 format!(
@@ -379,7 +381,8 @@ impl Loader<'_> {
                 colliders.push(LinkCollider {
                     body: a.body,
                     link_name: link.name.clone(),
-                    pose_in_body: a.link_in_body * Pose::from_xyz_rpy(c.origin.xyz.0, c.origin.rpy.0),
+                    pose_in_body: a.link_in_body
+                        * Pose::from_xyz_rpy(c.origin.xyz.0, c.origin.rpy.0),
                     primitive,
                 });
             }

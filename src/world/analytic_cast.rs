@@ -58,7 +58,13 @@ pub fn point_segment_distance(p: &Vec3, a: &Vec3, b: &Vec3) -> f64 {
 /// First entry of the ray into the capsule (segment `a`–`b`, `radius`): the earliest
 /// entry into its cylinder part or either end ball.
 #[inline]
-pub fn ray_capsule(origin: &Vec3, direction: &Vec3, a: &Vec3, b: &Vec3, radius: f64) -> Option<RayEntry> {
+pub fn ray_capsule(
+    origin: &Vec3,
+    direction: &Vec3,
+    a: &Vec3,
+    b: &Vec3,
+    radius: f64,
+) -> Option<RayEntry> {
     if point_segment_distance(origin, a, b) <= radius {
         return Some(RayEntry {
             distance: 0.0,

@@ -29,14 +29,14 @@ use crate::robot::{Joints, Pose, Robot};
 use crate::tool::Tool;
 use parry3d_f64::bounding_volume::Aabb;
 use parry3d_f64::query::{
-    DefaultQueryDispatcher, NonlinearRigidMotion, ShapeCastOptions, cast_shapes, cast_shapes_nonlinear,
-    intersection_test,
+    DefaultQueryDispatcher, NonlinearRigidMotion, ShapeCastOptions, cast_shapes,
+    cast_shapes_nonlinear, intersection_test,
 };
 use parry3d_f64::shape::{Ball, Cuboid, Cylinder, SharedShape};
 use parts::{LocalGeometry, MovingCollider};
 use rapier3d_f64::prelude::{
-    BroadPhaseBvh, ColliderBuilder, ColliderHandle, ColliderSet, IntegrationParameters, QueryFilter,
-    RigidBodyBuilder, RigidBodyHandle, RigidBodySet,
+    BroadPhaseBvh, ColliderBuilder, ColliderHandle, ColliderSet, IntegrationParameters,
+    QueryFilter, RigidBodyBuilder, RigidBodyHandle, RigidBodySet,
 };
 use std::path::PathBuf;
 
@@ -177,7 +177,11 @@ impl World {
             scene.table_thickness * 0.5,
         );
         let items: [(SceneItem, SharedShape, Pose); 5] = [
-            (SceneItem::Sphere, SharedShape::new(Ball::new(scene.sphere_radius)), Pose::from_translation(c)),
+            (
+                SceneItem::Sphere,
+                SharedShape::new(Ball::new(scene.sphere_radius)),
+                Pose::from_translation(c),
+            ),
             (
                 SceneItem::SphereStem,
                 SharedShape::new(Cylinder::new(stem_half, scene.stem_radius)),
@@ -186,12 +190,22 @@ impl World {
             (
                 SceneItem::SphereBase,
                 SharedShape::new(Cylinder::new(scene.base_height * 0.5, scene.base_radius)),
-                Pose::new(x_to_z, Vec3::new(c.x, c.y, scene.table_top_z + scene.base_height * 0.5)),
+                Pose::new(
+                    x_to_z,
+                    Vec3::new(c.x, c.y, scene.table_top_z + scene.base_height * 0.5),
+                ),
             ),
             (
                 SceneItem::Pin,
                 SharedShape::new(Cylinder::new(pin_half, scene.pin_radius)),
-                Pose::new(x_to_z, Vec3::new(scene.pin_tip.x, scene.pin_tip.y, scene.table_top_z + pin_half)),
+                Pose::new(
+                    x_to_z,
+                    Vec3::new(
+                        scene.pin_tip.x,
+                        scene.pin_tip.y,
+                        scene.table_top_z + pin_half,
+                    ),
+                ),
             ),
             (
                 SceneItem::Table,
@@ -235,7 +249,10 @@ impl World {
                 None => tool_body,
             };
             let collider = ColliderBuilder::new(m.shape.clone())
-                .position(to_parry_pose(&m.shape_pose.rotation, &m.shape_pose.translation))
+                .position(to_parry_pose(
+                    &m.shape_pose.rotation,
+                    &m.shape_pose.translation,
+                ))
                 .build();
             colliders.insert_with_parent(collider, parent, &mut bodies);
         }
@@ -264,7 +281,10 @@ impl World {
         let flange = self.robot.truth.forward(q);
         for (i, handle) in self.link_bodies.iter().enumerate() {
             if let Some(body) = self.bodies.get_mut(*handle) {
-                body.set_position(to_parry_pose(&frames[i].rotation, &frames[i].translation), false);
+                body.set_position(
+                    to_parry_pose(&frames[i].rotation, &frames[i].translation),
+                    false,
+                );
             }
         }
         if let Some(body) = self.bodies.get_mut(self.tool_body) {
@@ -302,7 +322,11 @@ impl World {
     /// overlap at `flange`. Links are not included (see [`World::cast_links`]).
     pub fn cast_tool(&self, flange: &Pose, translation: &Vec3) -> Option<Contact> {
         let length = translation.norm();
-        let direction = if length > 0.0 { translation / length } else { Vec3::zeros() };
+        let direction = if length > 0.0 {
+            translation / length
+        } else {
+            Vec3::zeros()
+        };
         let mut all = Bounds::empty();
         for m in &self.tool_colliders {
             all = all.merged(&world_bounds(&m.geometry, flange).swept(translation));
@@ -360,7 +384,13 @@ impl World {
             (LocalGeometry::Capsule { a, b, radius }, true) => {
                 let (wa, wb) = (flange.transform_point(a), flange.transform_point(b));
                 let c = self.scene.sphere_center;
-                let e = ray_capsule(&c, &(-direction), &wa, &wb, radius + self.scene.sphere_radius)?;
+                let e = ray_capsule(
+                    &c,
+                    &(-direction),
+                    &wa,
+                    &wb,
+                    radius + self.scene.sphere_radius,
+                )?;
                 if e.distance > length || e.distance > limit {
                     return None;
                 }
@@ -369,7 +399,9 @@ impl World {
                 let (ca, cb) = (wa + shift, wb + shift);
                 let ab = cb - ca;
                 let t = ((c - ca).dot(&ab) / ab.norm_squared()).clamp(0.0, 1.0);
-                let n = (ca + ab * t - c).try_normalize(1e-300).unwrap_or_else(Vec3::zeros);
+                let n = (ca + ab * t - c)
+                    .try_normalize(1e-300)
+                    .unwrap_or_else(Vec3::zeros);
                 Some(make(e.distance, n, e.started_inside))
             }
             _ => {
@@ -402,7 +434,8 @@ impl World {
                     return None;
                 }
                 let normal = s.pose.rotation * from_parry_vector(hit.normal1);
-                let inside = hit.status == parry3d_f64::query::ShapeCastStatus::PenetratingOrWithinTargetDist
+                let inside = hit.status
+                    == parry3d_f64::query::ShapeCastStatus::PenetratingOrWithinTargetDist
                     && hit.time_of_impact == 0.0;
                 Some(make(distance, normal, inside))
             }
@@ -411,7 +444,12 @@ impl World {
 
     /// The analytic ball–sphere cast, with the sphere's form error when it has one.
     #[inline]
-    pub fn ball_on_sphere(&self, ball_center: &Vec3, direction: &Vec3, ball_radius: f64) -> Option<RayEntry> {
+    pub fn ball_on_sphere(
+        &self,
+        ball_center: &Vec3,
+        direction: &Vec3,
+        ball_radius: f64,
+    ) -> Option<RayEntry> {
         let c = self.scene.sphere_center;
         let r_sum = self.scene.sphere_radius + ball_radius;
         let mut e = ray_ball(ball_center, direction, &c, r_sum)?;
@@ -447,7 +485,9 @@ impl World {
         let mut all = Bounds::empty();
         for m in &self.link_colliders {
             let b = m.body.unwrap_or(1) - 1;
-            all = all.merged(&world_bounds(&m.geometry, &fs[b]).merged(&world_bounds(&m.geometry, &fe[b])));
+            all = all.merged(
+                &world_bounds(&m.geometry, &fs[b]).merged(&world_bounds(&m.geometry, &fe[b])),
+            );
         }
         let mask = self.scene_candidates(&all);
         if mask == 0 {
@@ -456,24 +496,35 @@ impl World {
         let mut best: Option<Contact> = None;
         for m in &self.link_colliders {
             let b = m.body.unwrap_or(1) - 1;
-            let bounds = world_bounds(&m.geometry, &fs[b]).merged(&world_bounds(&m.geometry, &fe[b]));
+            let bounds =
+                world_bounds(&m.geometry, &fs[b]).merged(&world_bounds(&m.geometry, &fe[b]));
             for (index, s) in self.scene_colliders.iter().enumerate() {
                 if mask & (1 << index) == 0 || !bounds.overlaps(&s.bounds) {
                     continue;
                 }
                 let start = fs[b].compose(&m.shape_pose);
                 let end = fe[b].compose(&m.shape_pose);
-                let angvel = crate::robot::pose::rotation_log(&(end.rotation * start.rotation.transpose()));
+                let angvel =
+                    crate::robot::pose::rotation_log(&(end.rotation * start.rotation.transpose()));
                 let motion = NonlinearRigidMotion::new(
                     to_parry_pose(&start.rotation, &start.translation),
                     to_parry_vector(&Vec3::zeros()),
                     to_parry_vector(&(end.translation - start.translation)),
                     to_parry_vector(&angvel),
                 );
-                let fixed = NonlinearRigidMotion::constant_position(to_parry_pose(&s.pose.rotation, &s.pose.translation));
-                let Ok(Some(hit)) =
-                    cast_shapes_nonlinear(&fixed, s.shape.as_ref(), &motion, m.shape.as_ref(), 0.0, 1.0, true)
-                else {
+                let fixed = NonlinearRigidMotion::constant_position(to_parry_pose(
+                    &s.pose.rotation,
+                    &s.pose.translation,
+                ));
+                let Ok(Some(hit)) = cast_shapes_nonlinear(
+                    &fixed,
+                    s.shape.as_ref(),
+                    &motion,
+                    m.shape.as_ref(),
+                    0.0,
+                    1.0,
+                    true,
+                ) else {
                     continue;
                 };
                 let fraction = hit.time_of_impact;
@@ -508,16 +559,25 @@ impl World {
     /// A human-readable name of a moving part (`the stem of stylus `main``).
     pub fn describe_part(&self, part: MovingPart) -> String {
         match part {
-            MovingPart::StylusBall(k) => format!("the ball of stylus `{}`", self.tool.styli[k].name),
-            MovingPart::StylusStem(k) => format!("the stem of stylus `{}`", self.tool.styli[k].name),
+            MovingPart::StylusBall(k) => {
+                format!("the ball of stylus `{}`", self.tool.styli[k].name)
+            }
+            MovingPart::StylusStem(k) => {
+                format!("the stem of stylus `{}`", self.tool.styli[k].name)
+            }
             MovingPart::ToolBody(k) => format!("tool body `{}`", self.tool.bodies[k].name),
-            MovingPart::Link(k) => format!("robot link `{}`", self.robot.model.colliders[k].link_name),
+            MovingPart::Link(k) => {
+                format!("robot link `{}`", self.robot.model.colliders[k].link_name)
+            }
         }
     }
 
     /// Handles of the scene colliders in the collider set, in [`SceneItem::ALL`] order.
     pub fn scene_handles(&self) -> Vec<(SceneItem, ColliderHandle)> {
-        self.scene_colliders.iter().map(|s| (s.item, s.handle)).collect()
+        self.scene_colliders
+            .iter()
+            .map(|s| (s.item, s.handle))
+            .collect()
     }
 }
 
@@ -525,10 +585,14 @@ impl World {
 #[inline]
 fn world_bounds(g: &LocalGeometry, carrier: &Pose) -> Bounds {
     match g {
-        LocalGeometry::Ball { center, radius } => Bounds::around(&carrier.transform_point(center), *radius),
-        LocalGeometry::Capsule { a, b, radius } => {
-            Bounds::segment(&carrier.transform_point(a), &carrier.transform_point(b), *radius)
+        LocalGeometry::Ball { center, radius } => {
+            Bounds::around(&carrier.transform_point(center), *radius)
         }
+        LocalGeometry::Capsule { a, b, radius } => Bounds::segment(
+            &carrier.transform_point(a),
+            &carrier.transform_point(b),
+            *radius,
+        ),
         LocalGeometry::General {
             bound_center,
             bound_radius,

@@ -24,10 +24,20 @@ pub enum MovingPart {
 /// The exact geometry of a moving part in its carrier's frame (flange or link body).
 #[derive(Debug, Clone, Copy)]
 pub(crate) enum LocalGeometry {
-    Ball { center: Vec3, radius: f64 },
-    Capsule { a: Vec3, b: Vec3, radius: f64 },
+    Ball {
+        center: Vec3,
+        radius: f64,
+    },
+    Capsule {
+        a: Vec3,
+        b: Vec3,
+        radius: f64,
+    },
     /// A parry shape (at [`MovingCollider::shape_pose`]), bounded by a sphere.
-    General { bound_center: Vec3, bound_radius: f64 },
+    General {
+        bound_center: Vec3,
+        bound_radius: f64,
+    },
 }
 
 /// A moving collider: what it is, its geometry, and its parry shape.
@@ -45,8 +55,9 @@ pub(crate) struct MovingCollider {
 /// `Rotation` taking parry's cylinder axis (y) onto the segment `from → to`.
 fn y_onto(from: &Vec3, to: &Vec3) -> Pose {
     let axis = (to - from).normalize();
-    let r = nalgebra::Rotation3::rotation_between(&Vec3::y(), &axis)
-        .unwrap_or_else(|| nalgebra::Rotation3::from_axis_angle(&Vec3::x_axis(), std::f64::consts::PI));
+    let r = nalgebra::Rotation3::rotation_between(&Vec3::y(), &axis).unwrap_or_else(|| {
+        nalgebra::Rotation3::from_axis_angle(&Vec3::x_axis(), std::f64::consts::PI)
+    });
     Pose::new(*r.matrix(), (from + to) * 0.5)
 }
 
@@ -83,13 +94,21 @@ pub(crate) fn tool_colliders(tool: &Tool) -> Vec<MovingCollider> {
         let (shape, pose, bound_radius) = match b.shape {
             ToolShape::Cylinder { from, to, radius } => {
                 let half = (to - from).norm() * 0.5;
-                (SharedShape::new(Cylinder::new(half, radius)), y_onto(&from, &to), half.hypot(radius))
+                (
+                    SharedShape::new(Cylinder::new(half, radius)),
+                    y_onto(&from, &to),
+                    half.hypot(radius),
+                )
             }
             ToolShape::Capsule { from, to, radius } => {
                 out.push(MovingCollider {
                     part: MovingPart::ToolBody(k),
                     body: None,
-                    geometry: LocalGeometry::Capsule { a: from, b: to, radius },
+                    geometry: LocalGeometry::Capsule {
+                        a: from,
+                        b: to,
+                        radius,
+                    },
                     shape: SharedShape::new(Capsule::new(
                         crate::math::parry_convert::to_parry_vector(&from),
                         crate::math::parry_convert::to_parry_vector(&to),
@@ -99,8 +118,13 @@ pub(crate) fn tool_colliders(tool: &Tool) -> Vec<MovingCollider> {
                 });
                 continue;
             }
-            ToolShape::Cuboid { center, half_extents } => (
-                SharedShape::new(Cuboid::new(crate::math::parry_convert::to_parry_vector(&half_extents))),
+            ToolShape::Cuboid {
+                center,
+                half_extents,
+            } => (
+                SharedShape::new(Cuboid::new(crate::math::parry_convert::to_parry_vector(
+                    &half_extents,
+                ))),
                 Pose::from_translation(center),
                 half_extents.norm(),
             ),
@@ -140,16 +164,24 @@ pub(crate) fn link_colliders(colliders: &[LinkCollider]) -> Vec<MovingCollider> 
         let z_to_y = Pose::from_rotation(crate::math::rot_x(FRAC_PI_2));
         let (shape, shape_pose, bound_radius) = match c.primitive {
             Primitive::Cuboid { half_extents } => (
-                SharedShape::new(Cuboid::new(crate::math::parry_convert::to_parry_vector(&half_extents))),
+                SharedShape::new(Cuboid::new(crate::math::parry_convert::to_parry_vector(
+                    &half_extents,
+                ))),
                 p,
                 half_extents.norm(),
             ),
-            Primitive::Cylinder { radius, half_length } => (
+            Primitive::Cylinder {
+                radius,
+                half_length,
+            } => (
                 SharedShape::new(Cylinder::new(half_length, radius)),
                 p * z_to_y,
                 half_length.hypot(radius),
             ),
-            Primitive::Capsule { radius, half_length } => (
+            Primitive::Capsule {
+                radius,
+                half_length,
+            } => (
                 SharedShape::new(Capsule::new_y(half_length, radius)),
                 p * z_to_y,
                 half_length + radius,
@@ -161,7 +193,10 @@ pub(crate) fn link_colliders(colliders: &[LinkCollider]) -> Vec<MovingCollider> 
                 center: p.translation,
                 radius,
             },
-            Primitive::Capsule { radius, half_length } => {
+            Primitive::Capsule {
+                radius,
+                half_length,
+            } => {
                 let axis = p.rotation.column(2) * half_length;
                 LocalGeometry::Capsule {
                     a: p.translation - axis,

@@ -93,10 +93,12 @@ impl World {
                 let start_pose = contact_pose.translated(&(-d * plan.standoff_m));
                 let retract_pose = contact_pose.translated(&(-d * plan.retract_m));
                 let ik = |pose: &Pose, seed: &Joints, what: &str| {
-                    self.robot.inverse_nominal(pose, seed).map_err(|e| Error::Pose {
-                        pose: name(what),
-                        message: format!("not reachable within the joint limits: {e}"),
-                    })
+                    self.robot
+                        .inverse_nominal(pose, seed)
+                        .map_err(|e| Error::Pose {
+                            pose: name(what),
+                            message: format!("not reachable within the joint limits: {e}"),
+                        })
                 };
                 let q_start = ik(&start_pose, &seed, "start")?;
                 let q_contact = ik(&contact_pose, &q_start, "contact")?;

@@ -119,8 +119,13 @@ impl SceneConfig {
             return Err("the stem must be thinner than the sphere".into());
         }
         if let Some(f) = self.sphere_form_error {
-            if !f.amplitude_m.is_finite() || f.amplitude_m.abs() >= 0.01 * self.sphere_radius || f.lobes == 0 {
-                return Err("form error needs lobes ≥ 1 and an amplitude below 1 % of the radius".into());
+            if !f.amplitude_m.is_finite()
+                || f.amplitude_m.abs() >= 0.01 * self.sphere_radius
+                || f.lobes == 0
+            {
+                return Err(
+                    "form error needs lobes ≥ 1 and an amplitude below 1 % of the radius".into(),
+                );
             }
         }
         Ok(())
