@@ -349,3 +349,64 @@ fn a_link_driven_into_the_table_is_found() {
     }
     let _ = robot_path("ur10e.urdf");
 }
+
+#[test]
+fn pose_robot_places_the_kinematic_bodies_by_the_true_kinematics() {
+    use tcpcal::math::parry_convert::from_parry_vector;
+    use tcpcal::robot::KinematicErrors;
+    let mut errors = KinematicErrors::default();
+    errors.origin_translation_m[2] = Vec3::new(1e-3, -2e-3, 0.5e-3);
+    errors.joint_zero_offset_rad[4] = deg(0.2);
+    let robot = Robot::with_errors(load("ur10e.urdf"), errors);
+    let tool = Tool::load(&tool_path()).expect("loads");
+    let mut world = World::new(robot, tool, SceneConfig::paper()).expect("builds");
+    let q = paper_seed();
+    world.pose_robot(&q);
+    let main = world.tool.styli[0].clone();
+    let expected = world.true_flange(&q).transform_point(&main.ball_center);
+    let nominal = world
+        .robot
+        .nominal
+        .forward(&q)
+        .transform_point(&main.ball_center);
+    let balls: Vec<Vec3> = world
+        .colliders
+        .iter()
+        .filter(|(_, c)| c.parent().is_some())
+        .filter(|(_, c)| {
+            c.shape()
+                .as_ball()
+                .is_some_and(|b| b.radius == main.ball_radius)
+        })
+        .map(|(_, c)| from_parry_vector(c.translation()))
+        .collect();
+    assert_eq!(balls.len(), 1);
+    assert!(
+        (balls[0] - expected).norm() < 1e-12,
+        "{:?} vs {expected:?}",
+        balls[0]
+    );
+    assert!(
+        (balls[0] - nominal).norm() > 1e-4,
+        "the true pose differs from the nominal one"
+    );
+    // The scene colliders are the query pipeline's: five fixed ones.
+    assert_eq!(world.scene_handles().len(), 5);
+}
+
+#[test]
+fn casts_are_deterministic_to_the_bit() {
+    let world = paper_world();
+    let r = abc_to_matrix(deg(-180.0), 0.0, deg(90.0));
+    let main = &world.tool.styli[0];
+    for d in five_directions(&(r * main.ball_center).normalize()) {
+        let ball = world.scene.sphere_center
+            - d * (world.scene.sphere_radius + main.ball_radius + mm(3.0));
+        let flange = Pose::new(r, ball - r * main.ball_center);
+        let a = world.cast_tool(&flange, &(d * mm(6.0))).expect("touches");
+        let b = world.cast_tool(&flange, &(d * mm(6.0))).expect("touches");
+        assert!(a.is_ball_on_sphere(0), "{a:?}");
+        assert_eq!(a.distance_m.to_bits(), b.distance_m.to_bits());
+        assert!((a.distance_m - mm(3.0)).abs() < 1e-12);
+    }
+}

@@ -158,7 +158,7 @@ impl World {
     pub fn new(robot: Robot, tool: Tool, scene: SceneConfig) -> Result<World> {
         scene.validate().map_err(|message| Error::Config {
             file: PathBuf::from("<scene>"),
-            key: None,
+            key: Some("scene".into()),
             message,
         })?;
         let mut bodies = RigidBodySet::new();
