@@ -410,3 +410,26 @@ fn casts_are_deterministic_to_the_bit() {
         assert!((a.distance_m - mm(3.0)).abs() < 1e-12);
     }
 }
+
+#[test]
+fn scene_tables_read_millimetres_with_paper_defaults_and_name_bad_keys() {
+    use tcpcal::world::SceneFile;
+    let file: SceneFile = toml::from_str(
+        "sphere_radius_mm = 10.0\nsphere_form_error = { amplitude_um = 0.2, lobes = 3 }\n",
+    )
+    .expect("parses");
+    let scene = file.to_config(Path::new("s.toml"), "scene").expect("valid");
+    assert_eq!(scene.sphere_radius, mm(10.0));
+    assert_eq!(scene.sphere_center, SceneConfig::paper().sphere_center);
+    assert_eq!(scene.sphere_form_error.map(|f| f.lobes), Some(3));
+    assert!(toml::from_str::<SceneFile>("sphere_radius = 10.0").is_err());
+    let low: SceneFile = toml::from_str("sphere_center_mm = [245.0, 907.0, 20.0]").expect("parses");
+    let err = low
+        .to_config(Path::new("s.toml"), "scene")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("s.toml") && err.contains("scene") && err.contains("above its base"),
+        "{err}"
+    );
+}

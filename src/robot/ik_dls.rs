@@ -20,7 +20,8 @@ pub struct DlsOptions {
     /// Largest joint change per iteration, radians (default: 0.5).
     pub max_step_rad: f64,
     /// A stalled solve whose Jacobian's smallest singular value is below this is reported
-    /// as singular rather than unreachable (default: 1e-6).
+    /// as singular rather than unreachable (default: 1e-3; an arm of about a metre's
+    /// reach has singular values of order 0.1–1 away from singularities).
     pub singular_threshold: f64,
 }
 
@@ -32,7 +33,7 @@ impl Default for DlsOptions {
             max_iterations: 100,
             initial_damping: 1e-6,
             max_step_rad: 0.5,
-            singular_threshold: 1e-6,
+            singular_threshold: 1e-3,
         }
     }
 }

@@ -16,11 +16,13 @@ mod analytic_cast;
 mod parts;
 mod pose_check;
 mod scene;
+mod scene_file;
 
 pub use analytic_cast::{RayEntry, point_segment_distance, ray_ball, ray_capsule};
 pub use parts::MovingPart;
 pub use pose_check::{PlannedTouch, TouchPlan};
 pub use scene::{FormError, SceneConfig, SceneItem};
+pub use scene_file::{FormErrorFile, SceneFile};
 
 use crate::error::{Error, Result};
 use crate::math::Vec3;
