@@ -129,6 +129,9 @@ struct RawStylus {
     stem_radius_mm: f64,
 }
 
+/// The largest coordinate or size a tool file may use, millimetres.
+pub const MAX_TOOL_EXTENT_MM: f64 = 2000.0;
+
 fn vec_mm3(v: [f64; 3]) -> Vec3 {
     Vec3::new(mm(v[0]), mm(v[1]), mm(v[2]))
 }
@@ -163,8 +166,12 @@ impl Tool {
             key: Some(key),
             message,
         };
-        let finite3 = |v: [f64; 3]| v.iter().all(|x| x.is_finite());
-        let positive = |x: f64| x.is_finite() && x > 0.0;
+        // Finite and within 2 m of the flange: anything larger is a typo (wrong unit).
+        let finite3 = |v: [f64; 3]| {
+            v.iter()
+                .all(|x| x.is_finite() && x.abs() <= MAX_TOOL_EXTENT_MM)
+        };
+        let positive = |x: f64| x.is_finite() && x > 0.0 && x <= MAX_TOOL_EXTENT_MM;
         let mut names: Vec<&str> = Vec::new();
         let mut bodies = Vec::new();
         for (i, b) in raw.body.iter().enumerate() {
@@ -172,14 +179,20 @@ impl Tool {
             let need3 = |v: Option<[f64; 3]>, k: &str| -> Result<Vec3> {
                 match v {
                     Some(v) if finite3(v) => Ok(vec_mm3(v)),
-                    Some(_) => Err(err(key(k), "must be finite".into())),
+                    Some(_) => Err(err(
+                        key(k),
+                        format!("must be finite and within ±{MAX_TOOL_EXTENT_MM} mm"),
+                    )),
                     None => Err(err(key(k), format!("is required for shape `{}`", b.shape))),
                 }
             };
             let need_radius = || -> Result<f64> {
                 match b.radius_mm {
                     Some(r) if positive(r) => Ok(mm(r)),
-                    Some(r) => Err(err(key("radius_mm"), format!("must be > 0 (got {r})"))),
+                    Some(r) => Err(err(
+                        key("radius_mm"),
+                        format!("must be > 0 and ≤ {MAX_TOOL_EXTENT_MM} (got {r})"),
+                    )),
                     None => Err(err(
                         key("radius_mm"),
                         format!("is required for shape `{}`", b.shape),
@@ -266,7 +279,10 @@ impl Tool {
                 ("stem_from_mm", s.stem_from_mm),
             ] {
                 if !finite3(v) {
-                    return Err(err(key(k), "must be finite".into()));
+                    return Err(err(
+                        key(k),
+                        format!("must be finite and within ±{MAX_TOOL_EXTENT_MM} mm"),
+                    ));
                 }
             }
             for (k, v) in [
@@ -274,7 +290,10 @@ impl Tool {
                 ("stem_radius_mm", s.stem_radius_mm),
             ] {
                 if !positive(v) {
-                    return Err(err(key(k), format!("must be > 0 (got {v})")));
+                    return Err(err(
+                        key(k),
+                        format!("must be > 0 and ≤ {MAX_TOOL_EXTENT_MM} (got {v})"),
+                    ));
                 }
             }
             if s.stem_radius_mm >= s.ball_radius_mm {

@@ -516,3 +516,22 @@ fn robot_commands_reject_bad_input_with_named_errors() {
     .to_string();
     assert!(e.contains("--seed-deg"), "{e}");
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 300, failure_persistence: None, ..ProptestConfig::default() })]
+
+    /// Corrupting any part of a shipped URDF gives an error or a robot, never a panic.
+    #[test]
+    fn corrupted_urdfs_never_panic(start in 0usize..6000, len in 0usize..40, junk in "[0-9a-z<>/=\" .-]{0,12}") {
+        let text = std::fs::read_to_string(robot_path("ur10e.urdf")).expect("readable");
+        let start = start.min(text.len());
+        let end = (start + len).min(text.len());
+        if text.is_char_boundary(start) && text.is_char_boundary(end) {
+            let corrupted = format!("{}{}{}", &text[..start], junk, &text[end..]);
+            if let Ok(model) = load_urdf_str(&corrupted, Path::new("c.urdf"), &ChainEnds::default()) {
+                let tool = tcpcal::tool::Tool::load(&super::world::tool_path()).expect("probe");
+                let _ = tcpcal::world::World::new(Robot::new(model), tool, tcpcal::world::SceneConfig::paper());
+            }
+        }
+    }
+}

@@ -433,3 +433,25 @@ fn scene_tables_read_millimetres_with_paper_defaults_and_name_bad_keys() {
         "{err}"
     );
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 300, failure_persistence: None, ..ProptestConfig::default() })]
+
+    /// Corrupting any part of the shipped tool file gives an error or a tool that builds a
+    /// world, never a panic.
+    #[test]
+    fn corrupted_tool_files_never_panic(start in 0usize..3000, len in 0usize..30, junk in "[0-9a-z\\[\\]=\" .,-]{0,10}") {
+        let text = std::fs::read_to_string(tool_path()).expect("readable");
+        let start = start.min(text.len());
+        let end = (start + len).min(text.len());
+        if text.is_char_boundary(start) && text.is_char_boundary(end) {
+            let corrupted = format!("{}{}{}", &text[..start], junk, &text[end..]);
+            if let Ok(tool) = Tool::from_toml_str(&corrupted, Path::new("c.toml")) {
+                let world = World::new(Robot::new(load("ur10e.urdf")), tool, SceneConfig::paper());
+                if let Ok(world) = world {
+                    let _ = world.cast_tool(&world.true_flange(&paper_seed()), &Vec3::new(0.0, 0.0, -0.01));
+                }
+            }
+        }
+    }
+}

@@ -247,8 +247,13 @@ impl Loader<'_> {
             let joint = &robot.joints[j];
             let key = format!("joint `{}`", joint.name);
             let origin = Pose::from_xyz_rpy(joint.origin.xyz.0, joint.origin.rpy.0);
-            if !(origin.translation.iter().chain(origin.rotation.iter())).all(|v| v.is_finite()) {
-                return Err(self.error(key, "its <origin> is not finite"));
+            if !within_extent(&joint.origin.xyz.0)
+                || !joint.origin.rpy.0.iter().all(|v| v.is_finite())
+            {
+                return Err(self.error(
+                    key,
+                    format!("its <origin> must be finite and within ±{MAX_EXTENT_M} m"),
+                ));
             }
             match joint.joint_type {
                 urdf_rs::JointType::Fixed => {
@@ -376,7 +381,20 @@ impl Loader<'_> {
                     }
                 };
                 if !primitive_is_valid(&primitive) {
-                    return Err(self.error(key, "sizes must be finite and positive"));
+                    return Err(self.error(
+                        key,
+                        format!("sizes must be finite, positive and at most {MAX_EXTENT_M} m"),
+                    ));
+                }
+                if !c
+                    .origin
+                    .xyz
+                    .0
+                    .iter()
+                    .chain(c.origin.rpy.0.iter())
+                    .all(|v| v.is_finite())
+                {
+                    return Err(self.error(key, "its <origin> is not finite"));
                 }
                 colliders.push(LinkCollider {
                     body: a.body,
@@ -400,8 +418,15 @@ impl Loader<'_> {
     }
 }
 
+/// The largest coordinate or size a robot file may use, metres: beyond it, a typo.
+pub const MAX_EXTENT_M: f64 = 100.0;
+
+fn within_extent(v: &[f64; 3]) -> bool {
+    v.iter().all(|x| x.is_finite() && x.abs() <= MAX_EXTENT_M)
+}
+
 fn primitive_is_valid(p: &Primitive) -> bool {
-    let ok = |v: f64| v.is_finite() && v > 0.0;
+    let ok = |v: f64| v.is_finite() && v > 0.0 && v <= MAX_EXTENT_M;
     match p {
         Primitive::Cuboid { half_extents } => half_extents.iter().all(|v| ok(*v)),
         Primitive::Cylinder {
@@ -411,7 +436,7 @@ fn primitive_is_valid(p: &Primitive) -> bool {
         Primitive::Capsule {
             radius,
             half_length,
-        } => ok(*radius) && half_length.is_finite() && *half_length >= 0.0,
+        } => ok(*radius) && half_length.is_finite() && (0.0..=MAX_EXTENT_M).contains(half_length),
         Primitive::Sphere { radius } => ok(*radius),
     }
 }

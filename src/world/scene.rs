@@ -28,6 +28,9 @@ impl FormError {
     }
 }
 
+/// The largest coordinate or size of the scene, metres.
+pub const MAX_SCENE_EXTENT_M: f64 = 100.0;
+
 /// The scene's geometry. Every field has a default ([`SceneConfig::paper`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SceneConfig {
@@ -89,7 +92,20 @@ impl SceneConfig {
 
     /// Checks sizes; returns what is wrong.
     pub fn validate(&self) -> Result<(), String> {
-        let positive = |v: f64| v.is_finite() && v > 0.0;
+        let positive = |v: f64| v.is_finite() && v > 0.0 && v < MAX_SCENE_EXTENT_M;
+        let coordinates = self
+            .sphere_center
+            .iter()
+            .chain(self.pin_tip.iter())
+            .chain(self.table_center_xy.iter());
+        if !coordinates
+            .chain(std::iter::once(&self.table_top_z))
+            .all(|v| v.is_finite() && v.abs() < MAX_SCENE_EXTENT_M)
+        {
+            return Err(format!(
+                "every position must be finite and within ±{MAX_SCENE_EXTENT_M} m"
+            ));
+        }
         for (name, v) in [
             ("sphere radius", self.sphere_radius),
             ("stem radius", self.stem_radius),
@@ -101,7 +117,9 @@ impl SceneConfig {
             ("table half-extent y", self.table_half_extents_xy[1]),
         ] {
             if !positive(v) {
-                return Err(format!("{name} must be > 0 (got {v})"));
+                return Err(format!(
+                    "{name} must be > 0 and below {MAX_SCENE_EXTENT_M} m (got {v})"
+                ));
             }
         }
         let base_top = self.table_top_z + self.base_height;
