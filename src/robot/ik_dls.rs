@@ -66,7 +66,7 @@ pub fn solve_dls(
     options: &DlsOptions,
 ) -> Result<Joints, IkError> {
     let mut q = chain.clamp_to_limits(seed);
-    let (mut pose, mut jac) = chain.forward_with_jacobian(&q);
+    let (pose, mut jac) = chain.forward_with_jacobian(&q);
     let mut err = pose_error(&pose, target);
     let mut cost = err.norm_squared();
     let mut lambda = options.initial_damping;
@@ -96,7 +96,6 @@ pub fn solve_dls(
         let cand_cost = cand_err.norm_squared();
         if cand_cost < cost {
             q = candidate;
-            pose = cand_pose;
             jac = cand_jac;
             err = cand_err;
             cost = cand_cost;
@@ -112,7 +111,6 @@ pub fn solve_dls(
     if ep <= options.position_tolerance_m && er <= options.rotation_tolerance_rad {
         return Ok(q);
     }
-    let _ = pose;
     // Why did it stall? A joint pinned at a limit, a singular Jacobian, or out of reach.
     for i in 0..JOINT_COUNT {
         let at_limit = q[i] <= chain.lower_rad[i] || q[i] >= chain.upper_rad[i];

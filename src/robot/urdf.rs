@@ -14,7 +14,7 @@ use super::model::{LinkCollider, Primitive, RobotModel};
 use super::pose::Pose;
 use crate::error::{Error, Result};
 use crate::math::{Mat3, Vec3};
-use nalgebra::{Rotation3, Unit};
+use nalgebra::Rotation3;
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
@@ -218,16 +218,10 @@ impl Loader<'_> {
             }
         }
         path.reverse();
-        self.build(base, flange, &path, &link_index)
+        self.build(base, flange, &path)
     }
 
-    fn build(
-        &self,
-        base: String,
-        flange: String,
-        path: &[usize],
-        link_index: &HashMap<String, usize>,
-    ) -> Result<RobotModel> {
+    fn build(&self, base: String, flange: String, path: &[usize]) -> Result<RobotModel> {
         let robot = self.robot;
         let identity = Pose::identity();
         let mut origins = [identity; JOINT_COUNT];
@@ -405,7 +399,6 @@ impl Loader<'_> {
                 });
             }
         }
-        let _ = link_index;
         Ok(RobotModel {
             name: robot.name.clone(),
             chain,
@@ -450,7 +443,6 @@ fn alignment_to_z(axis: &Vec3) -> Mat3 {
     if (axis + z).norm() < 1e-12 {
         return *Rotation3::from_axis_angle(&Vec3::x_axis(), std::f64::consts::PI).matrix();
     }
-    let rotation = Rotation3::rotation_between(&z, axis)
-        .unwrap_or_else(|| Rotation3::from_axis_angle(&Unit::new_normalize(Vec3::x()), 0.0));
+    let rotation = Rotation3::rotation_between(&z, axis).unwrap_or_else(Rotation3::identity);
     *rotation.matrix()
 }

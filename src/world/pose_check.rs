@@ -42,9 +42,10 @@ pub struct PlannedTouch {
     pub retract: Joints,
 }
 
-/// Extra travel past the nominal contact when looking for the first contact, metres: the
-/// true robot may touch a little later than the nominal one.
-const SEARCH_BEYOND_M: f64 = 2e-3;
+/// Least extra travel past the nominal contact when looking for the first contact,
+/// metres: the true robot may touch later than the nominal one (by its kinematic errors).
+/// The search goes `max(this, standoff)` beyond the nominal contact.
+const SEARCH_BEYOND_MIN_M: f64 = 2e-3;
 
 impl World {
     /// Checks a pose set; returns the planned touches in order (orientation-major).
@@ -103,7 +104,8 @@ impl World {
                 let q_start = ik(&start_pose, &seed, "start")?;
                 let q_contact = ik(&contact_pose, &q_start, "contact")?;
                 let q_retract = ik(&retract_pose, &q_contact, "retract")?;
-                let beyond = contact_pose.translated(&(d * SEARCH_BEYOND_M));
+                let search_beyond = SEARCH_BEYOND_MIN_M.max(plan.standoff_m);
+                let beyond = contact_pose.translated(&(d * search_beyond));
                 let q_beyond = ik(&beyond, &q_contact, "contact")?;
                 // Start and retract poses must be free of any contact.
                 for (what, q) in [("start", &q_start), ("retract", &q_retract)] {
@@ -145,7 +147,7 @@ impl World {
                             message: format!(
                                 "the ball never touches {} within {:.3} mm of travel",
                                 SceneItem::Sphere.describe(),
-                                (plan.standoff_m + SEARCH_BEYOND_M) * 1e3
+                                (plan.standoff_m + search_beyond) * 1e3
                             ),
                         });
                     }
