@@ -237,6 +237,20 @@ fn a_form_error_moves_the_contact_by_the_local_deviation() {
         .expect("hits");
     let expected = 0.05 - (scene.sphere_radius + 1e-3 + form.deviation(&Vec3::x()));
     assert!((form.deviation(&Vec3::x()) - 1e-6).abs() < 1e-18);
+    // The gap function agrees: zero at the cast's contact.
+    let flange_at_contact = Pose::from_translation(start + Vec3::new(-e.distance, 0.0, 0.0));
+    let gap_world = World::new(
+        Robot::new(load("ur10e.urdf")),
+        Tool::from_toml_str(
+            "name = \"t\"\n[[stylus]]\nname = \"p\"\nball_center_mm = [0.0, 0.0, 0.0]\nball_radius_mm = 1.0\nstem_from_mm = [0.0, 0.0, -50.0]\nstem_radius_mm = 0.5\n",
+            Path::new("t.toml"),
+        )
+        .expect("tool"),
+        scene,
+    )
+    .expect("builds");
+    assert!(gap_world.ball_gap(&flange_at_contact, 0).abs() < 1e-12);
+    assert!(gap_world.ball_gap(&Pose::from_translation(start), 0) > 0.0);
     assert!(
         (e.distance - expected).abs() < 1e-12,
         "{} vs {}",

@@ -474,6 +474,23 @@ impl World {
         Some(e)
     }
 
+    /// The signed gap between stylus `stylus`'s ball and the calibration sphere surface
+    /// (with its form error) with the flange at `flange` (true pose), metres: positive
+    /// when apart, zero at contact, negative when overlapping. A smooth function of the
+    /// flange pose, for root-finding the contact instant along a path.
+    pub fn ball_gap(&self, flange: &Pose, stylus: usize) -> f64 {
+        let s = &self.tool.styli[stylus];
+        let offset = flange.transform_point(&s.ball_center) - self.scene.sphere_center;
+        let distance = offset.norm();
+        let surface = match self.scene.sphere_form_error {
+            Some(form) if distance > 0.0 => {
+                self.scene.sphere_radius + form.deviation(&(offset / distance))
+            }
+            _ => self.scene.sphere_radius,
+        };
+        distance - surface - s.ball_radius
+    }
+
     /// The first contact of any moving link (not the base) while the true arm moves from
     /// joints `q_start` to `q_end`. Each link collider's motion is interpolated rigidly
     /// (its origin on a straight line, its rotation at a constant rate), which is exact at
