@@ -535,3 +535,58 @@ proptest! {
         }
     }
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 256, failure_persistence: None, ..ProptestConfig::default() })]
+
+    /// Round trips at the wrist singularity (sin θ5 ≈ 0) and at the ±360° limits.
+    #[test]
+    fn closed_form_round_trips_near_the_wrist_singularity_and_limits(
+        q in joints_strategy(PI),
+        theta5 in -1e-5f64..1e-5,
+        at_limit in proptest::array::uniform6(proptest::bool::ANY),
+    ) {
+        let chain = load("ur10e.urdf").chain;
+        let geometry = UrGeometry::from_chain(&chain).expect("UR");
+        let mut q = q;
+        q[4] = theta5;
+        for i in 0..6 {
+            if at_limit[i] && i != 4 {
+                q[i] = if q[i] > 0.0 { chain.upper_rad[i] } else { chain.lower_rad[i] };
+            }
+        }
+        let target = chain.forward(&q);
+        let all = solve_ur_within_limits(&geometry, &chain, &target, &q)
+            .map_err(|e| TestCaseError::fail(format!("{e}")))?;
+        for s in all.as_slice() {
+            prop_assert!(chain.within_limits(s));
+            let (dp, dr) = pose_gap(&chain.forward(s), &target);
+            prop_assert!(dp < 1e-9 && dr < 1e-9, "branch {s:?} misses by {dp} m, {dr} rad");
+        }
+    }
+
+    /// Damped least squares near the KUKA's wrist singularity (0.06° ≤ |A5| ≤ 1.1°).
+    /// Closer still (|A5| ≲ 1e-4 rad) the iteration converges only linearly and may stop
+    /// with an `IkError::Singular` above the 1e-9 tolerance; the closed form has no
+    /// such limit (see the UR property above).
+    #[test]
+    fn dls_round_trips_near_the_kuka_wrist_singularity(
+        q in proptest::array::uniform6(-1.2f64..1.2).prop_map(Joints::from),
+        theta5_magnitude in 1e-3f64..2e-2,
+        theta5_negative in proptest::bool::ANY,
+        dq in proptest::array::uniform6(-0.01f64..0.01).prop_map(Joints::from),
+    ) {
+        let chain = load("kr6_r900_sixx.urdf").chain;
+        let mut q = chain.clamp_to_limits(&q);
+        q[4] = if theta5_negative { -theta5_magnitude } else { theta5_magnitude };
+        let stretched = 0.035f64.atan2(0.420);
+        prop_assume!((q[2] - stretched).abs() > 0.15);
+        let wrist = chain.joint_frames(&q)[4].translation;
+        prop_assume!(wrist.x.hypot(wrist.y) > 0.05);
+        let target = chain.forward(&q);
+        let solved = solve_dls(&chain, &target, &(q + dq), &DlsOptions::default())
+            .map_err(|e| TestCaseError::fail(format!("{e}")))?;
+        let (dp, dr) = pose_gap(&chain.forward(&solved), &target);
+        prop_assert!(dp < 1e-9 && dr < 1e-9, "misses by {dp} m, {dr} rad");
+    }
+}

@@ -60,6 +60,9 @@ const STRUCTURE_TOLERANCE: f64 = 1e-9;
 /// with the chosen θ6) instead of the direct wrist-axis formula.
 const WRIST_DIRECT_MIN_SIN: f64 = 1e-4;
 
+/// How far above 1 the elbow cosine may round and still count as reachable.
+const ELBOW_COSINE_SLACK: f64 = 1e-9;
+
 fn close(a: &Mat3, b: &Mat3) -> bool {
     (a - b).amax() < STRUCTURE_TOLERANCE
 }
@@ -209,7 +212,9 @@ impl UrGeometry {
                     theta234_up = theta234;
                 }
                 let c3 = (x * x + y * y - a2 * a2 - a3 * a3) / (2.0 * a2 * a3);
-                if c3.abs() > 1.0 + 1e-12 {
+                // A stretched elbow computes |c3| a little above 1 by rounding (more so near
+                // the wrist singularity); 1e-9 in c3 is at most ~3e-10 m of reach.
+                if c3.abs() > 1.0 + ELBOW_COSINE_SLACK {
                     continue;
                 }
                 let c3 = c3.clamp(-1.0, 1.0);
