@@ -361,7 +361,6 @@ fn a_link_driven_into_the_table_is_found() {
         assert_eq!(h.scene, SceneItem::Table);
         assert!(h.fraction > 0.0 && h.fraction < 1.0);
     }
-    let _ = robot_path("ur10e.urdf");
 }
 
 #[test]
@@ -468,4 +467,52 @@ proptest! {
             }
         }
     }
+}
+
+#[test]
+fn a_drawn_robot_is_reproducible_and_its_world_loads_from_files() {
+    use rand::SeedableRng;
+    use tcpcal::robot::{Distribution, KinematicErrorModel};
+    let model = KinematicErrorModel {
+        origin_translation_mm: Distribution::Normal {
+            mean: 0.0,
+            std: 0.2,
+        },
+        origin_rotation_deg: Distribution::Normal {
+            mean: 0.0,
+            std: 0.01,
+        },
+        joint_zero_offset_deg: Distribution::Uniform {
+            low: -0.05,
+            high: 0.05,
+        },
+    };
+    let a = Robot::draw(
+        load("ur10e.urdf"),
+        &model,
+        &mut rand::rngs::StdRng::seed_from_u64(3),
+    );
+    let b = Robot::draw(
+        load("ur10e.urdf"),
+        &model,
+        &mut rand::rngs::StdRng::seed_from_u64(3),
+    );
+    assert_eq!(a.truth, b.truth);
+    assert_ne!(a.truth, a.nominal);
+    let world = World::load(
+        &robot_path("ur10e.urdf"),
+        &tool_path(),
+        SceneConfig::paper(),
+    )
+    .expect("loads");
+    assert_eq!(world.tool.styli.len(), 3);
+    let err = World::load(
+        &robot_path("missing.urdf"),
+        &tool_path(),
+        SceneConfig::paper(),
+    )
+    .err()
+    .expect("missing file")
+    .to_string();
+    assert!(err.contains("missing.urdf"), "{err}");
 }

@@ -63,6 +63,16 @@ impl Robot {
         }
     }
 
+    /// A simulated robot: its kinematic errors drawn once from `error_model` with `rng`.
+    pub fn draw<R: rand::Rng + ?Sized>(
+        model: RobotModel,
+        error_model: &KinematicErrorModel,
+        rng: &mut R,
+    ) -> Self {
+        let errors = error_model.draw(rng);
+        Self::with_errors(model, errors)
+    }
+
     /// Loads a robot from a URDF file (base = the tree's root, flange = its only leaf).
     ///
     /// # Errors

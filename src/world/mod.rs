@@ -276,6 +276,19 @@ impl World {
         Ok(world)
     }
 
+    /// Builds the world from a URDF file and a tool file (true kinematics = nominal until
+    /// errors are applied to the robot).
+    ///
+    /// # Errors
+    /// As [`Robot::load`], [`Tool::load`] and [`World::new`].
+    pub fn load(
+        urdf: &std::path::Path,
+        tool: &std::path::Path,
+        scene: SceneConfig,
+    ) -> Result<World> {
+        World::new(Robot::load(urdf)?, Tool::load(tool)?, scene)
+    }
+
     /// Places the kinematic link and tool bodies (and their colliders) at joints `q`
     /// through the true kinematics.
     pub fn pose_robot(&mut self, q: &Joints) {
