@@ -1,11 +1,11 @@
 <?xml version="1.0"?>
-<!-- KUKA KR 6 R900 sixx (KR AGILUS, spherical wrist). Joint origins, axes and limits as in
-     the public ROS-Industrial support package (kuka_experimental, kr6r900sixx), see
-     robots/README.md: A1 z 0.400; A2 x 0.025; A3 x 0.455; A4 z 0.035; A5 x 0.420;
-     A6 x 0.080 (metres). Axis directions (A1 -z, A2 +y, A3 +y, A4 -x, A5 +y, A6 -x) are
-     the ROS package's, quoted from memory: UNVERIFIED. flange has z along the A6 axis,
-     pointing out of the wrist (ROS-I tool0 convention). Collision primitives are ASSUMED
-     sizes, not KUKA data. Joint speeds are ASSUMED (data-sheet order of magnitude). -->
+<!-- KUKA KR 6 R900 sixx (KR AGILUS, spherical wrist). Joint origins, axes, limits and
+     speeds as in the public ROS-Industrial support package: ros-industrial/kuka_experimental,
+     kuka_kr6_support/urdf/kr6r900sixx_macro.xacro (checked against commit 2510a098):
+     A1 z 0.400; A2 x 0.025; A3 x 0.455; A4 z 0.035; A5 x 0.420; A6 x 0.080 (metres);
+     axes A1 -z, A2 +y, A3 +y, A4 -x, A5 +y, A6 -x. flange = that package's tool0
+     (KUKA $FLANGE): rpy (0, 90 deg, 0) after link_6, z along the A6 axis out of the wrist.
+     Collision primitives are ASSUMED sizes, not KUKA data (the package uses meshes). -->
 <robot name="kr6_r900_sixx">
   <link name="base_link">
     <collision>
