@@ -516,3 +516,54 @@ fn a_drawn_robot_is_reproducible_and_its_world_loads_from_files() {
     .to_string();
     assert!(err.contains("missing.urdf"), "{err}");
 }
+
+#[test]
+fn link_colliders_of_an_arm_with_non_z_axes_sit_where_the_urdf_puts_them() {
+    use tcpcal::math::parry_convert::from_parry_vector;
+    let robot = Robot::new(load("kr6_r900_sixx.urdf"));
+    let tool = Tool::load(&tool_path()).expect("loads");
+    let mut world = World::new(robot, tool, SceneConfig::paper()).expect("builds");
+    // At zero joints every URDF rotation is the identity: link_2's capsule centre is its
+    // origin (0.2275, −0.09, 0) plus link_2's frame at (0.025, 0, 0.4).
+    world.pose_robot(&Joints::zeros());
+    let upper_arm: Vec<Vec3> = world
+        .colliders
+        .iter()
+        .filter(|(_, c)| {
+            c.shape()
+                .as_capsule()
+                .is_some_and(|k| (k.radius - 0.06).abs() < 1e-12)
+        })
+        .map(|(_, c)| from_parry_vector(c.translation()))
+        .collect();
+    assert_eq!(upper_arm.len(), 1);
+    assert!(
+        (upper_arm[0] - Vec3::new(0.2525, -0.09, 0.4)).norm() < 1e-12,
+        "{:?}",
+        upper_arm[0]
+    );
+    // Turning A2 (axis +y) by −90° swings the arm upright about (0.025, 0, 0.4).
+    world.pose_robot(&Joints::from([
+        0.0,
+        -std::f64::consts::FRAC_PI_2,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+    ]));
+    let moved: Vec<Vec3> = world
+        .colliders
+        .iter()
+        .filter(|(_, c)| {
+            c.shape()
+                .as_capsule()
+                .is_some_and(|k| (k.radius - 0.06).abs() < 1e-12)
+        })
+        .map(|(_, c)| from_parry_vector(c.translation()))
+        .collect();
+    assert!(
+        (moved[0] - Vec3::new(0.025, -0.09, 0.4 + 0.2275)).norm() < 1e-12,
+        "{:?}",
+        moved[0]
+    );
+}
