@@ -32,6 +32,11 @@ fn joints_to_deg(q: &Joints) -> [f64; 6] {
     std::array::from_fn(|i| q[i].to_degrees())
 }
 
+/// `v` without a `-0.000000` look: values that print as zero at 6 decimals become `+0`.
+fn tidy(v: f64) -> f64 {
+    if v.abs() < 5e-7 { 0.0 } else { v }
+}
+
 fn json(value: serde_json::Value) -> String {
     // Serialising a `Value` cannot fail.
     serde_json::to_string_pretty(&value).unwrap_or_default() + "\n"
@@ -64,13 +69,19 @@ pub fn fk(urdf: &Path, joints_deg: &[f64], json_output: bool) -> Result<String> 
         "robot `{}`: flange in the base frame",
         robot.model.name
     );
-    let _ = writeln!(out, "  x, y, z = {:.6}, {:.6}, {:.6} mm", p.x, p.y, p.z);
+    let _ = writeln!(
+        out,
+        "  x, y, z = {:.6}, {:.6}, {:.6} mm",
+        tidy(p.x),
+        tidy(p.y),
+        tidy(p.z)
+    );
     let _ = writeln!(
         out,
         "  A, B, C = {:.6}, {:.6}, {:.6} deg",
-        a.to_degrees(),
-        b.to_degrees(),
-        c.to_degrees()
+        tidy(a.to_degrees()),
+        tidy(b.to_degrees()),
+        tidy(c.to_degrees())
     );
     if let Some(i) = robot.nominal.first_joint_outside_limits(&q) {
         let _ = writeln!(
@@ -142,7 +153,7 @@ pub fn ik(
         in_deg.len()
     );
     for (k, q) in in_deg.iter().enumerate() {
-        let cells: Vec<String> = q.iter().map(|v| format!("{v:.6}")).collect();
+        let cells: Vec<String> = q.iter().map(|v| format!("{:.6}", tidy(*v))).collect();
         let _ = writeln!(out, "  {}: {}", k + 1, cells.join(", "));
     }
     Ok(out)
