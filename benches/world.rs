@@ -76,5 +76,36 @@ fn tool_cast(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, kinematics, tool_cast);
+fn arm_cast(c: &mut Criterion) {
+    let tool = Tool::load(&root().join("tools/paper_probe.toml")).expect("probe loads");
+    let world = World::new(ur10e(), tool, SceneConfig::paper()).expect("world");
+    let main = world.tool.styli[0].clone();
+    let r = abc_to_matrix(deg(-180.0), 0.0, deg(-180.0));
+    let d = Vec3::new(0.0, 0.0, -1.0);
+    let ball =
+        world.scene.sphere_center - d * (world.scene.sphere_radius + main.ball_radius + mm(5.0));
+    let start = Pose::new(r, ball - r * main.ball_center);
+    let seed = Joints::from([
+        deg(85.0),
+        deg(-112.0),
+        deg(-63.0),
+        deg(-94.0),
+        deg(90.0),
+        deg(175.0),
+    ]);
+    let q0 = world
+        .robot
+        .inverse_nominal(&start, &seed)
+        .expect("reachable");
+    let q1 = world
+        .robot
+        .inverse_nominal(&start.translated(&(d * mm(7.0))), &q0)
+        .expect("reachable");
+    // The whole touch move: tool and every link, as the pose check and probing ask it.
+    c.bench_function("first_contact_tool_and_links_7mm_touch", |b| {
+        b.iter(|| world.first_contact(black_box(&q0), black_box(&q1)))
+    });
+}
+
+criterion_group!(benches, kinematics, tool_cast, arm_cast);
 criterion_main!(benches);
