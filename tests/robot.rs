@@ -590,3 +590,30 @@ proptest! {
         prop_assert!(dp < 1e-9 && dr < 1e-9, "misses by {dp} m, {dr} rad");
     }
 }
+
+#[test]
+fn closed_form_handles_a_mounted_base_and_a_turned_flange() {
+    let mut chain = load("ur5e.urdf").chain;
+    chain.origins[0] = Pose::new(abc_to_matrix(0.3, -0.2, 0.1), Vec3::new(0.4, -0.1, 0.8));
+    chain.flange.rotation = abc_to_matrix(0.0, 0.0, deg(45.0)) * chain.flange.rotation;
+    let geometry = UrGeometry::from_chain(&chain).expect("still a UR structure");
+    for q in [
+        Joints::from([0.1, -1.0, 1.3, -0.4, 0.9, -2.0]),
+        Joints::from([-2.5, -0.3, -1.9, 2.2, -1.4, 0.7]),
+    ] {
+        let target = chain.forward(&q);
+        let all = solve_ur_within_limits(&geometry, &chain, &target, &q).expect("reachable");
+        assert!(
+            (all.joints[0] - q).amax() < 1e-9,
+            "{:?} vs {q:?}",
+            all.joints[0]
+        );
+        for s in all.as_slice() {
+            let (dp, dr) = pose_gap(&chain.forward(s), &target);
+            assert!(dp < 1e-9 && dr < 1e-9);
+        }
+    }
+    // A flange offset off the z axis is not a UR structure.
+    chain.flange.translation.x = 0.01;
+    assert!(UrGeometry::from_chain(&chain).is_none());
+}
