@@ -13,6 +13,8 @@
 //! sphere, parry's shape casts otherwise.
 
 mod analytic_cast;
+mod bounds;
+mod contact;
 mod parts;
 mod pose_check;
 mod scene;
@@ -29,16 +31,12 @@ use crate::math::Vec3;
 use crate::math::parry_convert::{from_parry_vector, to_parry_pose, to_parry_vector};
 use crate::robot::{Joints, Pose, Robot};
 use crate::tool::Tool;
-use parry3d_f64::bounding_volume::Aabb;
-use parry3d_f64::query::{
-    DefaultQueryDispatcher, NonlinearRigidMotion, ShapeCastOptions, cast_shapes,
-    cast_shapes_nonlinear, intersection_test,
-};
+use bounds::Bounds;
 use parry3d_f64::shape::{Ball, Cuboid, Cylinder, SharedShape};
-use parts::{LocalGeometry, MovingCollider};
+use parts::MovingCollider;
 use rapier3d_f64::prelude::{
     BroadPhaseBvh, ColliderBuilder, ColliderHandle, ColliderSet, IntegrationParameters,
-    QueryFilter, RigidBodyBuilder, RigidBodyHandle, RigidBodySet,
+    RigidBodyBuilder, RigidBodyHandle, RigidBodySet,
 };
 use std::path::PathBuf;
 
@@ -64,58 +62,6 @@ impl Contact {
     /// Whether this is stylus `stylus`'s ball touching the calibration sphere.
     pub fn is_ball_on_sphere(&self, stylus: usize) -> bool {
         self.moving == MovingPart::StylusBall(stylus) && self.scene == SceneItem::Sphere
-    }
-}
-
-#[derive(Debug, Clone, Copy)]
-struct Bounds {
-    min: Vec3,
-    max: Vec3,
-}
-
-impl Bounds {
-    #[inline]
-    fn around(center: &Vec3, radius: f64) -> Self {
-        let r = Vec3::repeat(radius);
-        Bounds {
-            min: center - r,
-            max: center + r,
-        }
-    }
-    #[inline]
-    fn segment(a: &Vec3, b: &Vec3, radius: f64) -> Self {
-        let r = Vec3::repeat(radius);
-        Bounds {
-            min: a.inf(b) - r,
-            max: a.sup(b) + r,
-        }
-    }
-    #[inline]
-    fn swept(self, v: &Vec3) -> Self {
-        Bounds {
-            min: self.min.inf(&(self.min + v)),
-            max: self.max.sup(&(self.max + v)),
-        }
-    }
-    #[inline]
-    fn merged(self, o: &Bounds) -> Self {
-        Bounds {
-            min: self.min.inf(&o.min),
-            max: self.max.sup(&o.max),
-        }
-    }
-    #[inline]
-    fn overlaps(&self, o: &Bounds) -> bool {
-        (0..3).all(|i| self.min[i] <= o.max[i] && o.min[i] <= self.max[i])
-    }
-    fn empty() -> Self {
-        Bounds {
-            min: Vec3::repeat(f64::INFINITY),
-            max: Vec3::repeat(f64::NEG_INFINITY),
-        }
-    }
-    fn to_parry(self) -> Aabb {
-        Aabb::new(to_parry_vector(&self.min), to_parry_vector(&self.max))
     }
 }
 
@@ -316,278 +262,6 @@ impl World {
         self.robot.truth.forward(q)
     }
 
-    /// Candidate scene colliders (a bit mask over [`SceneItem::ALL`]) whose boxes meet
-    /// `bounds`, from the query pipeline's BVH.
-    fn scene_candidates(&self, bounds: &Bounds) -> u8 {
-        let pipeline = self.broad_phase.as_query_pipeline(
-            &DefaultQueryDispatcher,
-            &self.bodies,
-            &self.colliders,
-            QueryFilter::default(),
-        );
-        let mut mask = 0u8;
-        for (_, collider) in pipeline.intersect_aabb_conservative(bounds.to_parry()) {
-            mask |= 1 << (collider.user_data as u8);
-        }
-        mask
-    }
-
-    /// The first contact of the tool, at true flange pose `flange`, translated (constant
-    /// orientation) by `translation` (metres, base frame). A zero translation checks for
-    /// overlap at `flange`. Links are not included (see [`World::cast_links`]).
-    pub fn cast_tool(&self, flange: &Pose, translation: &Vec3) -> Option<Contact> {
-        let length = translation.norm();
-        let direction = if length > 0.0 {
-            translation / length
-        } else {
-            Vec3::zeros()
-        };
-        let mut all = Bounds::empty();
-        for m in &self.tool_colliders {
-            all = all.merged(&world_bounds(&m.geometry, flange).swept(translation));
-        }
-        let mask = self.scene_candidates(&all);
-        if mask == 0 {
-            return None;
-        }
-        let mut best: Option<Contact> = None;
-        for m in &self.tool_colliders {
-            let part_bounds = world_bounds(&m.geometry, flange).swept(translation);
-            for (index, s) in self.scene_colliders.iter().enumerate() {
-                if mask & (1 << index) == 0 || !part_bounds.overlaps(&s.bounds) {
-                    continue;
-                }
-                let limit = best.map_or(f64::INFINITY, |b| b.distance_m);
-                if let Some(c) = self.cast_pair(m, flange, &direction, length, s, limit) {
-                    if best.is_none_or(|b| c.distance_m < b.distance_m) {
-                        best = Some(c);
-                    }
-                }
-            }
-        }
-        best
-    }
-
-    fn cast_pair(
-        &self,
-        m: &MovingCollider,
-        flange: &Pose,
-        direction: &Vec3,
-        length: f64,
-        s: &SceneCollider,
-        limit: f64,
-    ) -> Option<Contact> {
-        let make = |distance: f64, normal: Vec3, inside: bool| Contact {
-            distance_m: distance,
-            fraction: if length > 0.0 { distance / length } else { 0.0 },
-            moving: m.part,
-            scene: s.item,
-            normal,
-            penetrating_at_start: inside,
-        };
-        let sphere = s.item == SceneItem::Sphere;
-        match (&m.geometry, sphere) {
-            (LocalGeometry::Ball { center, radius }, true) => {
-                let b0 = flange.transform_point(center);
-                let e = self.ball_on_sphere(&b0, direction, *radius)?;
-                if e.distance > length || e.distance > limit {
-                    return None;
-                }
-                let n = (b0 + direction * e.distance - self.scene.sphere_center).normalize();
-                Some(make(e.distance, n, e.started_inside))
-            }
-            (LocalGeometry::Capsule { a, b, radius }, true) => {
-                let (wa, wb) = (flange.transform_point(a), flange.transform_point(b));
-                let c = self.scene.sphere_center;
-                let e = ray_capsule(
-                    &c,
-                    &(-direction),
-                    &wa,
-                    &wb,
-                    radius + self.scene.sphere_radius,
-                )?;
-                if e.distance > length || e.distance > limit {
-                    return None;
-                }
-                // Normal: from the sphere centre towards the nearest stem point at contact.
-                let shift = direction * e.distance;
-                let (ca, cb) = (wa + shift, wb + shift);
-                let ab = cb - ca;
-                let t = ((c - ca).dot(&ab) / ab.norm_squared()).clamp(0.0, 1.0);
-                let n = (ca + ab * t - c)
-                    .try_normalize(1e-300)
-                    .unwrap_or_else(Vec3::zeros);
-                Some(make(e.distance, n, e.started_inside))
-            }
-            _ => {
-                let part_pose = flange.compose(&m.shape_pose);
-                let pp = to_parry_pose(&part_pose.rotation, &part_pose.translation);
-                let sp = to_parry_pose(&s.pose.rotation, &s.pose.translation);
-                if length == 0.0 {
-                    let hit = intersection_test(&sp, s.shape.as_ref(), &pp, m.shape.as_ref())
-                        .is_ok_and(|i| i.intersecting);
-                    return hit.then(|| make(0.0, Vec3::zeros(), true));
-                }
-                let options = ShapeCastOptions {
-                    max_time_of_impact: 1.0,
-                    target_distance: 0.0,
-                    stop_at_penetration: true,
-                    compute_impact_geometry_on_penetration: true,
-                };
-                let hit = cast_shapes(
-                    &sp,
-                    to_parry_vector(&Vec3::zeros()),
-                    s.shape.as_ref(),
-                    &pp,
-                    to_parry_vector(&(direction * length)),
-                    m.shape.as_ref(),
-                    options,
-                )
-                .ok()??;
-                let distance = hit.time_of_impact * length;
-                if distance > limit {
-                    return None;
-                }
-                let normal = s.pose.rotation * from_parry_vector(hit.normal1);
-                let inside = hit.status
-                    == parry3d_f64::query::ShapeCastStatus::PenetratingOrWithinTargetDist
-                    && hit.time_of_impact == 0.0;
-                Some(make(distance, normal, inside))
-            }
-        }
-    }
-
-    /// The analytic ball–sphere cast, with the sphere's form error when it has one.
-    #[inline]
-    pub fn ball_on_sphere(
-        &self,
-        ball_center: &Vec3,
-        direction: &Vec3,
-        ball_radius: f64,
-    ) -> Option<RayEntry> {
-        let c = self.scene.sphere_center;
-        let r_sum = self.scene.sphere_radius + ball_radius;
-        let mut e = ray_ball(ball_center, direction, &c, r_sum)?;
-        if let Some(form) = self.scene.sphere_form_error {
-            if e.started_inside {
-                return Some(e);
-            }
-            // Fixed point on the contact direction: converges in a few steps because the
-            // deviation is tiny against the radius.
-            for _ in 0..8 {
-                let u = (ball_center + direction * e.distance - c).normalize();
-                let next = ray_ball(ball_center, direction, &c, r_sum + form.deviation(&u))?;
-                let done = (next.distance - e.distance).abs() < 1e-15;
-                e = next;
-                if done {
-                    break;
-                }
-            }
-        }
-        Some(e)
-    }
-
-    /// The signed gap between stylus `stylus`'s ball and the calibration sphere surface
-    /// (with its form error) with the flange at `flange` (true pose), metres: positive
-    /// when apart, zero at contact, negative when overlapping. A smooth function of the
-    /// flange pose, for root-finding the contact instant along a path.
-    pub fn ball_gap(&self, flange: &Pose, stylus: usize) -> f64 {
-        let s = &self.tool.styli[stylus];
-        let offset = flange.transform_point(&s.ball_center) - self.scene.sphere_center;
-        let distance = offset.norm();
-        let surface = match self.scene.sphere_form_error {
-            Some(form) if distance > 0.0 => {
-                self.scene.sphere_radius + form.deviation(&(offset / distance))
-            }
-            _ => self.scene.sphere_radius,
-        };
-        distance - surface - s.ball_radius
-    }
-
-    /// The first contact of any moving link (not the base) while the true arm moves from
-    /// joints `q_start` to `q_end`. Each link collider's motion is interpolated rigidly
-    /// (its origin on a straight line, its rotation at a constant rate), which is exact at
-    /// both ends and close for the short moves of probing.
-    pub fn cast_links(&self, q_start: &Joints, q_end: &Joints) -> Option<Contact> {
-        let fs = self.robot.truth.joint_frames(q_start);
-        let fe = self.robot.truth.joint_frames(q_end);
-        let travel = (self.robot.truth.forward(q_end).translation
-            - self.robot.truth.forward(q_start).translation)
-            .norm();
-        let mut all = Bounds::empty();
-        for m in &self.link_colliders {
-            let b = m.body.unwrap_or(1) - 1;
-            all = all.merged(
-                &world_bounds(&m.geometry, &fs[b]).merged(&world_bounds(&m.geometry, &fe[b])),
-            );
-        }
-        let mask = self.scene_candidates(&all);
-        if mask == 0 {
-            return None;
-        }
-        let mut best: Option<Contact> = None;
-        for m in &self.link_colliders {
-            let b = m.body.unwrap_or(1) - 1;
-            let bounds =
-                world_bounds(&m.geometry, &fs[b]).merged(&world_bounds(&m.geometry, &fe[b]));
-            for (index, s) in self.scene_colliders.iter().enumerate() {
-                if mask & (1 << index) == 0 || !bounds.overlaps(&s.bounds) {
-                    continue;
-                }
-                let start = fs[b].compose(&m.shape_pose);
-                let end = fe[b].compose(&m.shape_pose);
-                let angvel =
-                    crate::robot::pose::rotation_log(&(end.rotation * start.rotation.transpose()));
-                let motion = NonlinearRigidMotion::new(
-                    to_parry_pose(&start.rotation, &start.translation),
-                    to_parry_vector(&Vec3::zeros()),
-                    to_parry_vector(&(end.translation - start.translation)),
-                    to_parry_vector(&angvel),
-                );
-                let fixed = NonlinearRigidMotion::constant_position(to_parry_pose(
-                    &s.pose.rotation,
-                    &s.pose.translation,
-                ));
-                let Ok(Some(hit)) = cast_shapes_nonlinear(
-                    &fixed,
-                    s.shape.as_ref(),
-                    &motion,
-                    m.shape.as_ref(),
-                    0.0,
-                    1.0,
-                    true,
-                ) else {
-                    continue;
-                };
-                let fraction = hit.time_of_impact;
-                if best.is_none_or(|c| fraction < c.fraction) {
-                    best = Some(Contact {
-                        distance_m: fraction * travel,
-                        fraction,
-                        moving: m.part,
-                        scene: s.item,
-                        normal: s.pose.rotation * from_parry_vector(hit.normal1),
-                        penetrating_at_start: fraction == 0.0,
-                    });
-                }
-            }
-        }
-        best
-    }
-
-    /// The first contact of the tool or the arm while the true arm moves from `q_start`
-    /// to `q_end` (the tool translating straight between the two true flange poses).
-    pub fn first_contact(&self, q_start: &Joints, q_end: &Joints) -> Option<Contact> {
-        let start = self.true_flange(q_start);
-        let end = self.true_flange(q_end);
-        let tool = self.cast_tool(&start, &(end.translation - start.translation));
-        let links = self.cast_links(q_start, q_end);
-        match (tool, links) {
-            (Some(t), Some(l)) => Some(if l.fraction < t.fraction { l } else { t }),
-            (t, l) => t.or(l),
-        }
-    }
-
     /// A human-readable name of a moving part (`the stem of stylus `main``).
     pub fn describe_part(&self, part: MovingPart) -> String {
         match part {
@@ -610,25 +284,5 @@ impl World {
             .iter()
             .map(|s| (s.item, s.handle))
             .collect()
-    }
-}
-
-/// World-frame bounding box of a part on a carrier at `carrier`.
-#[inline]
-fn world_bounds(g: &LocalGeometry, carrier: &Pose) -> Bounds {
-    match g {
-        LocalGeometry::Ball { center, radius } => {
-            Bounds::around(&carrier.transform_point(center), *radius)
-        }
-        LocalGeometry::Capsule { a, b, radius } => Bounds::segment(
-            &carrier.transform_point(a),
-            &carrier.transform_point(b),
-            *radius,
-        ),
-        LocalGeometry::General {
-            bound_center,
-            bound_radius,
-            ..
-        } => Bounds::around(&carrier.transform_point(bound_center), *bound_radius),
     }
 }
