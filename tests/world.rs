@@ -237,6 +237,20 @@ fn a_form_error_moves_the_contact_by_the_local_deviation() {
         .expect("hits");
     let expected = 0.05 - (scene.sphere_radius + 1e-3 + form.deviation(&Vec3::x()));
     assert!((form.deviation(&Vec3::x()) - 1e-6).abs() < 1e-18);
+    // The gap function agrees: zero at the cast's contact.
+    let flange_at_contact = Pose::from_translation(start + Vec3::new(-e.distance, 0.0, 0.0));
+    let gap_world = World::new(
+        Robot::new(load("ur10e.urdf")),
+        Tool::from_toml_str(
+            "name = \"t\"\n[[stylus]]\nname = \"p\"\nball_center_mm = [0.0, 0.0, 0.0]\nball_radius_mm = 1.0\nstem_from_mm = [0.0, 0.0, -50.0]\nstem_radius_mm = 0.5\n",
+            Path::new("t.toml"),
+        )
+        .expect("tool"),
+        scene,
+    )
+    .expect("builds");
+    assert!(gap_world.ball_gap(&flange_at_contact, 0).abs() < 1e-12);
+    assert!(gap_world.ball_gap(&Pose::from_translation(start), 0) > 0.0);
     assert!(
         (e.distance - expected).abs() < 1e-12,
         "{} vs {}",
@@ -347,5 +361,209 @@ fn a_link_driven_into_the_table_is_found() {
         assert_eq!(h.scene, SceneItem::Table);
         assert!(h.fraction > 0.0 && h.fraction < 1.0);
     }
-    let _ = robot_path("ur10e.urdf");
+}
+
+#[test]
+fn pose_robot_places_the_kinematic_bodies_by_the_true_kinematics() {
+    use tcpcal::math::parry_convert::from_parry_vector;
+    use tcpcal::robot::KinematicErrors;
+    let mut errors = KinematicErrors::default();
+    errors.origin_translation_m[2] = Vec3::new(1e-3, -2e-3, 0.5e-3);
+    errors.joint_zero_offset_rad[4] = deg(0.2);
+    let robot = Robot::with_errors(load("ur10e.urdf"), errors);
+    let tool = Tool::load(&tool_path()).expect("loads");
+    let mut world = World::new(robot, tool, SceneConfig::paper()).expect("builds");
+    let q = paper_seed();
+    world.pose_robot(&q);
+    let main = world.tool.styli[0].clone();
+    let expected = world.true_flange(&q).transform_point(&main.ball_center);
+    let nominal = world
+        .robot
+        .nominal
+        .forward(&q)
+        .transform_point(&main.ball_center);
+    let balls: Vec<Vec3> = world
+        .colliders
+        .iter()
+        .filter(|(_, c)| c.parent().is_some())
+        .filter(|(_, c)| {
+            c.shape()
+                .as_ball()
+                .is_some_and(|b| b.radius == main.ball_radius)
+        })
+        .map(|(_, c)| from_parry_vector(c.translation()))
+        .collect();
+    assert_eq!(balls.len(), 1);
+    assert!(
+        (balls[0] - expected).norm() < 1e-12,
+        "{:?} vs {expected:?}",
+        balls[0]
+    );
+    assert!(
+        (balls[0] - nominal).norm() > 1e-4,
+        "the true pose differs from the nominal one"
+    );
+    // The scene colliders are the query pipeline's: five fixed ones.
+    assert_eq!(world.scene_handles().len(), 5);
+}
+
+#[test]
+fn casts_are_deterministic_to_the_bit() {
+    let world = paper_world();
+    let r = abc_to_matrix(deg(-180.0), 0.0, deg(90.0));
+    let main = &world.tool.styli[0];
+    for d in five_directions(&(r * main.ball_center).normalize()) {
+        let ball = world.scene.sphere_center
+            - d * (world.scene.sphere_radius + main.ball_radius + mm(3.0));
+        let flange = Pose::new(r, ball - r * main.ball_center);
+        let a = world.cast_tool(&flange, &(d * mm(6.0))).expect("touches");
+        let b = world.cast_tool(&flange, &(d * mm(6.0))).expect("touches");
+        assert!(a.is_ball_on_sphere(0), "{a:?}");
+        assert_eq!(a.distance_m.to_bits(), b.distance_m.to_bits());
+        assert!((a.distance_m - mm(3.0)).abs() < 1e-12);
+    }
+}
+
+#[test]
+fn scene_tables_read_millimetres_with_paper_defaults_and_name_bad_keys() {
+    use tcpcal::world::SceneFile;
+    let file: SceneFile = toml::from_str(
+        "sphere_radius_mm = 10.0\nsphere_form_error = { amplitude_um = 0.2, lobes = 3 }\n",
+    )
+    .expect("parses");
+    let scene = file.to_config(Path::new("s.toml"), "scene").expect("valid");
+    assert_eq!(scene.sphere_radius, mm(10.0));
+    assert_eq!(scene.sphere_center, SceneConfig::paper().sphere_center);
+    assert_eq!(scene.sphere_form_error.map(|f| f.lobes), Some(3));
+    assert!(toml::from_str::<SceneFile>("sphere_radius = 10.0").is_err());
+    let low: SceneFile = toml::from_str("sphere_center_mm = [245.0, 907.0, 20.0]").expect("parses");
+    let err = low
+        .to_config(Path::new("s.toml"), "scene")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("s.toml") && err.contains("scene") && err.contains("above its base"),
+        "{err}"
+    );
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 300, failure_persistence: None, ..ProptestConfig::default() })]
+
+    /// Corrupting any part of the shipped tool file gives an error or a tool that builds a
+    /// world, never a panic.
+    #[test]
+    fn corrupted_tool_files_never_panic(start in 0usize..3000, len in 0usize..30, junk in "[0-9a-z\\[\\]=\" .,-]{0,10}") {
+        let text = std::fs::read_to_string(tool_path()).expect("readable");
+        let start = start.min(text.len());
+        let end = (start + len).min(text.len());
+        if text.is_char_boundary(start) && text.is_char_boundary(end) {
+            let corrupted = format!("{}{}{}", &text[..start], junk, &text[end..]);
+            if let Ok(tool) = Tool::from_toml_str(&corrupted, Path::new("c.toml")) {
+                let world = World::new(Robot::new(load("ur10e.urdf")), tool, SceneConfig::paper());
+                if let Ok(world) = world {
+                    let _ = world.cast_tool(&world.true_flange(&paper_seed()), &Vec3::new(0.0, 0.0, -0.01));
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn a_drawn_robot_is_reproducible_and_its_world_loads_from_files() {
+    use rand::SeedableRng;
+    use tcpcal::robot::{Distribution, KinematicErrorModel};
+    let model = KinematicErrorModel {
+        origin_translation_mm: Distribution::Normal {
+            mean: 0.0,
+            std: 0.2,
+        },
+        origin_rotation_deg: Distribution::Normal {
+            mean: 0.0,
+            std: 0.01,
+        },
+        joint_zero_offset_deg: Distribution::Uniform {
+            low: -0.05,
+            high: 0.05,
+        },
+    };
+    let a = Robot::draw(
+        load("ur10e.urdf"),
+        &model,
+        &mut rand::rngs::StdRng::seed_from_u64(3),
+    );
+    let b = Robot::draw(
+        load("ur10e.urdf"),
+        &model,
+        &mut rand::rngs::StdRng::seed_from_u64(3),
+    );
+    assert_eq!(a.truth, b.truth);
+    assert_ne!(a.truth, a.nominal);
+    let world = World::load(
+        &robot_path("ur10e.urdf"),
+        &tool_path(),
+        SceneConfig::paper(),
+    )
+    .expect("loads");
+    assert_eq!(world.tool.styli.len(), 3);
+    let err = World::load(
+        &robot_path("missing.urdf"),
+        &tool_path(),
+        SceneConfig::paper(),
+    )
+    .err()
+    .expect("missing file")
+    .to_string();
+    assert!(err.contains("missing.urdf"), "{err}");
+}
+
+#[test]
+fn link_colliders_of_an_arm_with_non_z_axes_sit_where_the_urdf_puts_them() {
+    use tcpcal::math::parry_convert::from_parry_vector;
+    let robot = Robot::new(load("kr6_r900_sixx.urdf"));
+    let tool = Tool::load(&tool_path()).expect("loads");
+    let mut world = World::new(robot, tool, SceneConfig::paper()).expect("builds");
+    // At zero joints every URDF rotation is the identity: link_2's capsule centre is its
+    // origin (0.2275, −0.09, 0) plus link_2's frame at (0.025, 0, 0.4).
+    world.pose_robot(&Joints::zeros());
+    let upper_arm: Vec<Vec3> = world
+        .colliders
+        .iter()
+        .filter(|(_, c)| {
+            c.shape()
+                .as_capsule()
+                .is_some_and(|k| (k.radius - 0.06).abs() < 1e-12)
+        })
+        .map(|(_, c)| from_parry_vector(c.translation()))
+        .collect();
+    assert_eq!(upper_arm.len(), 1);
+    assert!(
+        (upper_arm[0] - Vec3::new(0.2525, -0.09, 0.4)).norm() < 1e-12,
+        "{:?}",
+        upper_arm[0]
+    );
+    // Turning A2 (axis +y) by −90° swings the arm upright about (0.025, 0, 0.4).
+    world.pose_robot(&Joints::from([
+        0.0,
+        -std::f64::consts::FRAC_PI_2,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+    ]));
+    let moved: Vec<Vec3> = world
+        .colliders
+        .iter()
+        .filter(|(_, c)| {
+            c.shape()
+                .as_capsule()
+                .is_some_and(|k| (k.radius - 0.06).abs() < 1e-12)
+        })
+        .map(|(_, c)| from_parry_vector(c.translation()))
+        .collect();
+    assert!(
+        (moved[0] - Vec3::new(0.025, -0.09, 0.4 + 0.2275)).norm() < 1e-12,
+        "{:?}",
+        moved[0]
+    );
 }

@@ -8,6 +8,7 @@
 pub mod chain;
 pub mod distribution;
 pub mod error_model;
+pub mod fast_trig;
 pub mod ik_dls;
 pub mod ik_error;
 pub mod ik_ur;
@@ -60,6 +61,16 @@ impl Robot {
             model,
             errors,
         }
+    }
+
+    /// A simulated robot: its kinematic errors drawn once from `error_model` with `rng`.
+    pub fn draw<R: rand::Rng + ?Sized>(
+        model: RobotModel,
+        error_model: &KinematicErrorModel,
+        rng: &mut R,
+    ) -> Self {
+        let errors = error_model.draw(rng);
+        Self::with_errors(model, errors)
     }
 
     /// Loads a robot from a URDF file (base = the tree's root, flange = its only leaf).

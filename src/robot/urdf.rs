@@ -14,7 +14,7 @@ use super::model::{LinkCollider, Primitive, RobotModel};
 use super::pose::Pose;
 use crate::error::{Error, Result};
 use crate::math::{Mat3, Vec3};
-use nalgebra::{Rotation3, Unit};
+use nalgebra::Rotation3;
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
@@ -218,16 +218,10 @@ impl Loader<'_> {
             }
         }
         path.reverse();
-        self.build(base, flange, &path, &link_index)
+        self.build(base, flange, &path)
     }
 
-    fn build(
-        &self,
-        base: String,
-        flange: String,
-        path: &[usize],
-        link_index: &HashMap<String, usize>,
-    ) -> Result<RobotModel> {
+    fn build(&self, base: String, flange: String, path: &[usize]) -> Result<RobotModel> {
         let robot = self.robot;
         let identity = Pose::identity();
         let mut origins = [identity; JOINT_COUNT];
@@ -247,8 +241,13 @@ impl Loader<'_> {
             let joint = &robot.joints[j];
             let key = format!("joint `{}`", joint.name);
             let origin = Pose::from_xyz_rpy(joint.origin.xyz.0, joint.origin.rpy.0);
-            if !(origin.translation.iter().chain(origin.rotation.iter())).all(|v| v.is_finite()) {
-                return Err(self.error(key, "its <origin> is not finite"));
+            if !within_extent(&joint.origin.xyz.0)
+                || !joint.origin.rpy.0.iter().all(|v| v.is_finite())
+            {
+                return Err(self.error(
+                    key,
+                    format!("its <origin> must be finite and within ±{MAX_EXTENT_M} m"),
+                ));
             }
             match joint.joint_type {
                 urdf_rs::JointType::Fixed => {
@@ -376,7 +375,20 @@ impl Loader<'_> {
                     }
                 };
                 if !primitive_is_valid(&primitive) {
-                    return Err(self.error(key, "sizes must be finite and positive"));
+                    return Err(self.error(
+                        key,
+                        format!("sizes must be finite, positive and at most {MAX_EXTENT_M} m"),
+                    ));
+                }
+                if !c
+                    .origin
+                    .xyz
+                    .0
+                    .iter()
+                    .chain(c.origin.rpy.0.iter())
+                    .all(|v| v.is_finite())
+                {
+                    return Err(self.error(key, "its <origin> is not finite"));
                 }
                 colliders.push(LinkCollider {
                     body: a.body,
@@ -387,7 +399,6 @@ impl Loader<'_> {
                 });
             }
         }
-        let _ = link_index;
         Ok(RobotModel {
             name: robot.name.clone(),
             chain,
@@ -400,8 +411,15 @@ impl Loader<'_> {
     }
 }
 
+/// The largest coordinate or size a robot file may use, metres: beyond it, a typo.
+pub const MAX_EXTENT_M: f64 = 100.0;
+
+fn within_extent(v: &[f64; 3]) -> bool {
+    v.iter().all(|x| x.is_finite() && x.abs() <= MAX_EXTENT_M)
+}
+
 fn primitive_is_valid(p: &Primitive) -> bool {
-    let ok = |v: f64| v.is_finite() && v > 0.0;
+    let ok = |v: f64| v.is_finite() && v > 0.0 && v <= MAX_EXTENT_M;
     match p {
         Primitive::Cuboid { half_extents } => half_extents.iter().all(|v| ok(*v)),
         Primitive::Cylinder {
@@ -411,7 +429,7 @@ fn primitive_is_valid(p: &Primitive) -> bool {
         Primitive::Capsule {
             radius,
             half_length,
-        } => ok(*radius) && half_length.is_finite() && *half_length >= 0.0,
+        } => ok(*radius) && half_length.is_finite() && (0.0..=MAX_EXTENT_M).contains(half_length),
         Primitive::Sphere { radius } => ok(*radius),
     }
 }
@@ -425,7 +443,6 @@ fn alignment_to_z(axis: &Vec3) -> Mat3 {
     if (axis + z).norm() < 1e-12 {
         return *Rotation3::from_axis_angle(&Vec3::x_axis(), std::f64::consts::PI).matrix();
     }
-    let rotation = Rotation3::rotation_between(&z, axis)
-        .unwrap_or_else(|| Rotation3::from_axis_angle(&Unit::new_normalize(Vec3::x()), 0.0));
+    let rotation = Rotation3::rotation_between(&z, axis).unwrap_or_else(Rotation3::identity);
     *rotation.matrix()
 }
