@@ -60,6 +60,25 @@ pub enum Command {
         #[arg(long, value_name = "K/N")]
         shard: Option<String>,
     },
+    /// Reproduce the paper's Tables 2, 3 and 4 (writes results/paper/); exit 1 when a gate fails.
+    Paper {
+        /// Trials per scenario (default: each scenario's, 10,000).
+        #[arg(long)]
+        trials: Option<u64>,
+        /// Output directory (default: results/paper).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Directory holding paper_table2.toml, paper_table3.toml, paper_table4.toml
+        /// (default: the tcpcal tree's scenarios/).
+        #[arg(long)]
+        scenarios: Option<PathBuf>,
+        /// Worker threads (default: all cores).
+        #[arg(long)]
+        threads: Option<usize>,
+        /// No progress bar.
+        #[arg(long)]
+        quiet: bool,
+    },
     /// Combine shard directories into one result.
     Merge {
         /// The shards' output directories.

@@ -33,6 +33,22 @@ fn run(cli: Cli) -> tcpcal::Result<(String, u8)> {
             })?;
             Ok((report.text, if report.gates_pass { 0 } else { 1 }))
         }
+        Command::Paper {
+            trials,
+            out,
+            scenarios,
+            threads,
+            quiet,
+        } => {
+            let report = commands::paper::paper(&commands::paper::PaperArgs {
+                trials,
+                out,
+                scenarios,
+                threads,
+                quiet,
+            })?;
+            Ok((report.text, if report.gates_pass { 0 } else { 1 }))
+        }
         Command::Merge { dirs, out } => {
             let report = commands::run::merge(&dirs, &out)?;
             Ok((report.text, if report.gates_pass { 0 } else { 1 }))

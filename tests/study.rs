@@ -303,3 +303,32 @@ fn exact_sums_do_not_depend_on_order() {
     assert_eq!(a.std().to_bits(), b.std().to_bits());
     assert_eq!(a.quantile(0.95).to_bits(), b.quantile(0.95).to_bits());
 }
+
+#[test]
+fn paper_reproduces_with_reduced_trials_and_its_gates_pass() {
+    let dir = temp_dir("paper");
+    let out = tcpcal(&[
+        "paper",
+        "--trials",
+        "200",
+        "--quiet",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    let (stdout, err) = text(&out);
+    assert!(out.status.success(), "{stdout}{err}");
+    let md = std::fs::read_to_string(dir.join("paper.md")).unwrap();
+    for needle in [
+        "## Table 2",
+        "## Table 3",
+        "## Table 4",
+        "0.179",
+        "| mean |",
+    ] {
+        assert!(md.contains(needle), "paper.md lacks `{needle}`");
+    }
+    for name in ["paper_table2", "paper_table3", "paper_table4"] {
+        assert!(dir.join(name).join("summary.json").exists(), "{name}");
+    }
+    assert!(!stdout.contains("FAIL"), "{stdout}");
+}

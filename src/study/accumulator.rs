@@ -152,6 +152,21 @@ impl Histogram {
         f64::NAN
     }
 
+    /// The fraction of values at or below `x` (to within a bin).
+    pub fn fraction_at_or_below(&self, x: f64) -> f64 {
+        let n = self.count();
+        if n == 0 {
+            return f64::NAN;
+        }
+        let below: u64 = self
+            .bins()
+            .iter()
+            .filter(|(_, hi, _)| *hi <= x || (*hi == 0.0 && x >= 0.0))
+            .map(|b| b.2)
+            .sum();
+        below as f64 / n as f64
+    }
+
     /// The occupied bins as `(lower edge, upper edge, count)`, ascending (for plots).
     pub fn bins(&self) -> Vec<(f64, f64, u64)> {
         let w = RELATIVE_BIN.ln_1p();

@@ -44,6 +44,8 @@ pub struct MethodStylusTrial {
     /// cell that knows its sphere only through the robot can measure (the paper's
     /// Table 3 reference was measured by the same robot).
     pub verification_vs_calibration: Option<f64>,
+    /// Verification: the K measured centres (metres).
+    pub verification_centers: Vec<Vec3>,
 }
 
 /// The outcome of one trial: `results[method][stylus]` in scenario order.
@@ -146,7 +148,10 @@ impl<'a> TrialContext<'a> {
                     slot.repeats.push(result);
                     if repeat == 0 && s.study.verification_measurements > 0 {
                         if let Some(r) = result {
-                            if let Some((mean, spread)) = self.verify(world, k, &r.tcp, &mut rng) {
+                            if let Some((centers, spread)) = self.verify(world, k, &r.tcp, &mut rng)
+                            {
+                                let mean = centers.iter().sum::<Vec3>() / centers.len() as f64;
+                                slot.verification_centers = centers;
                                 slot.verification_center_error =
                                     Some((mean - world.scene.sphere_center).norm());
                                 slot.verification_vs_calibration =
@@ -174,16 +179,15 @@ impl<'a> TrialContext<'a> {
 
     /// Measures the sphere centre K times with stylus `k` using the calibrated TCP
     /// `tcp`: each measurement probes the verification pattern, turns the recorded flange
-    /// poses into ball centres with `tcp`, and fits a sphere. Returns the mean measured
-    /// centre and the mean distance of the centres from it; `None` if a measurement
-    /// fails.
+    /// poses into ball centres with `tcp`, and fits a sphere. Returns the measured centres
+    /// and their mean distance from their mean; `None` if a measurement fails.
     fn verify<R: Rng + ?Sized>(
         &self,
         world: &World,
         k: usize,
         tcp: &Vec3,
         rng: &mut R,
-    ) -> Option<(Vec3, f64)> {
+    ) -> Option<(Vec<Vec3>, f64)> {
         let stylus = &world.tool.styli[k];
         let axis = (stylus.ball_center - stylus.stem_from).normalize();
         let n = self.scenario.study.verification_measurements;
@@ -209,6 +213,6 @@ impl<'a> TrialContext<'a> {
         }
         let mean = centers.iter().sum::<Vec3>() / n as f64;
         let spread = centers.iter().map(|c| (c - mean).norm()).sum::<f64>() / n as f64;
-        Some((mean, spread))
+        Some((centers, spread))
     }
 }
