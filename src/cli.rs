@@ -88,6 +88,11 @@ pub enum Command {
         #[arg(long)]
         out: PathBuf,
     },
+    /// Validate a scenario: reachability, collisions, pose-set quality; print it resolved.
+    Check {
+        /// The scenario (TOML).
+        scenario: PathBuf,
+    },
     /// Simulate one calibration of a scenario and write its raw touches as a touch log.
     Simulate {
         /// The scenario (TOML).

@@ -70,6 +70,7 @@ fn run(cli: Cli) -> tcpcal::Result<(String, u8)> {
                 json,
             },
         )),
+        Command::Check { scenario } => text(commands::check::check(&scenario)),
         Command::Simulate {
             scenario,
             export,

@@ -277,3 +277,30 @@ fn bad_scenarios_exit_2_naming_the_key() {
         );
     }
 }
+
+#[test]
+fn check_reports_pose_quality_and_names_colliding_touches() {
+    let scenario = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/exact.toml");
+    let out = tcpcal(&["check", scenario.to_str().unwrap()]);
+    let (stdout, err) = text(&out);
+    assert!(out.status.success(), "{err}");
+    assert!(
+        stdout.contains("3 distinct") && stdout.contains("orientations 1, 3 are the same rotation"),
+        "{stdout}"
+    );
+    assert!(
+        stdout.contains("stylus `upper`: 20 of 20 touches"),
+        "{stdout}"
+    );
+    assert!(
+        stdout.contains("[procedure]") && stdout.contains("touches_per_group = 5"),
+        "{stdout}"
+    );
+    let dir = temp_dir("check");
+    let bad = dir.join("bad.toml");
+    std::fs::write(&bad, "[procedure]\nring_polar_deg = 120.0\n").unwrap();
+    let out = tcpcal(&["check", bad.to_str().unwrap()]);
+    let (_, err) = text(&out);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("orientation 1 (A, B, C = -180.0°, 0.0°, -180.0°), touch 2: collision fault: the stem of stylus `main`"), "{err}");
+}

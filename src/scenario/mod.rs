@@ -489,7 +489,7 @@ impl Scenario {
 
     /// The fully resolved scenario as TOML (every default written out).
     pub fn resolved_toml(&self) -> String {
-        toml::to_string_pretty(&self.raw).unwrap_or_else(|e| format!("# cannot print: {e}\n"))
+        toml::to_string(&self.raw).unwrap_or_else(|e| format!("# cannot print: {e}\n"))
     }
 }
 

@@ -1,0 +1,142 @@
+//! `tcpcal check SCENARIO.toml`: validate a scenario, check that every planned touch is
+//! reachable and collision-free on the nominal cell, report the quality of the pose set,
+//! and print the fully resolved scenario.
+
+use crate::calibration::pose_design::{PoseDesign, WEAK_SINGULAR_VALUE};
+use crate::error::{Error, Result};
+use crate::math::matrix_to_abc;
+use crate::probing::touch::{ProbingModels, simulate_touch};
+use crate::robot::Pose;
+use crate::scenario::Scenario;
+use crate::world::World;
+use rand::SeedableRng;
+use std::fmt::Write as _;
+use std::path::Path;
+
+/// Runs `check`; returns the report.
+///
+/// # Errors
+/// A bad scenario ([`Error::Config`]), or [`Error::Pose`] listing every touch that is
+/// unreachable, collides or misses.
+pub fn check(path: &Path) -> Result<String> {
+    let s = Scenario::load(path)?;
+    let world = World::new(s.robot.clone(), s.tool.clone(), s.scene)?;
+    let models = ProbingModels::default();
+    let mut rng = rand::rngs::StdRng::seed_from_u64(0);
+    let mut out = String::new();
+    let mut problems = Vec::new();
+    let _ = writeln!(out, "{}: scenario `{}` is valid", path.display(), s.name);
+    let _ = writeln!(
+        out,
+        "robot {} ({}), tool {} ({})",
+        s.robot.model.name,
+        s.urdf.display(),
+        s.tool.name,
+        s.tool_file.display()
+    );
+    let design = PoseDesign::analyse(&s.procedure.orientations);
+    let sv = design.singular_values;
+    let _ = writeln!(
+        out,
+        "pose design: {} orientations, {} distinct; singular values {:.3} {:.3} {:.3}, condition {:.2}{}",
+        s.procedure.orientations.len(),
+        design.distinct_orientations,
+        sv[0],
+        sv[1],
+        sv[2],
+        design.condition,
+        if !design.is_observable() {
+            " — the TCP is NOT determined (all orientations rotate about one axis)"
+        } else if sv[2] < WEAK_SINGULAR_VALUE {
+            " — weak along one direction"
+        } else {
+            ""
+        }
+    );
+    for set in &design.duplicates {
+        let groups: Vec<String> = set.iter().map(|i| (i + 1).to_string()).collect();
+        let _ = writeln!(
+            out,
+            "  orientations {} are the same rotation",
+            groups.join(", ")
+        );
+    }
+    for &k in &s.styli {
+        let stylus = &world.tool.styli[k];
+        let axis = (stylus.ball_center - stylus.stem_from).normalize();
+        let mut ok = 0;
+        for g in 0..s.procedure.orientations.len() {
+            let mut seed = s.procedure.ik_seed;
+            let (a, b, c) = matrix_to_abc(&s.procedure.orientations[g]);
+            for target in s.procedure.group_targets(g, &axis) {
+                let name = format!(
+                    "stylus `{}`, orientation {} (A, B, C = {:.1}°, {:.1}°, {:.1}°), touch {}",
+                    stylus.name,
+                    g + 1,
+                    a.to_degrees(),
+                    b.to_degrees(),
+                    c.to_degrees(),
+                    target.index + 1
+                );
+                match simulate_touch(
+                    &world,
+                    &models,
+                    k,
+                    &target,
+                    s.procedure.standoff,
+                    &mut seed,
+                    &mut rng,
+                ) {
+                    Ok(touch) => {
+                        let retract = Pose::new(
+                            target.rotation,
+                            touch.recorded.translation - target.direction * s.procedure.retract,
+                        );
+                        match world.robot.inverse_nominal(&retract, &touch.joints) {
+                            Ok(_) => ok += 1,
+                            Err(e) => problems.push(format!("{name}, retract pose: {e}")),
+                        }
+                    }
+                    Err(f) => problems.push(format!("{name}: {f}")),
+                }
+            }
+        }
+        let _ = writeln!(
+            out,
+            "stylus `{}`: {ok} of {} touches reachable and collision-free",
+            stylus.name,
+            s.procedure.orientations.len() * s.procedure.touches_per_group
+        );
+    }
+    if s.pin_enabled {
+        let mut seed = s.procedure.ik_seed;
+        for (g, r) in s.procedure.orientations.iter().enumerate() {
+            for &k in &s.styli {
+                let target = world.scene.pin_tip - r * world.tool.styli[k].ball_center;
+                if let Err(e) = world
+                    .robot
+                    .inverse_nominal(&Pose::new(*r, target), &seed)
+                    .map(|q| seed = q)
+                {
+                    problems.push(format!(
+                        "stylus `{}`, pin alignment at orientation {}: {e}",
+                        world.tool.styli[k].name,
+                        g + 1
+                    ));
+                }
+            }
+        }
+    }
+    if !problems.is_empty() {
+        return Err(Error::Pose {
+            pose: format!("{} ({} problems)", path.display(), problems.len()),
+            message: format!("\n  {}", problems.join("\n  ")),
+        });
+    }
+    let _ = writeln!(
+        out,
+        "\n# the fully resolved scenario\n{}",
+        s.resolved_toml()
+    );
+    Ok(out)
+}
