@@ -8,6 +8,7 @@
 //! - [`simulate`]: one whole calibration as a touch log.
 
 pub mod controller;
+pub mod local_ik;
 pub mod operator;
 pub mod pretravel;
 pub mod procedure;

@@ -12,6 +12,7 @@
 //! pose is the nominal forward kinematics of the recorded (optionally noisy) joints.
 
 use super::controller::ControllerModel;
+use super::local_ik::inverse_near;
 use super::pretravel::{PretravelModel, StylusFrame};
 use super::procedure::TouchTarget;
 use super::robot_noise::RobotNoise;
@@ -72,6 +73,10 @@ impl std::fmt::Display for TouchFault {
 /// physical effect.
 pub const CONTACT_TOLERANCE: f64 = 2e-12;
 
+/// A refinement step below this (metres) is the last one: the next would be below
+/// [`CONTACT_TOLERANCE`] (the iteration contracts by a factor below 0.01).
+const FINAL_STEP: f64 = 1e-10;
+
 /// How far past the planned contact the move goes before it counts as a miss, metres.
 pub const SEARCH_BEYOND: f64 = 3e-3;
 
@@ -113,13 +118,18 @@ pub fn simulate_touch<R: Rng + ?Sized>(
             .inverse_nominal(&Pose::new(r, *p), seed)
             .map_err(|e| TouchFault::Unreachable(e.to_string()))
     };
+    // Poses along the move: warm-started from a solution nearby, on the same branch.
+    let ik_near = |p: &Vec3, near: &Joints| {
+        inverse_near(robot, &Pose::new(r, *p), near)
+            .map_err(|e| TouchFault::Unreachable(e.to_string()))
+    };
     // The planned (nominal) contact and the move.
     let p_contact = c + target.normal * rho_nominal - r * t;
     let p_start = p_contact - d * standoff;
     let travel = standoff + SEARCH_BEYOND;
     let q_start = ik(&p_start, seed)?;
     *seed = q_start;
-    let q_end = ik(&(p_start + d * travel), &q_start)?;
+    let q_end = ik_near(&(p_start + d * travel), &q_start)?;
     let offset = models.noise.sample_offset(rng);
 
     // The first contact of anything along the true move.
@@ -151,13 +161,16 @@ pub fn simulate_touch<R: Rng + ?Sized>(
     let mut q = q_start;
     let mut converged = false;
     for _ in 0..30 {
-        q = ik(&(p_start + d * s), &q)?;
+        q = ik_near(&(p_start + d * s), &q)?;
         let b = robot.truth.forward(&q).transform_point(&t) + offset;
         let Some(step) = entry_distance(&b, &d, &c, rho_at(&b)) else {
             return Err(TouchFault::Miss("the true ball passes the sphere".into()));
         };
         s += step;
-        if step.abs() < CONTACT_TOLERANCE {
+        // The fixed point contracts by the slope of the true-vs-nominal path mismatch
+        // (far below 0.01 for any realistic kinematic error), so after a step below
+        // `FINAL_STEP` the remaining error is below CONTACT_TOLERANCE.
+        if step.abs() < FINAL_STEP {
             converged = true;
             break;
         }
@@ -176,7 +189,8 @@ pub fn simulate_touch<R: Rng + ?Sized>(
     let s_recorded = s_trigger + models.controller.recorded_distance(phase);
     let s_stop =
         s_trigger + models.controller.tick_distance(phase) + models.controller.stopping_distance();
-    let q_recorded = ik(&(p_start + d * s_recorded), &q)? + models.noise.sample_joint_noise(rng);
+    let q_recorded =
+        ik_near(&(p_start + d * s_recorded), &q)? + models.noise.sample_joint_noise(rng);
     Ok(SimulatedTouch {
         recorded: robot.nominal.forward(&q_recorded),
         joints: q_recorded,
