@@ -36,6 +36,10 @@ pub enum Command {
         /// Print one JSON object instead of the readable report.
         #[arg(long)]
         json: bool,
+        /// joint: estimate ρ = sphere + effective ball radius even when the radii are known
+        /// (pretravel and overtravel shrink the effective radius).
+        #[arg(long)]
+        free_radius: bool,
     },
     /// Run a scenario's Monte Carlo study; exit 1 when a gate fails.
     Run {

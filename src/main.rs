@@ -60,6 +60,7 @@ fn run(cli: Cli) -> tcpcal::Result<(String, u8)> {
             sphere_radius_mm,
             ball_radius_mm,
             json,
+            free_radius,
         } => text(commands::calibrate::calibrate(
             &commands::calibrate::CalibrateArgs {
                 touches,
@@ -68,6 +69,7 @@ fn run(cli: Cli) -> tcpcal::Result<(String, u8)> {
                 sphere_radius_mm,
                 ball_radius_mm,
                 json,
+                free_radius,
             },
         )),
         Command::Check { scenario } => text(commands::check::check(&scenario)),

@@ -298,3 +298,29 @@ fn manual_alignment_with_operator_noise_scatters_like_its_model() {
     let vr = tcp_error_mm(&sim.log, Method::VirtualReference, SphereFit::Algebraic);
     assert!(vr[0].1.norm() < 1e-6);
 }
+
+#[test]
+fn joint_with_nominal_radii_is_biased_by_overtravel_and_free_radius_is_not() {
+    // A constant radial overtravel shrinks every touch's effective radius by 0.02 mm.
+    // Holding ρ at sphere + ball then pulls the TCP off; estimating ρ does not.
+    let s = scenario("[controller]\nlatency_ms = 2.0\n[pin]\nenabled = false\n");
+    let sim = simulate(&s, 1, 0);
+    let nominal = tcp_error_mm(&sim.log, Method::Joint, SphereFit::Algebraic);
+    assert!(
+        nominal[0].1.norm() > 1e-3,
+        "nominal radii: {:?}",
+        nominal[0].1
+    );
+    let r = calibrate(
+        &sim.log,
+        &CalibrationOptions {
+            method: Method::Joint,
+            estimate_radius: true,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let truth = s.tool.styli[0].ball_center;
+    assert!(to_mm((r.styli[0].tcp - truth).norm()) < 1e-6);
+    assert!((to_mm(r.styli[0].rho.unwrap()) - (15.5 - 0.02)).abs() < 1e-6);
+}

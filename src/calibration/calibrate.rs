@@ -90,7 +90,7 @@ pub fn calibrate(log: &TouchLog, options: &CalibrationOptions) -> Result<Calibra
             .zip(designs)
             .map(|(&s, design)| two_step(log, s, options, design, &mut warnings))
             .collect::<Result<Vec<_>>>()?,
-        Method::Joint => joint(log, &styli, designs, &mut warnings)?,
+        Method::Joint => joint(log, &styli, designs, options.estimate_radius, &mut warnings)?,
         Method::FourPoint => styli
             .iter()
             .zip(designs)
@@ -300,6 +300,7 @@ fn joint(
     log: &TouchLog,
     styli: &[usize],
     designs: Vec<PoseDesign>,
+    estimate_radius: bool,
     warnings: &mut Warnings,
 ) -> Result<Vec<StylusCalibration>> {
     // Start from the stacked solution of each stylus.
@@ -318,8 +319,12 @@ fn joint(
             tcp_stacked::solve(fits.iter().map(|f| (f.group.rotation, f.fit.sphere.center)))
                 .ok_or_else(|| degenerate_design(name))?;
         let fitted_rho = fits.iter().map(|f| f.fit.sphere.radius).sum::<f64>() / fits.len() as f64;
-        let known = known_rho(log, s);
-        if known.is_none() {
+        let known = if estimate_radius {
+            None
+        } else {
+            known_rho(log, s)
+        };
+        if known.is_none() && !estimate_radius {
             warnings.push("free radius", format!(
                 "stylus `{name}`: sphere or ball radius unknown, so the joint method estimates ρ = sphere + ball radius for it"
             ));

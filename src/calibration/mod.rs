@@ -157,6 +157,10 @@ pub struct CalibrationOptions {
     pub sphere_fit: SphereFit,
     /// Options of the Jacobi iteration (default: [`JacobiOptions::default`]).
     pub jacobi: JacobiOptions,
+    /// `joint`: estimate `ρ_k` (sphere + effective ball radius) even when the radii are
+    /// known. Pretravel, the servo tick and the stopping distance all shrink the
+    /// effective radius, so holding the nominal one biases the TCP (default: false).
+    pub estimate_radius: bool,
 }
 
 /// What a method found for one group.

@@ -22,6 +22,8 @@ pub struct CalibrateArgs {
     pub ball_radius_mm: Option<String>,
     /// Print JSON instead of the readable report.
     pub json: bool,
+    /// `joint`: estimate the effective radius even when the radii are known.
+    pub free_radius: bool,
 }
 
 /// Applies `--sphere-radius-mm` and `--ball-radius-mm` to a log (flags win over the
@@ -98,6 +100,7 @@ pub fn calibrate(args: &CalibrateArgs) -> Result<String> {
     let options = CalibrationOptions {
         method: args.method,
         sphere_fit: args.sphere_fit,
+        estimate_radius: args.free_radius,
         ..CalibrationOptions::default()
     };
     let result = run_calibration(&log, &options)?;

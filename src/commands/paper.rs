@@ -157,11 +157,12 @@ fn table2(out: &mut String, r: &Reproduced) {
         "| method | repeatability mean (mm) | p5 | p50 | p95 | share of trials at or below the paper's figure | true error mean (mm) | p95 |"
     );
     let _ = writeln!(out, "|---|---|---|---|---|---|---|---|");
-    for (name, paper) in [
-        ("four-point", 0.179),
-        ("virtual-reference", 0.010),
-        ("joint", f64::NAN),
-    ] {
+    for name in &r.run.stats.methods {
+        let paper = match name.as_str() {
+            "four-point" => 0.179,
+            "virtual-reference" => 0.010,
+            _ => f64::NAN,
+        };
         let Some(set) = r.run.stats.set(name, &r.run.stats.styli[0]) else {
             continue;
         };

@@ -85,6 +85,8 @@ pub struct MethodSpec {
     pub method: Method,
     /// The sphere fit of a two-step method.
     pub sphere_fit: SphereFit,
+    /// `joint:free-radius`: estimate the effective radius even when it is known.
+    pub estimate_radius: bool,
 }
 
 /// A validated gate.
@@ -526,7 +528,14 @@ fn validate_study(raw: &RawScenario, bad: &dyn Fn(&str, String) -> Error) -> Res
     for name in &st.methods {
         let (m, f) = name.split_once(':').unwrap_or((name.as_str(), "algebraic"));
         let method: Method = m.parse().map_err(|e: String| bad("study.methods", e))?;
-        let sphere_fit: SphereFit = f.parse().map_err(|e: String| bad("study.methods", e))?;
+        let estimate_radius = method == Method::Joint && f == "free-radius";
+        let sphere_fit: SphereFit = if estimate_radius {
+            SphereFit::Algebraic
+        } else {
+            f.parse().map_err(|e: String| {
+                bad("study.methods", format!("{e} (or `joint:free-radius`)"))
+            })?
+        };
         if methods.iter().any(|x: &MethodSpec| x.name == *name) {
             return Err(bad("study.methods", format!("`{name}` is listed twice")));
         }
@@ -534,6 +543,7 @@ fn validate_study(raw: &RawScenario, bad: &dyn Fn(&str, String) -> Error) -> Res
             name: name.clone(),
             method,
             sphere_fit,
+            estimate_radius,
         });
     }
     if !METRICS.contains(&st.adaptive_metric.as_str()) {

@@ -130,6 +130,7 @@ impl<'a> TrialContext<'a> {
                 let options = CalibrationOptions {
                     method: m.method,
                     sphere_fit: m.sphere_fit,
+                    estimate_radius: m.estimate_radius,
                     ..CalibrationOptions::default()
                 };
                 let calibration = calibrate(&sim.log, &options).ok();
