@@ -332,3 +332,60 @@ fn paper_reproduces_with_reduced_trials_and_its_gates_pass() {
     }
     assert!(!stdout.contains("FAIL"), "{stdout}");
 }
+
+#[test]
+fn a_two_point_sweep_matches_plain_runs_at_each_point() {
+    let dir = temp_dir("sweep");
+    let sweep = format!(
+        "{SMOKE}\n[sweep]\nparameters = [\"robot_noise.repeatability_rp_mm\"]\nvalues = [[0.02, 0.08]]\nmetrics = [\"true_error_mm.mean\", \"repeatability_mm.p95\"]\n"
+    );
+    let scenario = write_scenario(&dir, &sweep);
+    let out = tcpcal(&[
+        "run",
+        scenario.to_str().unwrap(),
+        "--quiet",
+        "--out",
+        dir.join("sweep").to_str().unwrap(),
+    ]);
+    let (stdout, err) = text(&out);
+    assert!(out.status.success(), "{stdout}{err}");
+    let csv = std::fs::read_to_string(dir.join("sweep").join("sweep.csv")).unwrap();
+    for rp in ["0.02", "0.08"] {
+        let plain_dir = dir.join(format!("plain-{rp}"));
+        std::fs::create_dir_all(&plain_dir).unwrap();
+        let plain = write_scenario(
+            &plain_dir,
+            &SMOKE.replace(
+                "repeatability_rp_mm = 0.05",
+                &format!("repeatability_rp_mm = {rp}"),
+            ),
+        );
+        let out = tcpcal(&[
+            "run",
+            plain.to_str().unwrap(),
+            "--quiet",
+            "--out",
+            plain_dir.join("o").to_str().unwrap(),
+        ]);
+        assert!(out.status.success());
+        let v = summary_without_timing(&plain_dir.join("o"));
+        for method in ["four-point", "virtual-reference", "joint"] {
+            let row = csv
+                .lines()
+                .find(|l| l.starts_with(&format!("{rp},{method},main,")))
+                .unwrap_or_else(|| panic!("no row for {rp} {method}:\n{csv}"));
+            let f: Vec<f64> = row.split(',').skip(3).map(|x| x.parse().unwrap()).collect();
+            let s = &v["methods"][method]["main"];
+            assert_eq!(
+                f[0].to_bits(),
+                s["true_error_mm"]["mean"].as_f64().unwrap().to_bits(),
+                "{rp} {method}"
+            );
+            assert_eq!(
+                f[1].to_bits(),
+                s["repeatability_mm"]["p95"].as_f64().unwrap().to_bits(),
+                "{rp} {method}"
+            );
+        }
+    }
+}

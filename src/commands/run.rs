@@ -123,6 +123,9 @@ pub fn write_outputs(scenario: &Scenario, run: &StudyRun, out: &Path) -> Result<
 /// Bad scenario or flags, or files that cannot be written.
 pub fn run(args: &RunArgs) -> Result<RunReport> {
     let scenario = Scenario::load(&args.scenario)?;
+    if scenario.raw.sweep.is_some() {
+        return run_sweep(args, &scenario);
+    }
     let shard = args.shard.as_deref().map(parse_shard).transpose()?;
     if args.trials == Some(0) {
         return Err(Error::Usage {
@@ -297,4 +300,156 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<RunReport> {
     })?;
     let gates = write_outputs(&scenario, &run, out)?;
     Ok(report(&scenario, &run, &gates, out))
+}
+
+fn toml_text(v: &toml::Value) -> String {
+    match v {
+        toml::Value::String(s) => s.clone(),
+        other => other.to_string(),
+    }
+}
+
+/// Runs a sweep: the study at every point, then `sweep.csv`, `sweep.md` and one plot per
+/// figure.
+fn run_sweep(args: &RunArgs, scenario: &Scenario) -> Result<RunReport> {
+    if args.shard.is_some() {
+        return Err(Error::Usage {
+            flag: "--shard".into(),
+            message: "a sweep cannot be sharded; shard each point's scenario instead".into(),
+        });
+    }
+    let text = std::fs::read_to_string(&scenario.file).unwrap_or_default();
+    let points = crate::study::sweep::points(&scenario.raw, &text, &scenario.file)?;
+    let Some(sweep) = &scenario.raw.sweep else {
+        unreachable!("checked by the caller")
+    };
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| Path::new("results").join(&scenario.name));
+    let options = RunOptions {
+        trials: args.trials,
+        seed: args.seed,
+        threads: args.threads,
+        shard: None,
+        progress: !args.quiet,
+    };
+    let mut csv = format!(
+        "{},method,stylus,{}\n",
+        sweep.parameters.join(","),
+        sweep.metrics.join(",")
+    );
+    let mut md = format!(
+        "# {}: sweep\n\n| {} | method | stylus | {} |\n|{}\n",
+        scenario.name,
+        sweep.parameters.join(" | "),
+        sweep.metrics.join(" | "),
+        "---|".repeat(sweep.parameters.len() + 2 + sweep.metrics.len())
+    );
+    let mut all_pass = true;
+    let mut gate_lines = String::new();
+    // curves[metric][label] = points
+    let mut curves: Vec<Vec<(String, Vec<(f64, f64)>)>> = vec![Vec::new(); sweep.metrics.len()];
+    for point in &points {
+        let run = run_study(&point.scenario, &options, None)?;
+        let gates = evaluate(&point.scenario.study.gates, &run.stats);
+        let where_ = point
+            .values
+            .iter()
+            .map(|(k, v)| format!("{k} = {}", toml_text(v)))
+            .collect::<Vec<_>>()
+            .join(", ");
+        for g in &gates {
+            all_pass &= g.pass;
+            gate_lines.push_str(&format!("{where_}: {}\n", describe(g)));
+        }
+        let stylus = &run.stats.styli[0];
+        for method in &run.stats.methods {
+            let Some(set) = run.stats.set(method, stylus) else {
+                continue;
+            };
+            let figures: Vec<f64> = sweep
+                .metrics
+                .iter()
+                .map(|m| set.figure(m).unwrap_or(f64::NAN))
+                .collect();
+            let vals: Vec<String> = point.values.iter().map(|(_, v)| toml_text(v)).collect();
+            csv.push_str(&format!(
+                "{},{method},{stylus},{}\n",
+                vals.join(","),
+                figures
+                    .iter()
+                    .map(|f| f.to_string())
+                    .collect::<Vec<_>>()
+                    .join(",")
+            ));
+            md.push_str(&format!(
+                "| {} | {method} | {stylus} | {} |\n",
+                vals.join(" | "),
+                figures
+                    .iter()
+                    .map(|f| format!("{f:.5}"))
+                    .collect::<Vec<_>>()
+                    .join(" | ")
+            ));
+            let x = point.values[0]
+                .1
+                .as_float()
+                .or_else(|| point.values[0].1.as_integer().map(|i| i as f64))
+                .unwrap_or(f64::NAN);
+            let label = match point.values.get(1) {
+                Some((k, v)) => format!("{method}, {k} = {}", toml_text(v)),
+                None => method.clone(),
+            };
+            for (mi, f) in figures.iter().enumerate() {
+                match curves[mi].iter_mut().find(|c| c.0 == label) {
+                    Some(c) => c.1.push((x, *f)),
+                    None => curves[mi].push((label.clone(), vec![(x, *f)])),
+                }
+            }
+        }
+    }
+    write_atomic(&out.join("sweep.csv"), csv.as_bytes())?;
+    if !gate_lines.is_empty() {
+        md.push_str(&format!(
+            "\nGates at every point:\n\n{}",
+            gate_lines
+                .lines()
+                .map(|l| format!("- {l}\n"))
+                .collect::<String>()
+        ));
+    }
+    write_atomic(&out.join("sweep.md"), md.as_bytes())?;
+    write_atomic(
+        &out.join("scenario.used.toml"),
+        scenario.resolved_toml().as_bytes(),
+    )?;
+    if scenario.study.plots {
+        for (mi, metric) in sweep.metrics.iter().enumerate() {
+            let file = out.join(format!("sweep_{}.svg", metric.replace([':', '.'], "_")));
+            let title = format!(
+                "{}: {metric} against {}",
+                scenario.name, sweep.parameters[0]
+            );
+            let svg = crate::report::plots::sweep_svg(
+                &file,
+                &title,
+                &sweep.parameters[0],
+                metric,
+                &curves[mi],
+            )?;
+            write_atomic(&file, svg.as_bytes())?;
+        }
+    }
+    let text = format!(
+        "{}: sweep of {} points; results in {}\n{md}",
+        scenario.name,
+        points.len(),
+        out.display()
+    );
+    Ok(RunReport {
+        text,
+        gates_pass: all_pass,
+        out,
+    })
 }

@@ -614,6 +614,16 @@ fn validate_study(raw: &RawScenario, bad: &dyn Fn(&str, String) -> Error) -> Res
             max: g.max,
         });
     }
+    if let Some(sw) = &raw.sweep {
+        for m in &sw.metrics {
+            if !valid_metric(m) || m.starts_with("ratio:") {
+                return Err(bad(
+                    "sweep.metrics",
+                    format!("`{m}` is not a figure (METRIC.STAT, coverage_95 or failures)"),
+                ));
+            }
+        }
+    }
     Ok(StudySpec {
         trials,
         adaptive_metric: st.adaptive_metric.clone(),

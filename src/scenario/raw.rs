@@ -41,6 +41,8 @@ pub struct RawScenario {
     pub gates: Vec<RawGate>,
     /// What to write.
     pub outputs: RawOutputs,
+    /// A sweep over one or two parameters (default: none).
+    pub sweep: Option<RawSweep>,
 }
 
 impl Default for RawScenario {
@@ -62,6 +64,7 @@ impl Default for RawScenario {
             verification: RawVerification::default(),
             gates: Vec::new(),
             outputs: RawOutputs::default(),
+            sweep: None,
         }
     }
 }
@@ -398,4 +401,39 @@ impl Default for RawOutputs {
             plots: true,
         }
     }
+}
+
+/// `[sweep]`: run the study at every point of a grid over one or two scenario keys, with
+/// the same seeds at every point (common random numbers).
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawSweep {
+    /// One or two dotted keys, e.g. `"robot_noise.repeatability_rp_mm"`.
+    pub parameters: Vec<String>,
+    /// Per parameter, its values (a list), …
+    #[serde(default)]
+    pub values: Vec<Vec<toml::Value>>,
+    /// … or per parameter a range `{ from, to, steps }` (used when `values` is empty).
+    #[serde(default)]
+    pub ranges: Vec<RawRange>,
+    /// The figures to tabulate and plot (default: `["true_error_mm.mean",
+    /// "repeatability_mm.mean"]`).
+    #[serde(default = "default_sweep_metrics")]
+    pub metrics: Vec<String>,
+}
+
+/// A range of a sweep: `steps` evenly spaced values from `from` to `to` inclusive.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawRange {
+    /// First value.
+    pub from: f64,
+    /// Last value.
+    pub to: f64,
+    /// Number of values (≥ 2).
+    pub steps: usize,
+}
+
+fn default_sweep_metrics() -> Vec<String> {
+    vec!["true_error_mm.mean".into(), "repeatability_mm.mean".into()]
 }

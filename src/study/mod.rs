@@ -11,6 +11,7 @@ pub mod accumulator;
 pub mod adaptive;
 pub mod gates;
 pub mod summary;
+pub mod sweep;
 pub mod trial;
 
 use crate::error::{Error, Result};
