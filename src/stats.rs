@@ -115,9 +115,24 @@ pub fn coverage_radius_squared(p: f64, dim: usize, dof: usize) -> f64 {
     if dof == 0 {
         return f64::INFINITY;
     }
+    thread_local! {
+        static CACHE: std::cell::RefCell<std::collections::HashMap<(u64, usize, usize), f64>> =
+            std::cell::RefCell::new(std::collections::HashMap::new());
+    }
+    let key = (p.to_bits(), dim, dof);
+    if let Some(v) = CACHE.with(|c| c.borrow().get(&key).copied()) {
+        return v;
+    }
     // For very large dof use a large finite value: F(d1, ∞)·d1 is the χ² quantile.
     let d2 = (dof as f64).min(1e7);
-    dim as f64 * f_quantile(p, dim as f64, d2)
+    let v = dim as f64 * f_quantile(p, dim as f64, d2);
+    CACHE.with(|c| {
+        let mut c = c.borrow_mut();
+        if c.len() < 4096 {
+            c.insert(key, v);
+        }
+    });
+    v
 }
 
 #[cfg(test)]

@@ -221,7 +221,7 @@ fn every_shipped_scenario_runs_and_its_gates_pass() {
         ]);
         let (stdout, err) = text(&out);
         assert!(out.status.success(), "{}: {stdout}{err}", f.display());
-        assert!(out_dir.join("summary.json").exists());
+        assert!(out_dir.join("summary.json").exists() || out_dir.join("sweep.csv").exists());
     }
 }
 

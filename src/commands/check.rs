@@ -21,7 +21,10 @@ use std::path::Path;
 pub fn check(path: &Path) -> Result<String> {
     let s = Scenario::load(path)?;
     let world = World::new(s.robot.clone(), s.tool.clone(), s.scene)?;
-    let models = ProbingModels::default();
+    let models = ProbingModels {
+        record_joints: true,
+        ..ProbingModels::default()
+    };
     let mut rng = rand::rngs::StdRng::seed_from_u64(0);
     let mut out = String::new();
     let mut problems = Vec::new();
@@ -92,7 +95,10 @@ pub fn check(path: &Path) -> Result<String> {
                             target.rotation,
                             touch.recorded.translation - target.direction * s.procedure.retract,
                         );
-                        match world.robot.inverse_nominal(&retract, &touch.joints) {
+                        match world
+                            .robot
+                            .inverse_nominal(&retract, &touch.joints.unwrap_or(s.procedure.ik_seed))
+                        {
                             Ok(_) => ok += 1,
                             Err(e) => problems.push(format!("{name}, retract pose: {e}")),
                         }

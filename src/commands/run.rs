@@ -302,6 +302,9 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<RunReport> {
     Ok(report(&scenario, &run, &gates, out))
 }
 
+/// A labelled line of a sweep plot: `(label, [(x, y)])`.
+type Curve = (String, Vec<(f64, f64)>);
+
 fn toml_text(v: &toml::Value) -> String {
     match v {
         toml::Value::String(s) => s.clone(),
@@ -349,7 +352,7 @@ fn run_sweep(args: &RunArgs, scenario: &Scenario) -> Result<RunReport> {
     let mut all_pass = true;
     let mut gate_lines = String::new();
     // curves[metric][label] = points
-    let mut curves: Vec<Vec<(String, Vec<(f64, f64)>)>> = vec![Vec::new(); sweep.metrics.len()];
+    let mut curves: Vec<Vec<Curve>> = vec![Vec::new(); sweep.metrics.len()];
     for point in &points {
         let run = run_study(&point.scenario, &options, None)?;
         let gates = evaluate(&point.scenario.study.gates, &run.stats);

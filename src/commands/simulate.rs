@@ -28,6 +28,7 @@ pub fn probing_models(scenario: &Scenario) -> ProbingModels {
         pretravel: scenario.pretravel,
         controller: scenario.controller,
         noise: scenario.robot_noise,
+        record_joints: true,
     }
 }
 

@@ -83,7 +83,7 @@ pub fn simulate_calibration<R: Rng + ?Sized>(
                                 TouchRow::pose(touch.recorded.translation, touch.recorded.rotation);
                             row.approach = Some(touch.direction);
                             row.stop = Some(touch.stop_position);
-                            row.joints = Some(touch.joints.into());
+                            row.joints = touch.joints.map(Into::into);
                             builder
                                 .push(&stylus.name, &label, TouchKind::Sphere, row)
                                 .map_err(|_| {
@@ -117,7 +117,9 @@ pub fn simulate_calibration<R: Rng + ?Sized>(
                         let mut row = TouchRow::pose(pose.translation, pose.rotation);
                         row.approach = Some(crate::math::Vec3::z() * -1.0);
                         row.stop = Some(pose.translation);
-                        row.joints = Some(joints.into());
+                        if models.record_joints || models.noise.joint_sigma > 0.0 {
+                            row.joints = Some(joints.into());
+                        }
                         builder
                             .push(&stylus.name, &format!("pin{label}"), TouchKind::Point, row)
                             .map_err(|_| {

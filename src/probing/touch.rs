@@ -30,6 +30,10 @@ pub struct ProbingModels {
     pub controller: ControllerModel,
     /// Robot noise.
     pub noise: RobotNoise,
+    /// Solve the recorded joint angles even without encoder noise (for exported logs);
+    /// without it and without encoder noise the recorded pose is the commanded one,
+    /// which is what the nominal kinematics of those joints give (default: false).
+    pub record_joints: bool,
 }
 
 /// What the controller recorded for one touch.
@@ -37,8 +41,8 @@ pub struct ProbingModels {
 pub struct SimulatedTouch {
     /// The recorded flange pose (nominal kinematics of the recorded joints).
     pub recorded: Pose,
-    /// The recorded joint angles.
-    pub joints: Joints,
+    /// The recorded joint angles, when solved (see [`ProbingModels::record_joints`]).
+    pub joints: Option<Joints>,
     /// The direction of motion, base frame.
     pub direction: Vec3,
     /// The commanded flange position after the arm stopped.
@@ -157,8 +161,10 @@ pub fn simulate_touch<R: Rng + ?Sized>(
         Some(form) => rho_nominal + form.deviation(&(b - c).normalize()),
         None => rho_nominal,
     };
+    // Joint-space interpolation along the short move is an excellent warm start.
+    let dq = (q_end - q_start) / travel;
     let mut s = first.distance_m;
-    let mut q = q_start;
+    let mut q = q_start + dq * s;
     let mut converged = false;
     for _ in 0..30 {
         q = ik_near(&(p_start + d * s), &q)?;
@@ -189,11 +195,17 @@ pub fn simulate_touch<R: Rng + ?Sized>(
     let s_recorded = s_trigger + models.controller.recorded_distance(phase);
     let s_stop =
         s_trigger + models.controller.tick_distance(phase) + models.controller.stopping_distance();
-    let q_recorded =
-        ik_near(&(p_start + d * s_recorded), &q)? + models.noise.sample_joint_noise(rng);
+    let p_recorded = p_start + d * s_recorded;
+    let (recorded, joints) = if models.record_joints || models.noise.joint_sigma > 0.0 {
+        let guess = q + dq * (s_recorded - s);
+        let q_recorded = ik_near(&p_recorded, &guess)? + models.noise.sample_joint_noise(rng);
+        (robot.nominal.forward(&q_recorded), Some(q_recorded))
+    } else {
+        (Pose::new(r, p_recorded), None)
+    };
     Ok(SimulatedTouch {
-        recorded: robot.nominal.forward(&q_recorded),
-        joints: q_recorded,
+        recorded,
+        joints,
         direction: d,
         stop_position: p_start + d * s_stop,
         contact_distance: s,

@@ -287,6 +287,16 @@ pub fn run(
             }
         }
     }
+    if stats.trials > 0 && stats.failed_trials == stats.trials {
+        return Err(Error::degenerate(
+            "*",
+            format!(
+                "{}: no trial could run; {}",
+                scenario.file.display(),
+                stats.first_failure.clone().unwrap_or_default()
+            ),
+        ));
+    }
     if let Some(mut w) = csv {
         w.flush().map_err(|source| Error::Io {
             path: "trials.csv".into(),

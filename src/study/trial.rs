@@ -88,6 +88,7 @@ impl<'a> TrialContext<'a> {
                 pretravel: scenario.pretravel,
                 controller: scenario.controller,
                 noise: scenario.robot_noise,
+                record_joints: false,
             },
             kinds: CalibrationKinds {
                 sphere: methods.iter().any(|m| m.method.uses_sphere()),
