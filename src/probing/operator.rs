@@ -105,7 +105,8 @@ impl OperatorModel {
             let tip = robot.truth.forward(&q).transform_point(&t) + offset;
             let step = target - tip;
             p += step;
-            q = ik(&p, &q)?;
+            q = super::local_ik::inverse_near(robot, &Pose::new(*rotation, p), &q)
+                .map_err(|e| TouchFault::Unreachable(e.to_string()))?;
             if step.amax() < super::touch::CONTACT_TOLERANCE {
                 break;
             }

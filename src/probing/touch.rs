@@ -117,11 +117,6 @@ pub fn simulate_touch<R: Rng + ?Sized>(
     let r = target.rotation;
     let d = target.direction;
     let robot = &world.robot;
-    let ik = |p: &Vec3, seed: &Joints| {
-        robot
-            .inverse_nominal(&Pose::new(r, *p), seed)
-            .map_err(|e| TouchFault::Unreachable(e.to_string()))
-    };
     // Poses along the move: warm-started from a solution nearby, on the same branch.
     let ik_near = |p: &Vec3, near: &Joints| {
         inverse_near(robot, &Pose::new(r, *p), near)
@@ -131,7 +126,10 @@ pub fn simulate_touch<R: Rng + ?Sized>(
     let p_contact = c + target.normal * rho_nominal - r * t;
     let p_start = p_contact - d * standoff;
     let travel = standoff + SEARCH_BEYOND;
-    let q_start = ik(&p_start, seed)?;
+    // The start pose: the general solver (closed form for UR arms), nearest the seed.
+    let q_start = robot
+        .inverse_nominal(&Pose::new(r, p_start), seed)
+        .map_err(|e| TouchFault::Unreachable(e.to_string()))?;
     *seed = q_start;
     let q_end = ik_near(&(p_start + d * travel), &q_start)?;
     let offset = models.noise.sample_offset(rng);
