@@ -353,7 +353,7 @@ fn run_sweep(args: &RunArgs, scenario: &Scenario) -> Result<RunReport> {
     let mut gate_lines = String::new();
     // curves[metric][label] = points
     let mut curves: Vec<Vec<Curve>> = vec![Vec::new(); sweep.metrics.len()];
-    for point in &points {
+    for (pi, point) in points.iter().enumerate() {
         let run = run_study(&point.scenario, &options, None)?;
         let gates = evaluate(&point.scenario.study.gates, &run.stats);
         let where_ = point
@@ -399,7 +399,7 @@ fn run_sweep(args: &RunArgs, scenario: &Scenario) -> Result<RunReport> {
                 .1
                 .as_float()
                 .or_else(|| point.values[0].1.as_integer().map(|i| i as f64))
-                .unwrap_or(f64::NAN);
+                .unwrap_or((pi + 1) as f64); // non-numeric values: the point's number
             let label = match point.values.get(1) {
                 Some((k, v)) => format!("{method}, {k} = {}", toml_text(v)),
                 None => method.clone(),
