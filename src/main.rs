@@ -9,6 +9,11 @@ use std::io::Write;
 use std::process::ExitCode;
 use tcpcal::commands;
 
+/// Exit 1 when a gate failed.
+fn gated(text: String, gates_pass: bool) -> (String, u8) {
+    (text, if gates_pass { 0 } else { 1 })
+}
+
 /// What a command printed and the exit code it asks for.
 fn run(cli: Cli) -> tcpcal::Result<(String, u8)> {
     let text = |r: tcpcal::Result<String>| r.map(|t| (t, 0));
@@ -31,7 +36,7 @@ fn run(cli: Cli) -> tcpcal::Result<(String, u8)> {
                 quiet,
                 shard,
             })?;
-            Ok((report.text, if report.gates_pass { 0 } else { 1 }))
+            Ok(gated(report.text, report.gates_pass))
         }
         Command::Paper {
             trials,
@@ -47,11 +52,11 @@ fn run(cli: Cli) -> tcpcal::Result<(String, u8)> {
                 threads,
                 quiet,
             })?;
-            Ok((report.text, if report.gates_pass { 0 } else { 1 }))
+            Ok(gated(report.text, report.gates_pass))
         }
         Command::Merge { dirs, out } => {
             let report = commands::run::merge(&dirs, &out)?;
-            Ok((report.text, if report.gates_pass { 0 } else { 1 }))
+            Ok(gated(report.text, report.gates_pass))
         }
         Command::Calibrate {
             touches,

@@ -82,16 +82,14 @@ pub fn random_tilt(rng: &mut StdRng, max_rad: f64) -> Mat3 {
     *nalgebra::Rotation3::from_axis_angle(&nalgebra::Unit::new_normalize(axis), angle).matrix()
 }
 
-/// A unit vector `polar` radians from `pole`, at `azimuth` around it.
-pub fn around(pole: &Vec3, polar: f64, azimuth: f64) -> Vec3 {
-    let helper = if pole.x.abs() < 0.9 {
-        Vec3::x()
-    } else {
-        Vec3::y()
-    };
-    let e1 = pole.cross(&helper).normalize();
-    let e2 = pole.cross(&e1);
-    (pole * polar.cos() + (e1 * azimuth.cos() + e2 * azimuth.sin()) * polar.sin()).normalize()
+pub use tcpcal::probing::procedure::around;
+
+/// Gaussian noise, σ per axis.
+fn noise(rng: &mut StdRng, sigma: f64) -> Vec3 {
+    Vec3::from_fn(|_, _| {
+        let z: f64 = StandardNormal.sample(rng);
+        z * sigma
+    })
 }
 
 /// Builds a cell from a seed.
@@ -139,11 +137,7 @@ pub fn cell(seed: u64, spec: &CellSpec) -> Cell {
                     )
                 };
                 let ball_center = center + d * rho;
-                let noise = Vec3::from_fn(|_, _| {
-                    let z: f64 = StandardNormal.sample(&mut rng);
-                    z * spec.noise_m
-                });
-                let p = ball_center - r * tcp + noise;
+                let p = ball_center - r * tcp + noise(&mut rng, spec.noise_m);
                 builder
                     .push(
                         name,
@@ -154,11 +148,7 @@ pub fn cell(seed: u64, spec: &CellSpec) -> Cell {
                     .expect("consistent rows");
             }
             if spec.points {
-                let noise = Vec3::from_fn(|_, _| {
-                    let z: f64 = StandardNormal.sample(&mut rng);
-                    z * spec.noise_m
-                });
-                let p = center - r * tcp + noise;
+                let p = center - r * tcp + noise(&mut rng, spec.noise_m);
                 builder
                     .push(
                         name,
