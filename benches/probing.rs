@@ -43,6 +43,28 @@ fn benches(c: &mut Criterion) {
             }
         })
     });
+    // As studies run it: the recorded pose without solving the recorded joints (exact
+    // without encoder noise, see `ProbingModels::record_joints`).
+    let study_models = tcpcal::probing::touch::ProbingModels {
+        record_joints: false,
+        ..models
+    };
+    g.bench_function("touches_ur10e_closed_form_study", |b| {
+        b.iter(|| {
+            let mut seed = s.procedure.ik_seed;
+            for t in &targets {
+                let _ = black_box(simulate_touch(
+                    &world,
+                    &study_models,
+                    0,
+                    t,
+                    s.procedure.standoff,
+                    &mut seed,
+                    &mut rng,
+                ));
+            }
+        })
+    });
     g.throughput(Throughput::Elements(1));
     g.bench_function("calibration_log_paper_case", |b| {
         b.iter(|| {
