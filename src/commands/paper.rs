@@ -14,9 +14,8 @@ use crate::math::{Vec3, to_mm};
 use crate::report::write_atomic;
 use crate::scenario::Scenario;
 use crate::study::gates::{GateResult, describe};
-use crate::study::trial::{TrialContext, TrialOutcome};
+use crate::study::trial::{TrialContext, TrialOutcome, TrialWorlds};
 use crate::study::{RunOptions, StudyRun, run as run_study};
-use crate::world::World;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -63,12 +62,8 @@ fn reproduce(path: &Path, args: &PaperArgs, out: &Path) -> Result<Reproduced> {
     let gates = write_outputs(&scenario, &run, &out.join(&scenario.name))?;
     // Trial 0 again, in full, for the per-run tables (the same trial the study ran).
     let ctx = TrialContext::new(&scenario, run.seed);
-    let mut world = World::new(
-        scenario.robot.clone(),
-        scenario.tool.clone(),
-        scenario.scene,
-    )?;
-    let example = ctx.run(&mut world, 0);
+    let mut worlds = TrialWorlds::new(&scenario)?;
+    let example = ctx.run(&mut worlds, 0);
     Ok(Reproduced {
         scenario,
         run,

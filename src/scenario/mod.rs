@@ -121,6 +121,9 @@ pub struct StudySpec {
     pub verification_measurements: usize,
     /// Orientations of the verification measurements.
     pub verification_orientations: Vec<Mat3>,
+    /// The sphere centre of the verification station, when it is not the calibration
+    /// sphere (metres).
+    pub verification_station: Option<Vec3>,
     /// Gates.
     pub gates: Vec<GateSpec>,
     /// Write `trials.csv`.
@@ -630,6 +633,16 @@ fn validate_study(raw: &RawScenario, bad: &dyn Fn(&str, String) -> Error) -> Res
         repeats: st.repeats,
         methods,
         verification_measurements: v.measurements,
+        verification_station: match v.station_center_mm {
+            Some(c) if c.iter().all(|x| x.is_finite()) => Some(vec_mm(c[0], c[1], c[2])),
+            Some(_) => {
+                return Err(bad(
+                    "verification.station_center_mm",
+                    "must be three finite numbers".into(),
+                ));
+            }
+            None => None,
+        },
         verification_orientations,
         gates,
         trials_csv: raw.outputs.trials_csv,

@@ -346,11 +346,15 @@ pub struct RawVerification {
     /// Flange orientations of the measurements, A, B, C deg; measurement k uses
     /// orientation k mod len (default: the first calibration orientation).
     pub orientations_abc_deg: Vec<[f64; 3]>,
+    /// Measure at another station: the sphere centre there, base frame, mm (default:
+    /// none, the calibration sphere). The paper claims the TCP holds "at any station".
+    pub station_center_mm: Option<[f64; 3]>,
 }
 
 impl Default for RawVerification {
     fn default() -> Self {
         RawVerification {
+            station_center_mm: None,
             measurements: 0,
             orientations_abc_deg: vec![[-180.0, 0.0, -180.0]],
         }

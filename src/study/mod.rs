@@ -4,7 +4,7 @@
 //! Trial `i` draws everything from its own random stream `trial_rng(seed, i)`, and every
 //! statistic is order-independent ([`accumulator`]), so a study gives bit-identical
 //! results on any number of threads, and shards merged give what one run gives. Trials
-//! run in chunks in parallel (rayon, one [`World`] per worker thread); the outcomes of a
+//! run in chunks in parallel (rayon, one set of [`trial::TrialWorlds`] per worker thread); the outcomes of a
 //! chunk are folded in trial order, so `trials.csv` is in trial order too.
 
 pub mod accumulator;
@@ -17,13 +17,12 @@ pub mod trial;
 use crate::error::{Error, Result};
 use crate::math::to_mm;
 use crate::scenario::{Scenario, Trials};
-use crate::world::World;
 use adaptive::{AdaptiveRule, BatchSummary, batch_size};
 use rayon::prelude::*;
 use std::io::Write;
 use std::sync::Mutex;
 use summary::StudyStats;
-use trial::{TrialContext, TrialOutcome};
+use trial::{TrialContext, TrialOutcome, TrialWorlds};
 
 /// How to run a study.
 #[derive(Debug, Clone, Default)]
@@ -87,7 +86,7 @@ pub fn shard_range(total: u64, shard: Option<(u64, u64)>) -> std::ops::Range<u64
 #[allow(clippy::too_many_arguments)]
 fn run_range(
     ctx: &TrialContext<'_>,
-    worlds: &[Mutex<World>],
+    worlds: &[Mutex<TrialWorlds>],
     pool: &rayon::ThreadPool,
     range: std::ops::Range<u64>,
     stats: &mut StudyStats,
@@ -195,14 +194,7 @@ pub fn run(
             message: e.to_string(),
         })?;
     let worlds = (0..threads)
-        .map(|_| {
-            World::new(
-                scenario.robot.clone(),
-                scenario.tool.clone(),
-                scenario.scene,
-            )
-            .map(Mutex::new)
-        })
+        .map(|_| TrialWorlds::new(scenario).map(Mutex::new))
         .collect::<Result<Vec<_>>>()?;
     let names =
         |v: &[crate::scenario::MethodSpec]| v.iter().map(|m| m.name.clone()).collect::<Vec<_>>();

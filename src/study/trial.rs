@@ -61,6 +61,43 @@ pub struct TrialOutcome {
     pub error: Option<String>,
 }
 
+/// The worlds a worker thread runs trials in: the calibration cell and, when the
+/// verification happens at another station, the cell with the sphere there (the same
+/// robot, tool and true kinematics).
+pub struct TrialWorlds {
+    /// The calibration cell.
+    pub main: World,
+    /// The verification station, if it differs from the calibration sphere.
+    pub station: Option<World>,
+}
+
+impl TrialWorlds {
+    /// The worlds of a scenario.
+    ///
+    /// # Errors
+    /// When a world cannot be built.
+    pub fn new(scenario: &Scenario) -> crate::Result<Self> {
+        let main = World::new(
+            scenario.robot.clone(),
+            scenario.tool.clone(),
+            scenario.scene,
+        )?;
+        let station = match scenario.study.verification_station {
+            Some(center) => {
+                let mut scene = scenario.scene;
+                scene.sphere_center = center;
+                Some(World::new(
+                    scenario.robot.clone(),
+                    scenario.tool.clone(),
+                    scene,
+                )?)
+            }
+            None => None,
+        };
+        Ok(TrialWorlds { main, station })
+    }
+}
+
 /// Everything a trial needs that does not change between trials.
 pub struct TrialContext<'a> {
     /// The scenario.
@@ -98,12 +135,17 @@ impl<'a> TrialContext<'a> {
         }
     }
 
-    /// Runs trial `index` in `world` (whose true robot it replaces).
-    pub fn run(&self, world: &mut World, index: u64) -> TrialOutcome {
+    /// Runs trial `index` in `worlds` (whose true robot it replaces).
+    pub fn run(&self, worlds: &mut TrialWorlds, index: u64) -> TrialOutcome {
         let s = self.scenario;
         let mut rng = trial_rng(self.seed, index);
         let errors = s.kinematic_errors.draw(&mut rng);
-        world.robot = Robot::with_errors(s.robot.model.clone(), errors);
+        worlds.main.robot = Robot::with_errors(s.robot.model.clone(), errors);
+        if let Some(station) = worlds.station.as_mut() {
+            station.robot = worlds.main.robot.clone();
+        }
+        let world = &worlds.main;
+        let verify_world = worlds.station.as_ref().unwrap_or(world);
         let methods = &s.study.methods;
         let mut outcome = TrialOutcome {
             index,
@@ -150,14 +192,18 @@ impl<'a> TrialContext<'a> {
                     slot.repeats.push(result);
                     if repeat == 0 && s.study.verification_measurements > 0 {
                         if let Some(r) = result {
-                            if let Some((centers, spread)) = self.verify(world, k, &r.tcp, &mut rng)
+                            if let Some((centers, spread)) =
+                                self.verify(verify_world, k, &r.tcp, &mut rng)
                             {
                                 let mean = centers.iter().sum::<Vec3>() / centers.len() as f64;
                                 slot.verification_centers = centers;
                                 slot.verification_center_error =
-                                    Some((mean - world.scene.sphere_center).norm());
-                                slot.verification_vs_calibration =
-                                    Some((mean - r.reference).norm());
+                                    Some((mean - verify_world.scene.sphere_center).norm());
+                                // The calibration's own centre is at the calibration sphere.
+                                slot.verification_vs_calibration = worlds
+                                    .station
+                                    .is_none()
+                                    .then(|| (mean - r.reference).norm());
                                 slot.verification_spread = Some(spread);
                             }
                         }
