@@ -66,21 +66,23 @@ pub fn calibrate(log: &TouchLog, options: &CalibrationOptions) -> Result<Calibra
         } else {
             groups.iter().map(|g| g.rotation).collect()
         };
-        let labels: Vec<String> = if kind == TouchKind::Point {
-            groups
-                .iter()
-                .flat_map(|g| (g.start..g.end).map(|i| format!("line {}", log.lines[i])))
-                .collect()
+        // Labels are formatted only for a warning: the rows (point data) or the groups.
+        let rows: Vec<usize> = if kind == TouchKind::Point {
+            groups.iter().flat_map(|g| g.start..g.end).collect()
         } else {
-            groups
-                .iter()
-                .map(|g| format!("group {}", g.label))
-                .collect()
+            Vec::new()
+        };
+        let label = |i: usize| {
+            if kind == TouchKind::Point {
+                format!("line {}", log.lines[rows[i]])
+            } else {
+                format!("group {}", groups[i].label)
+            }
         };
         designs.push(check_design(
             &log.styli[s].name,
             &rotations,
-            &labels,
+            &label,
             &mut warnings,
         )?);
     }

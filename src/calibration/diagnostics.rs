@@ -85,14 +85,15 @@ format!(
     Ok(())
 }
 
-/// Analyses the orientations (one per group, or one per row for `point` data).
+/// Analyses the orientations (one per group, or one per row for `point` data);
+/// `label(i)` names orientation `i` in a warning.
 ///
 /// # Errors
 /// [`Error::Degenerate`] when they cannot determine every TCP component.
 pub fn check_design(
     stylus: &str,
     rotations: &[Mat3],
-    labels: &[String],
+    label: &dyn Fn(usize) -> String,
     warnings: &mut Warnings,
 ) -> Result<PoseDesign> {
     let design = PoseDesign::analyse(rotations);
@@ -120,7 +121,7 @@ pub fn check_design(
         ));
     }
     for set in &design.duplicates {
-        let names: Vec<&str> = set.iter().take(5).map(|&i| labels[i].as_str()).collect();
+        let names: Vec<String> = set.iter().take(5).map(|&i| label(i)).collect();
         let more = if set.len() > 5 {
             format!(" and {} more", set.len() - 5)
         } else {
@@ -141,8 +142,8 @@ pub fn check_design(
             &format!("near duplicate {stylus}"),
             format!(
                 "stylus `{stylus}`: {} and {} have nearly the same orientation ({:.2}° apart)",
-                labels[i],
-                labels[j],
+                label(i),
+                label(j),
                 angle.to_degrees()
             ),
         );

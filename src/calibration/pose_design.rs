@@ -21,6 +21,9 @@ pub const WEAK_SINGULAR_VALUE: f64 = 0.25;
 /// Near-duplicates are looked for among at most this many distinct orientations.
 pub const NEAR_DUPLICATE_SEARCH_LIMIT: usize = 500;
 
+/// Up to this many orientations, duplicates are searched directly (no hash grid).
+const SMALL_DESIGN: usize = 32;
+
 /// What the orientations of one stylus's groups can determine.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PoseDesign {
@@ -94,11 +97,26 @@ impl PoseDesign {
         let sv = order.map(|i| eigen.eigenvalues[i].max(0.0).sqrt());
         let weakest = eigen.eigenvectors.column(order[2]).into_owned();
 
-        // Exact duplicates: a hash grid over quaternions (both signs looked up).
+        // Exact duplicates: a direct search among the distinct orientations so far for a
+        // small design, a hash grid over quaternions (both signs looked up) for a large one.
+        let small = rotations.len() <= SMALL_DESIGN;
         let mut grid: HashMap<[i64; 4], Vec<usize>> = HashMap::new();
         let mut sets: Vec<Vec<usize>> = Vec::new();
         let mut representatives: Vec<usize> = Vec::new();
         for (i, r) in rotations.iter().enumerate() {
+            if small {
+                match representatives
+                    .iter()
+                    .position(|&j| rotation_angle_between(r, &rotations[j]) < DUPLICATE_ANGLE)
+                {
+                    Some(s) => sets[s].push(i),
+                    None => {
+                        sets.push(vec![i]);
+                        representatives.push(i);
+                    }
+                }
+                continue;
+            }
             let (w, x, y, z) = matrix_to_quaternion(r);
             let mut found = None;
             'search: for q in [[w, x, y, z], [-w, -x, -y, -z]] {

@@ -101,20 +101,37 @@ impl OperatorModel {
         // from the nominal one by a slowly varying offset).
         let mut p = target - rotation * t;
         let mut q = ik(&p, seed)?;
+        // Jogging moves the flange by micrometres: chord steps on one factorisation.
+        let Some(local) = super::local_ik::LocalIk::at(robot, &q) else {
+            return Err(TouchFault::Unreachable(
+                "the alignment pose is at a singularity".into(),
+            ));
+        };
+        let jog = |p: &Vec3, q: &Joints| {
+            local
+                .solve(&Pose::new(*rotation, *p), q)
+                .map_err(|e| TouchFault::Unreachable(e.to_string()))
+        };
+        // Large jogs move the joints by their first-order prediction, small ones are
+        // solved exactly; the loop ends on an exact solution.
+        let mut exact = true;
         for _ in 0..30 {
             let tip = robot.truth.forward(&q).transform_point(&t) + offset;
             let step = target - tip;
-            p += step;
-            q = super::local_ik::inverse_near(robot, &Pose::new(*rotation, p), &q)
-                .map_err(|e| TouchFault::Unreachable(e.to_string()))?;
-            if step.amax() < super::touch::CONTACT_TOLERANCE {
+            if exact && step.amax() < super::touch::CONTACT_TOLERANCE {
                 break;
+            }
+            p += step;
+            q += local.joint_motion(&step);
+            exact = step.amax() < super::touch::PREDICTION_STEP;
+            if exact {
+                q = jog(&p, &q)?;
             }
         }
         if self.jog_increment > 0.0 {
             let h = self.jog_increment;
             p += Vec3::from_fn(|_, _| rng.random_range(-0.5 * h..0.5 * h));
-            q = ik(&p, &q)?;
+            q = jog(&p, &q)?;
         }
         *seed = q;
         let recorded = q + noise.sample_joint_noise(rng);

@@ -56,7 +56,10 @@ pub fn simulate_calibration<R: Rng + ?Sized>(
     kinds: CalibrationKinds,
     rng: &mut R,
 ) -> Result<SimulatedCalibration> {
-    let mut builder = TouchLogBuilder::new();
+    let per_group =
+        usize::from(kinds.sphere) * procedure.touches_per_group + usize::from(kinds.pin);
+    let mut builder =
+        TouchLogBuilder::with_capacity(styli.len() * procedure.orientations.len() * per_group);
     let mut faults = Vec::new();
     let mut seed;
     for &k in styli {

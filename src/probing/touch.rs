@@ -12,7 +12,7 @@
 //! pose is the nominal forward kinematics of the recorded (optionally noisy) joints.
 
 use super::controller::ControllerModel;
-use super::local_ik::inverse_near;
+use super::local_ik::LocalIk;
 use super::pretravel::{PretravelModel, StylusFrame};
 use super::procedure::TouchTarget;
 use super::robot_noise::RobotNoise;
@@ -81,6 +81,10 @@ pub const CONTACT_TOLERANCE: f64 = 2e-12;
 /// [`CONTACT_TOLERANCE`] (the iteration contracts by a factor below 0.01).
 const FINAL_STEP: f64 = 1e-10;
 
+/// Refinement steps above this (metres) move the joints by their first-order prediction;
+/// below it the joints are solved exactly.
+pub const PREDICTION_STEP: f64 = 1e-8;
+
 /// How far past the planned contact the move goes before it counts as a miss, metres.
 pub const SEARCH_BEYOND: f64 = 3e-3;
 
@@ -117,21 +121,26 @@ pub fn simulate_touch<R: Rng + ?Sized>(
     let r = target.rotation;
     let d = target.direction;
     let robot = &world.robot;
-    // Poses along the move: warm-started from a solution nearby, on the same branch.
-    let ik_near = |p: &Vec3, near: &Joints| {
-        inverse_near(robot, &Pose::new(r, *p), near)
-            .map_err(|e| TouchFault::Unreachable(e.to_string()))
-    };
     // The planned (nominal) contact and the move.
     let p_contact = c + target.normal * rho_nominal - r * t;
     let p_start = p_contact - d * standoff;
     let travel = standoff + SEARCH_BEYOND;
     // The start pose: the general solver (closed form for UR arms), nearest the seed.
+    let unreachable = |e: crate::robot::IkError| TouchFault::Unreachable(e.to_string());
     let q_start = robot
         .inverse_nominal(&Pose::new(r, p_start), seed)
-        .map_err(|e| TouchFault::Unreachable(e.to_string()))?;
+        .map_err(unreachable)?;
     *seed = q_start;
-    let q_end = ik_near(&(p_start + d * travel), &q_start)?;
+    // The Jacobian at the start: the joint motion along the move, on the start's branch.
+    let Some(local) = LocalIk::at(robot, &q_start) else {
+        return Err(TouchFault::Unreachable(
+            "the start of the move is at a singularity".into(),
+        ));
+    };
+    // The joint motion per metre along the move; the end of the move to first order
+    // (it only bounds the contact search, which the refinement below makes exact).
+    let dq = local.joint_motion(&d);
+    let q_end = q_start + dq * travel;
     let offset = models.noise.sample_offset(rng);
 
     // The first contact of anything along the true move.
@@ -159,13 +168,21 @@ pub fn simulate_touch<R: Rng + ?Sized>(
         Some(form) => rho_nominal + form.deviation(&(b - c).normalize()),
         None => rho_nominal,
     };
-    // Joint-space interpolation along the short move is an excellent warm start.
-    let dq = (q_end - q_start) / travel;
+    // The Jacobian at the cast's contact estimate (to first order) and the exact nominal
+    // joints there:
+    // the refinement then moves by micrometres, where the first-order joint motion
+    // `dq_contact` predicts the joints to ~1e-11 rad; it solves exactly only once the
+    // steps are small, and converges on exact solutions only.
     let mut s = first.distance_m;
-    let mut q = q_start + dq * s;
+    let guess = q_start + dq * s;
+    let contact_ik = LocalIk::at(robot, &guess).unwrap_or_else(|| local.clone());
+    let dq_contact = contact_ik.joint_motion(&d);
+    let mut q = contact_ik
+        .solve(&Pose::new(r, p_start + d * s), &guess)
+        .map_err(unreachable)?;
+    let mut exact = true;
     let mut converged = false;
     for _ in 0..30 {
-        q = ik_near(&(p_start + d * s), &q)?;
         let b = robot.truth.forward(&q).transform_point(&t) + offset;
         let Some(step) = entry_distance(&b, &d, &c, rho_at(&b)) else {
             return Err(TouchFault::Miss("the true ball passes the sphere".into()));
@@ -173,10 +190,18 @@ pub fn simulate_touch<R: Rng + ?Sized>(
         s += step;
         // The fixed point contracts by the slope of the true-vs-nominal path mismatch
         // (far below 0.01 for any realistic kinematic error), so after a step below
-        // `FINAL_STEP` the remaining error is below CONTACT_TOLERANCE.
-        if step.abs() < FINAL_STEP {
+        // `FINAL_STEP` taken from exact joints the remaining error is below
+        // CONTACT_TOLERANCE.
+        if exact && step.abs() < FINAL_STEP {
             converged = true;
             break;
+        }
+        q += dq_contact * step;
+        exact = step.abs() < PREDICTION_STEP;
+        if exact {
+            q = contact_ik
+                .solve(&Pose::new(r, p_start + d * s), &q)
+                .map_err(unreachable)?;
         }
     }
     if !converged {
@@ -195,8 +220,11 @@ pub fn simulate_touch<R: Rng + ?Sized>(
         s_trigger + models.controller.tick_distance(phase) + models.controller.stopping_distance();
     let p_recorded = p_start + d * s_recorded;
     let (recorded, joints) = if models.record_joints || models.noise.joint_sigma > 0.0 {
-        let guess = q + dq * (s_recorded - s);
-        let q_recorded = ik_near(&p_recorded, &guess)? + models.noise.sample_joint_noise(rng);
+        let guess = q + dq_contact * (s_recorded - s);
+        let q_recorded = contact_ik
+            .solve(&Pose::new(r, p_recorded), &guess)
+            .map_err(unreachable)?
+            + models.noise.sample_joint_noise(rng);
         (robot.nominal.forward(&q_recorded), Some(q_recorded))
     } else {
         (Pose::new(r, p_recorded), None)

@@ -97,6 +97,13 @@ impl Chain {
         frames
     }
 
+    /// The flange pose from the joint frames of [`Chain::joint_frames`] (equal to
+    /// [`Chain::forward`] to rounding).
+    #[inline]
+    pub fn flange_from_frames(&self, frames: &[Pose; JOINT_COUNT]) -> Pose {
+        frames[JOINT_COUNT - 1].compose(&self.flange)
+    }
+
     /// The flange pose and the geometric Jacobian of the flange origin at `q`.
     pub fn forward_with_jacobian(&self, q: &Joints) -> (Pose, Jacobian) {
         let mut m = Mat3::identity();

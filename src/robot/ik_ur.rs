@@ -266,6 +266,11 @@ fn nearest_equivalent(angle: f64, reference: f64, lower: f64, upper: f64) -> Opt
         return Some(angle + TAU * k);
     }
     let k = ((reference - angle) / TAU).round();
+    // The equivalent nearest the reference, when it is within the limits (almost always).
+    let nearest = angle + TAU * k;
+    if nearest >= lower && nearest <= upper {
+        return Some(nearest);
+    }
     let mut best: Option<f64> = None;
     for dk in [-1.0, 0.0, 1.0, -2.0, 2.0] {
         let c = angle + TAU * (k + dk);

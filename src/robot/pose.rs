@@ -148,13 +148,14 @@ pub fn rotation_log(r: &Mat3) -> Vec3 {
     let cos_angle = ((r.trace() - 1.0) * 0.5).clamp(-1.0, 1.0);
     let sin_angle = vee.norm();
     if cos_angle > 0.0 {
+        if sin_angle < 1e-4 {
+            // Near the identity (every residual of an iterative solver):
+            // angle / sin(angle) = 1 + sin²/6 + O(sin⁴), exact to 1e-17 here.
+            return vee * (1.0 + sin_angle * sin_angle / 6.0);
+        }
         // Away from π: angle from atan2, scale vee by angle / sin(angle).
         let angle = sin_angle.atan2(cos_angle);
-        if sin_angle < 1e-8 {
-            vee * (1.0 + angle * angle / 6.0)
-        } else {
-            vee * (angle / sin_angle)
-        }
+        vee * (angle / sin_angle)
     } else {
         crate::math::matrix_to_rotvec(r)
     }

@@ -267,8 +267,29 @@ impl TouchLogBuilder {
         Self::default()
     }
 
+    /// An empty builder with room for `rows` touches.
+    pub fn with_capacity(rows: usize) -> Self {
+        TouchLogBuilder {
+            row_group: Vec::with_capacity(rows),
+            positions: Vec::with_capacity(rows),
+            rotations: Vec::with_capacity(rows),
+            lines: Vec::with_capacity(rows),
+            approach: Vec::with_capacity(rows),
+            stop: Vec::with_capacity(rows),
+            joints: Vec::with_capacity(rows),
+            ..Self::default()
+        }
+    }
+
     /// Adds a stylus (or returns the existing one's index).
     pub fn stylus(&mut self, name: &str) -> usize {
+        // Rows usually arrive stylus after stylus.
+        if let Some(g) = self.last_group {
+            let s = self.groups[g].stylus;
+            if self.styli[s].name == name {
+                return s;
+            }
+        }
         if let Some(&i) = self.stylus_index.get(name) {
             return i;
         }
@@ -373,12 +394,20 @@ impl TouchLogBuilder {
         let mut groups = Vec::with_capacity(self.groups.len());
         for (pending, start) in self.groups.into_iter().zip(starts) {
             let end = start + pending.rows;
-            let sum: Mat3 = rotations[start..end].iter().sum();
-            let rotation = nearest_rotation(&sum);
-            let rotation_spread = rotations[start..end]
-                .iter()
-                .map(|r| rotation_angle_between(r, &rotation))
-                .fold(0.0, f64::max);
+            let group_rotations = &rotations[start..end];
+            let (rotation, rotation_spread) = match group_rotations.first() {
+                // One orientation repeated exactly (simulated logs, most real ones).
+                Some(first) if group_rotations.iter().all(|r| r == first) => (*first, 0.0),
+                _ => {
+                    let sum: Mat3 = group_rotations.iter().sum();
+                    let rotation = nearest_rotation(&sum);
+                    let spread = group_rotations
+                        .iter()
+                        .map(|r| rotation_angle_between(r, &rotation))
+                        .fold(0.0, f64::max);
+                    (rotation, spread)
+                }
+            };
             groups.push(Group {
                 stylus: pending.stylus,
                 label: pending.label,

@@ -7,7 +7,7 @@ use super::parts::{LocalGeometry, MovingCollider};
 use super::{Contact, SceneCollider, SceneItem, World};
 use crate::math::Vec3;
 use crate::math::parry_convert::{from_parry_vector, to_parry_pose, to_parry_vector};
-use crate::robot::{Joints, Pose};
+use crate::robot::{JOINT_COUNT, Joints, Pose};
 use parry3d_f64::query::{
     DefaultQueryDispatcher, NonlinearRigidMotion, ShapeCastOptions, cast_shapes,
     cast_shapes_nonlinear, intersection_test,
@@ -210,8 +210,18 @@ impl World {
     pub fn cast_links(&self, q_start: &Joints, q_end: &Joints) -> Option<Contact> {
         let fs = self.robot.truth.joint_frames(q_start);
         let fe = self.robot.truth.joint_frames(q_end);
-        let travel = (self.robot.truth.forward(q_end).translation
-            - self.robot.truth.forward(q_start).translation)
+        self.cast_links_between(&fs, &fe)
+    }
+
+    /// [`World::cast_links`] between the true joint frames `fs` and `fe`.
+    fn cast_links_between(
+        &self,
+        fs: &[Pose; JOINT_COUNT],
+        fe: &[Pose; JOINT_COUNT],
+    ) -> Option<Contact> {
+        let truth = &self.robot.truth;
+        let travel = (truth.flange_from_frames(fe).translation
+            - truth.flange_from_frames(fs).translation)
             .norm();
         let mut all = Bounds::empty();
         for m in &self.link_colliders {
@@ -277,10 +287,13 @@ impl World {
     /// The first contact of the tool or the arm while the true arm moves from `q_start`
     /// to `q_end` (the tool translating straight between the two true flange poses).
     pub fn first_contact(&self, q_start: &Joints, q_end: &Joints) -> Option<Contact> {
-        let start = self.true_flange(q_start);
-        let end = self.true_flange(q_end);
+        let truth = &self.robot.truth;
+        let fs = truth.joint_frames(q_start);
+        let fe = truth.joint_frames(q_end);
+        let start = truth.flange_from_frames(&fs);
+        let end = truth.flange_from_frames(&fe);
         let tool = self.cast_tool(&start, &(end.translation - start.translation));
-        let links = self.cast_links(q_start, q_end);
+        let links = self.cast_links_between(&fs, &fe);
         match (tool, links) {
             (Some(t), Some(l)) => Some(if l.fraction < t.fraction { l } else { t }),
             (t, l) => t.or(l),
