@@ -1,7 +1,7 @@
 //! Runs a method on a touch log: checks the data, fits, solves, propagates the
 //! uncertainty and collects the diagnostics.
 
-use super::diagnostics::{check_design, check_groups, outlier_warnings};
+use super::diagnostics::{check_design, check_groups, outlier_warnings, small_cap_warning};
 use super::group_fit::{GroupSphere, cap_half_angle, center_information_inverse, fit_group};
 use super::pose_design::PoseDesign;
 use super::tcp_joint::{JointFailure, JointSolver, JointState, JointTouch};
@@ -55,9 +55,26 @@ pub fn calibrate(log: &TouchLog, options: &CalibrationOptions) -> Result<Calibra
         ));
     }
     let mut designs = Vec::new();
+    // Every sphere group is fitted once: for the cap check, the two-step methods and the
+    // joint method's start (algebraic).
+    let group_fit = if options.method == Method::Joint {
+        SphereFit::Algebraic
+    } else {
+        options.sphere_fit
+    };
+    let mut fitted = Vec::new();
     for &s in &styli {
         let groups: Vec<&Group> = log.groups_of(s).filter(|g| g.kind == kind).collect();
         check_groups(log, &groups, kind, &mut warnings)?;
+        if kind == TouchKind::Sphere {
+            let fits = fit_groups(log, s, group_fit, options)?;
+            for f in &fits {
+                small_cap_warning(log, f.group, f.cap_half_angle, &mut warnings);
+            }
+            fitted.push(fits);
+        } else {
+            fitted.push(Vec::new());
+        }
         let rotations: Vec<Mat3> = if kind == TouchKind::Point {
             groups
                 .iter()
@@ -90,9 +107,17 @@ pub fn calibrate(log: &TouchLog, options: &CalibrationOptions) -> Result<Calibra
         Method::VirtualReference | Method::Stacked => styli
             .iter()
             .zip(designs)
-            .map(|(&s, design)| two_step(log, s, options, design, &mut warnings))
+            .zip(fitted)
+            .map(|((&s, design), fits)| two_step(log, s, options, design, fits, &mut warnings))
             .collect::<Result<Vec<_>>>()?,
-        Method::Joint => joint(log, &styli, designs, options.estimate_radius, &mut warnings)?,
+        Method::Joint => joint(
+            log,
+            &styli,
+            designs,
+            &fitted,
+            options.estimate_radius,
+            &mut warnings,
+        )?,
         Method::FourPoint => styli
             .iter()
             .zip(designs)
@@ -121,11 +146,13 @@ fn known_rho(log: &TouchLog, stylus: usize) -> Option<f64> {
     Some(log.sphere_radius? + log.styli[stylus].ball_radius?)
 }
 
+/// One sphere group with its fit.
 struct FittedGroup<'a> {
     group: &'a Group,
     fit: GroupSphere,
     info_inv: Option<Mat3>,
     ssr: f64,
+    cap_half_angle: f64,
 }
 
 fn fit_groups<'a>(
@@ -173,11 +200,13 @@ fn fit_groups<'a>(
             let fit = fit_group(points, fit, rho, &options.jacobi).map_err(context)?;
             let ssr = fit.sphere.residuals(points).map(|r| r * r).sum();
             let info_inv = center_information_inverse(points, &fit.sphere, fit.free_radius);
+            let cap_half_angle = cap_half_angle(points, &fit.sphere.center);
             Ok(FittedGroup {
                 group,
                 fit,
                 info_inv,
                 ssr,
+                cap_half_angle,
             })
         })
         .collect()
@@ -193,7 +222,7 @@ fn group_report(log: &TouchLog, g: &FittedGroup, closure: f64) -> GroupReport {
         radius: Some(g.fit.sphere.radius),
         rms_residual: g.fit.sphere.rms(points),
         condition: Some(g.fit.condition),
-        cap_half_angle: Some(cap_half_angle(points, &g.fit.sphere.center)),
+        cap_half_angle: Some(g.cap_half_angle),
         closure,
         iterations: g.fit.iterations,
     }
@@ -211,10 +240,10 @@ fn two_step(
     stylus: usize,
     options: &CalibrationOptions,
     design: PoseDesign,
+    fits: Vec<FittedGroup>,
     warnings: &mut Warnings,
 ) -> Result<StylusCalibration> {
     let name = log.styli[stylus].name.clone();
-    let fits = fit_groups(log, stylus, options.sphere_fit, options)?;
     let pairs = || fits.iter().map(|f| (f.group.rotation, f.fit.sphere.center));
     let rotations: Vec<Mat3> = fits.iter().map(|f| f.group.rotation).collect();
     let (tcp, center, coefficients): (Vec3, Vec3, Vec<Mat3>) = match options.method {
@@ -302,6 +331,7 @@ fn joint(
     log: &TouchLog,
     styli: &[usize],
     designs: Vec<PoseDesign>,
+    fitted: &[Vec<FittedGroup>],
     estimate_radius: bool,
     warnings: &mut Warnings,
 ) -> Result<Vec<StylusCalibration>> {
@@ -313,10 +343,8 @@ fn joint(
         center: Vec3::zeros(),
     };
     let mut touches = Vec::with_capacity(log.len());
-    let start_options = CalibrationOptions::default();
-    for (k, &s) in styli.iter().enumerate() {
+    for (k, (&s, fits)) in styli.iter().zip(fitted).enumerate() {
         let name = &log.styli[s].name;
-        let fits = fit_groups(log, s, SphereFit::Algebraic, &start_options)?;
         let (t, c) =
             tcp_stacked::solve(fits.iter().map(|f| (f.group.rotation, f.fit.sphere.center)))
                 .ok_or_else(|| degenerate_design(name))?;

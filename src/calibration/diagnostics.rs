@@ -3,9 +3,8 @@
 //! a result meaningless are errors; the rest are warnings with numbers.
 
 use super::StylusCalibration;
-use super::group_fit::{cap_half_angle, out_of_plane_ratio};
+use super::group_fit::out_of_plane_ratio;
 use super::pose_design::{PoseDesign, WEAK_SINGULAR_VALUE};
-use super::sphere_fit_algebraic::fit_algebraic;
 use super::warnings::Warnings;
 use crate::error::{Error, Result};
 use crate::math::Mat3;
@@ -23,8 +22,8 @@ pub const OUTLIER_SIGMAS: f64 = 5.0;
 /// noise-free data is not flagged.
 pub const OUTLIER_FLOOR_M: f64 = 1e-6;
 
-/// Checks every group of one stylus: size (error), orientation spread, cap and
-/// coplanarity (warnings).
+/// Checks every group of one stylus: size (error), orientation spread and coplanarity
+/// (warnings); the cap is checked on the fitted spheres ([`small_cap_warning`]).
 ///
 /// # Errors
 /// [`Error::Table`] naming the first line of a sphere group with fewer than 4 touches.
@@ -60,17 +59,6 @@ format!(
         }
         if kind == TouchKind::Sphere {
             let points = log.group_positions(g);
-            if let Ok(sphere) = fit_algebraic(points) {
-                let cap = cap_half_angle(points, &sphere.center).to_degrees();
-                if cap < SMALL_CAP_DEG {
-                    warnings.push(
-&format!("small cap {name}"),
-format!(
-                        "stylus `{name}`, group `{}` (line {line}): the touches cover a cap of half-angle {cap:.1}° (< {SMALL_CAP_DEG}°): the radius and the centre along the cap's axis are poorly determined and an algebraic fit is biased",
-                        g.label
-                    ));
-                }
-            }
             let ratio = out_of_plane_ratio(points);
             if ratio < COPLANAR_RATIO {
                 warnings.push(
@@ -83,6 +71,28 @@ format!(
         }
     }
     Ok(())
+}
+
+/// Warns when the touches of sphere group `group` cover a cap of half-angle
+/// `cap_half_angle` (radians, about its fitted centre) below [`SMALL_CAP_DEG`].
+pub fn small_cap_warning(
+    log: &TouchLog,
+    group: &Group,
+    cap_half_angle: f64,
+    warnings: &mut Warnings,
+) {
+    let cap = cap_half_angle.to_degrees();
+    if cap < SMALL_CAP_DEG {
+        let name = &log.styli[group.stylus].name;
+        let line = log.group_line(group);
+        warnings.push(
+            &format!("small cap {name}"),
+            format!(
+                "stylus `{name}`, group `{}` (line {line}): the touches cover a cap of half-angle {cap:.1}° (< {SMALL_CAP_DEG}°): the radius and the centre along the cap's axis are poorly determined and an algebraic fit is biased",
+                group.label
+            ),
+        );
+    }
 }
 
 /// Analyses the orientations (one per group, or one per row for `point` data);
