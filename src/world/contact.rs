@@ -14,6 +14,10 @@ use parry3d_f64::query::{
 };
 use rapier3d_f64::prelude::QueryFilter;
 
+/// The swept boxes of this many moving parts are kept between the broad-phase query and
+/// the pairwise tests (more parts are boxed twice).
+const CACHED_BOUNDS: usize = 16;
+
 impl World {
     /// Candidate scene colliders (a bit mask over [`SceneItem::ALL`]) whose boxes meet
     /// `bounds`, from the query pipeline's BVH.
@@ -41,17 +45,27 @@ impl World {
         } else {
             Vec3::zeros()
         };
+        let swept = |m: &MovingCollider| world_bounds(&m.geometry, flange).swept(translation);
+        let mut cache = [Bounds::empty(); CACHED_BOUNDS];
         let mut all = Bounds::empty();
-        for m in &self.tool_colliders {
-            all = all.merged(&world_bounds(&m.geometry, flange).swept(translation));
+        for (i, m) in self.tool_colliders.iter().enumerate() {
+            let b = swept(m);
+            if i < CACHED_BOUNDS {
+                cache[i] = b;
+            }
+            all = all.merged(&b);
         }
         let mask = self.scene_candidates(&all);
         if mask == 0 {
             return None;
         }
         let mut best: Option<Contact> = None;
-        for m in &self.tool_colliders {
-            let part_bounds = world_bounds(&m.geometry, flange).swept(translation);
+        for (i, m) in self.tool_colliders.iter().enumerate() {
+            let part_bounds = if i < CACHED_BOUNDS {
+                cache[i]
+            } else {
+                swept(m)
+            };
             for (index, s) in self.scene_colliders.iter().enumerate() {
                 if mask & (1 << index) == 0 || !part_bounds.overlaps(&s.bounds) {
                     continue;
@@ -223,22 +237,31 @@ impl World {
         let travel = (truth.flange_from_frames(fe).translation
             - truth.flange_from_frames(fs).translation)
             .norm();
-        let mut all = Bounds::empty();
-        for m in &self.link_colliders {
+        let moved = |m: &MovingCollider| {
             let b = m.body.unwrap_or(1) - 1;
-            all = all.merged(
-                &world_bounds(&m.geometry, &fs[b]).merged(&world_bounds(&m.geometry, &fe[b])),
-            );
+            world_bounds(&m.geometry, &fs[b]).merged(&world_bounds(&m.geometry, &fe[b]))
+        };
+        let mut cache = [Bounds::empty(); CACHED_BOUNDS];
+        let mut all = Bounds::empty();
+        for (i, m) in self.link_colliders.iter().enumerate() {
+            let b = moved(m);
+            if i < CACHED_BOUNDS {
+                cache[i] = b;
+            }
+            all = all.merged(&b);
         }
         let mask = self.scene_candidates(&all);
         if mask == 0 {
             return None;
         }
         let mut best: Option<Contact> = None;
-        for m in &self.link_colliders {
+        for (i, m) in self.link_colliders.iter().enumerate() {
             let b = m.body.unwrap_or(1) - 1;
-            let bounds =
-                world_bounds(&m.geometry, &fs[b]).merged(&world_bounds(&m.geometry, &fe[b]));
+            let bounds = if i < CACHED_BOUNDS {
+                cache[i]
+            } else {
+                moved(m)
+            };
             for (index, s) in self.scene_colliders.iter().enumerate() {
                 if mask & (1 << index) == 0 || !bounds.overlaps(&s.bounds) {
                     continue;
