@@ -47,7 +47,7 @@ fn benches(c: &mut Criterion) {
     // without encoder noise, see `ProbingModels::record_joints`).
     let study_models = tcpcal::probing::touch::ProbingModels {
         record_joints: false,
-        ..models
+        ..models.clone()
     };
     g.bench_function("touches_ur10e_closed_form_study", |b| {
         b.iter(|| {

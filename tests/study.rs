@@ -177,6 +177,19 @@ fn bad_scenarios_exit_2_with_line_and_key() {
             vec!["robot.urdf", "missing.urdf", "line 4"],
         ),
         (
+            "stylus",
+            (
+                "[robot_noise]",
+                "[probe.stylus.uper]\npretravel_axial_um = 5.0\n[robot_noise]",
+            ),
+            vec!["probe.stylus.uper", "no stylus `uper`", "line 3"],
+        ),
+        (
+            "pole",
+            ("[study]", "[verification]\npole = \"side\"\n[study]"),
+            vec!["verification.pole", "side"],
+        ),
+        (
             "gate",
             (
                 "metric = \"true_error_mm.p95\"",
@@ -386,6 +399,74 @@ fn a_two_point_sweep_matches_plain_runs_at_each_point() {
                 s["repeatability_mm"]["p95"].as_f64().unwrap().to_bits(),
                 "{rp} {method}"
             );
+        }
+    }
+}
+
+/// Direction-dependent pretravel on a 45° cap (pole + 4 ring touches, radial approach,
+/// the pattern centred where the stylus points): the pole and ring touches overtravel by
+/// different amounts, which moves each group's fitted centre toward the pole by
+/// (δ_ring − δ_pole)/(1 − cos 45°). The pole is along the stylus axis, so δ_pole = δ_axial
+/// and δ_ring = (δ_lat + δ_axial)/2, and the shift is +1.707·(δ_lat − δ_axial) along the
+/// stylus axis in every group: the calibration puts it into the TCP (along the axis), and
+/// a measurement with the same pattern cancels it again, so the measured centre is exact
+/// and the styli agree. An isotropic pretravel only shrinks the fitted radius.
+#[test]
+fn a_stylus_own_pretravel_goes_into_its_tcp_along_its_axis() {
+    let dir = temp_dir("stylus-pretravel");
+    let scenario = write_scenario(
+        &dir,
+        r#"
+name = "stylus_pretravel"
+[tool]
+file = "tools/paper_probe.toml"
+styli = ["main", "upper", "lower"]
+[probe.stylus.main]
+pretravel_lateral_um = 20.0
+[probe.stylus.upper]
+pretravel_lateral_um = 20.0
+pretravel_axial_um = 0.0
+[probe.stylus.lower]
+pretravel_lateral_um = 50.0
+pretravel_axial_um = 50.0
+[study]
+trials = 2
+repeats = 1
+methods = ["virtual-reference"]
+[verification]
+measurements = 1
+[outputs]
+plots = false
+"#,
+    );
+    let out = tcpcal(&[
+        "run",
+        scenario.to_str().unwrap(),
+        "--quiet",
+        "--out",
+        dir.join("o").to_str().unwrap(),
+    ]);
+    let (stdout, err) = text(&out);
+    assert!(out.status.success(), "{stdout}{err}");
+    let v = summary_without_timing(&dir.join("o"));
+    let m = &v["methods"]["virtual-reference"];
+    let figure = |stylus: &str, metric: &str| m[stylus][metric]["mean"].as_f64().unwrap();
+    let h = 0.5 / (1.0 - std::f64::consts::FRAC_1_SQRT_2) * 0.020;
+    // (stylus, its axis in the flange frame, the expected TCP error along it)
+    for (stylus, axis, along) in [("main", "z", h), ("upper", "x", h), ("lower", "z", 0.0)] {
+        // First order in δ/R: the second-order remainder is below 0.1 µm here.
+        let e = figure(stylus, &format!("error_{axis}_mm"));
+        assert!(
+            (e - along).abs() < 2e-4,
+            "{stylus}: {e} mm, expected {along} mm"
+        );
+        let total = figure(stylus, "true_error_mm");
+        assert!((total - along).abs() < 2e-4, "{stylus}: |error| {total} mm");
+        for axis in ["x", "y", "z"] {
+            let o = figure(stylus, &format!("verification_offset_{axis}_mm"));
+            assert!(o.abs() < 1e-6, "{stylus} offset {axis}: {o} mm");
+            let d = figure(stylus, &format!("stylus_difference_{axis}_mm"));
+            assert!(d.abs() < 1e-6, "{stylus} difference {axis}: {d} mm");
         }
     }
 }

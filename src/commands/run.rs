@@ -366,8 +366,13 @@ fn run_sweep(args: &RunArgs, scenario: &Scenario) -> Result<RunReport> {
             all_pass &= g.pass;
             gate_lines.push_str(&format!("{where_}: {}\n", describe(g)));
         }
-        let stylus = &run.stats.styli[0];
-        for method in &run.stats.methods {
+        let several_styli = run.stats.styli.len() > 1;
+        for (stylus, method) in run
+            .stats
+            .styli
+            .iter()
+            .flat_map(|s| run.stats.methods.iter().map(move |m| (s, m)))
+        {
             let Some(set) = run.stats.set(method, stylus) else {
                 continue;
             };
@@ -400,9 +405,14 @@ fn run_sweep(args: &RunArgs, scenario: &Scenario) -> Result<RunReport> {
                 .as_float()
                 .or_else(|| point.values[0].1.as_integer().map(|i| i as f64))
                 .unwrap_or((pi + 1) as f64); // non-numeric values: the point's number
+            let curve = if several_styli {
+                format!("{method}, {stylus}")
+            } else {
+                method.clone()
+            };
             let label = match point.values.get(1) {
-                Some((k, v)) => format!("{method}, {k} = {}", toml_text(v)),
-                None => method.clone(),
+                Some((k, v)) => format!("{curve}, {k} = {}", toml_text(v)),
+                None => curve,
             };
             for (mi, f) in figures.iter().enumerate() {
                 match curves[mi].iter_mut().find(|c| c.0 == label) {

@@ -26,6 +26,7 @@ pub fn trial_world(scenario: &Scenario, rng: &mut impl rand::Rng) -> Result<Worl
 pub fn probing_models(scenario: &Scenario) -> ProbingModels {
     ProbingModels {
         pretravel: scenario.pretravel,
+        stylus_pretravel: scenario.stylus_pretravel.clone(),
         controller: scenario.controller,
         noise: scenario.robot_noise,
         record_joints: true,

@@ -2,7 +2,8 @@
 //!
 //! For stylus `k` at flange orientation `R`, the pattern's pole is the direction from
 //! the sphere centre toward the stylus's shank, `−R·a_k` (`a_k` the stylus axis in the
-//! flange frame): one touch at the pole and the rest evenly spaced on a ring at polar
+//! flange frame), or the sphere's top (base +z) for every stylus ([`Pole`]): one touch
+//! at the pole and the rest evenly spaced on a ring at polar
 //! angle `ring_polar` around it (default 45°; an assumed reading of the paper's five
 //! touches). A touch's *normal* is the unit vector from the sphere centre to the ball
 //! centre at contact; its *direction* is the motion: toward the centre (`radial`) or
@@ -20,8 +21,19 @@ pub enum Approach {
     /// Along the surface normal, toward the centre.
     #[default]
     Radial,
-    /// Along the stylus axis (toward the sphere) for every touch.
+    /// Along the pattern's axis (toward the sphere, against the pole) for every touch:
+    /// along the stylus axis for the default pole.
     Axial,
+}
+
+/// Where a group's pattern is centred on the sphere.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Pole {
+    /// Where the stylus points: `−R·a` (each stylus touches along its own axis).
+    #[default]
+    StylusAxis,
+    /// The sphere's top, base +z, whatever the stylus (touching from above).
+    SphereTop,
 }
 
 /// The procedure of one calibration, SI units.
@@ -35,6 +47,8 @@ pub struct Procedure {
     pub ring_polar: f64,
     /// Approach of the touches.
     pub approach: Approach,
+    /// Where the pattern is centred.
+    pub pole: Pole,
     /// Stand-off before the touch, metres.
     pub standoff: f64,
     /// Retract after the touch, metres.
@@ -79,7 +93,10 @@ impl Procedure {
         axis: &Vec3,
     ) -> impl Iterator<Item = TouchTarget> + '_ {
         let rotation = self.orientations[group];
-        let pole = -(rotation * axis).normalize();
+        let pole = match self.pole {
+            Pole::StylusAxis => -(rotation * axis).normalize(),
+            Pole::SphereTop => Vec3::z(),
+        };
         let ring = self.touches_per_group.saturating_sub(1).max(1);
         (0..self.touches_per_group).map(move |index| {
             let normal = if index == 0 {

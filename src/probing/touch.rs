@@ -22,10 +22,12 @@ use crate::world::World;
 use rand::Rng;
 
 /// The error models of one probing run.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, PartialEq, Default)]
 pub struct ProbingModels {
     /// Probe pretravel.
     pub pretravel: PretravelModel,
+    /// Styli (indices into the world's tool) with their own pretravel.
+    pub stylus_pretravel: Vec<(usize, PretravelModel)>,
     /// Controller timing.
     pub controller: ControllerModel,
     /// Robot noise.
@@ -34,6 +36,16 @@ pub struct ProbingModels {
     /// without it and without encoder noise the recorded pose is the commanded one,
     /// which is what the nominal kinematics of those joints give (default: false).
     pub record_joints: bool,
+}
+
+impl ProbingModels {
+    /// The pretravel of stylus `stylus` (its own, or the probe's).
+    pub fn pretravel_of(&self, stylus: usize) -> &PretravelModel {
+        self.stylus_pretravel
+            .iter()
+            .find(|(k, _)| *k == stylus)
+            .map_or(&self.pretravel, |(_, m)| m)
+    }
 }
 
 /// What the controller recorded for one touch.
@@ -212,7 +224,9 @@ pub fn simulate_touch<R: Rng + ?Sized>(
 
     // Trigger, controller, recording.
     let frame = StylusFrame::from_stem(&tool.stem_from, &t);
-    let pretravel = models.pretravel.sample(&frame, &(r.transpose() * d), rng);
+    let pretravel = models
+        .pretravel_of(stylus)
+        .sample(&frame, &(r.transpose() * d), rng);
     let phase = models.controller.sample_phase(rng);
     let s_trigger = s + pretravel;
     let s_recorded = s_trigger + models.controller.recorded_distance(phase);

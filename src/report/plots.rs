@@ -194,17 +194,26 @@ pub fn sweep_svg(
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
             (a.min(v), b.max(v))
         });
-    let y1 = curves
+    // The y range includes 0 and every value (signed metrics go below 0).
+    let (y0, y1) = curves
         .iter()
         .flat_map(|c| c.1.iter().map(|p| p.1))
         .filter(|v| v.is_finite())
-        .fold(0.0f64, f64::max);
+        .fold((0.0f64, 0.0f64), |(a, b), v| (a.min(v), b.max(v)));
     let (x0, x1) = if x1 > x0 {
         (x0, x1)
     } else {
         (x0 - 1.0, x0 + 1.0)
     };
-    let y1 = if y1 > 0.0 { y1 * 1.1 } else { 1.0 };
+    let (y0, y1) = if y1 > y0 {
+        let margin = 0.1 * (y1 - y0);
+        (
+            if y0 < 0.0 { y0 - margin } else { 0.0 },
+            if y1 > 0.0 { y1 + margin } else { 0.0 },
+        )
+    } else {
+        (0.0, 1.0)
+    };
     let mut svg = String::new();
     {
         let root = SVGBackend::with_string(&mut svg, (800, 480)).into_drawing_area();
@@ -214,7 +223,7 @@ pub fn sweep_svg(
             .margin(15)
             .x_label_area_size(45)
             .y_label_area_size(70)
-            .build_cartesian_2d(x0..x1, 0.0..y1)
+            .build_cartesian_2d(x0..x1, y0..y1)
             .map_err(&err)?;
         chart
             .configure_mesh()

@@ -36,6 +36,14 @@ pub fn summary_json(scenario: &str, run: &StudyRun, gates: &[GateResult], timing
                 o["verification_center_error_mm"] = full(&set.verification_center_error_mm);
                 o["verification_spread_mm"] = full(&set.verification_spread_mm);
                 o["verification_vs_calibration_mm"] = full(&set.verification_vs_calibration_mm);
+                for axis in ["x", "y", "z"] {
+                    for metric in ["verification_offset", "stylus_difference"] {
+                        let name = format!("{metric}_{axis}_mm");
+                        if let Some(stat) = set.statistic(&name) {
+                            o[name.as_str()] = full(stat);
+                        }
+                    }
+                }
             }
             styli.insert(s.clone(), o);
         }

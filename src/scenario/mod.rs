@@ -15,7 +15,7 @@ use crate::math::{Mat3, Vec3, abc_to_matrix, deg, mm, rot_x, vec_mm};
 use crate::probing::controller::{ControllerModel, RecordingMode};
 use crate::probing::operator::OperatorModel;
 use crate::probing::pretravel::PretravelModel;
-use crate::probing::procedure::{Approach, Procedure};
+use crate::probing::procedure::{Approach, Pole, Procedure};
 use crate::probing::robot_noise::RobotNoise;
 use crate::robot::{KinematicErrorModel, Robot};
 use crate::tool::Tool;
@@ -51,6 +51,8 @@ pub struct Scenario {
     pub pin_enabled: bool,
     /// Probe pretravel.
     pub pretravel: PretravelModel,
+    /// Styli (indices into `tool.styli`) with their own pretravel.
+    pub stylus_pretravel: Vec<(usize, PretravelModel)>,
     /// Controller.
     pub controller: ControllerModel,
     /// Robot noise.
@@ -121,6 +123,10 @@ pub struct StudySpec {
     pub verification_measurements: usize,
     /// Orientations of the verification measurements.
     pub verification_orientations: Vec<Mat3>,
+    /// Styli (indices into the tool's styli) measured at their own orientations.
+    pub stylus_verification_orientations: Vec<(usize, Vec<Mat3>)>,
+    /// The pattern pole of the verification measurements.
+    pub verification_pole: Pole,
     /// The sphere centre of the verification station, when it is not the calibration
     /// sphere (metres).
     pub verification_station: Option<Vec3>,
@@ -133,7 +139,7 @@ pub struct StudySpec {
 }
 
 /// The figures a gate or the adaptive procedure may name.
-pub const METRICS: [&str; 8] = [
+pub const METRICS: [&str; 14] = [
     "true_error_mm",
     "error_x_mm",
     "error_y_mm",
@@ -142,6 +148,12 @@ pub const METRICS: [&str; 8] = [
     "verification_center_error_mm",
     "verification_vs_calibration_mm",
     "verification_spread_mm",
+    "verification_offset_x_mm",
+    "verification_offset_y_mm",
+    "verification_offset_z_mm",
+    "stylus_difference_x_mm",
+    "stylus_difference_y_mm",
+    "stylus_difference_z_mm",
 ];
 /// The statistics of a figure.
 pub const STATISTICS: [&str; 5] = ["mean", "std", "p50", "p95", "max"];
@@ -173,6 +185,10 @@ pub fn line_of_key(text: &str, dotted: &str) -> Option<usize> {
                 .trim_end_matches(']')
                 .trim()
                 .to_string();
+            // A key that names a table (`probe.stylus.NAME`) is at its header.
+            if current == dotted {
+                return Some(i + 1);
+            }
             continue;
         }
         if current == table {
@@ -350,6 +366,47 @@ impl Scenario {
                 p.repeatability_2sigma_um,
             )? * 0.5e-6,
         };
+        // A stylus named in a per-stylus table must be one of the tool's.
+        let tool_stylus = |table: &str, name: &str| -> Result<usize> {
+            tool.stylus(name).map(|(k, _)| k).ok_or_else(|| {
+                bad(
+                    &format!("{table}.{name}"),
+                    format!(
+                        "the tool has no stylus `{name}` (it has {})",
+                        tool.styli
+                            .iter()
+                            .map(|s| s.name.as_str())
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    ),
+                )
+            })
+        };
+        let mut stylus_pretravel = Vec::new();
+        for (name, o) in &p.stylus {
+            let k = tool_stylus("probe.stylus", name)?;
+            let key = |field: &str| format!("probe.stylus.{name}.{field}");
+            let value = |field: &str, v: Option<f64>| -> Result<Option<f64>> {
+                v.map(|v| finite(&key(field), v)).transpose()
+            };
+            let mut m = pretravel;
+            if let Some(v) = value("pretravel_lateral_um", o.pretravel_lateral_um)? {
+                m.lateral_mean = v * 1e-6;
+            }
+            if let Some(v) = value("lobe_amplitude_um", o.lobe_amplitude_um)? {
+                m.lobe_amplitude = v * 1e-6;
+            }
+            if let Some(v) = value("lobe_phase_deg", o.lobe_phase_deg)? {
+                m.lobe_phase = deg(v);
+            }
+            if let Some(v) = value("pretravel_axial_um", o.pretravel_axial_um)? {
+                m.axial = v * 1e-6;
+            }
+            if let Some(v) = o.repeatability_2sigma_um {
+                m.repeatability_sigma = non_negative(&key("repeatability_2sigma_um"), v)? * 0.5e-6;
+            }
+            stylus_pretravel.push((k, m));
+        }
 
         let c = &raw.controller;
         let recording = match c.recording.as_str() {
@@ -437,6 +494,15 @@ impl Scenario {
                 ));
             }
         };
+        let pole_of = |key: &str, value: &str| match value {
+            "stylus_axis" => Ok(Pole::StylusAxis),
+            "sphere_top" => Ok(Pole::SphereTop),
+            other => Err(bad(
+                key,
+                format!("`{other}` is not `stylus_axis` or `sphere_top`"),
+            )),
+        };
+        let pole = pole_of("procedure.pole", &pr.pole)?;
         let orientations: Vec<Mat3> = if pr.random_orientations > 0 {
             let cone = deg(positive("procedure.random_cone_deg", pr.random_cone_deg)?);
             crate::probing::procedure::random_orientations(pr.random_orientations, cone, raw.seed)
@@ -465,11 +531,33 @@ impl Scenario {
             touches_per_group: pr.touches_per_group,
             ring_polar: deg(positive("procedure.ring_polar_deg", pr.ring_polar_deg)?),
             approach,
+            pole,
             standoff: mm(positive("procedure.standoff_mm", pr.standoff_mm)?),
             retract: mm(positive("procedure.retract_mm", pr.retract_mm)?),
             ik_seed: raw.robot.ik_seed_deg.map(deg).into(),
         };
-        let study = validate_study(&raw, &bad)?;
+        let mut study = validate_study(&raw, &bad)?;
+        study.verification_pole = match &raw.verification.pole {
+            Some(p) => pole_of("verification.pole", p)?,
+            None => pole,
+        };
+        for (name, o) in &raw.verification.stylus {
+            let k = tool_stylus("verification.stylus", name)?;
+            if o.orientations_abc_deg.is_empty() {
+                return Err(bad(
+                    &format!("verification.stylus.{name}.orientations_abc_deg"),
+                    "give at least one orientation".into(),
+                ));
+            }
+            let orientations = o
+                .orientations_abc_deg
+                .iter()
+                .map(|a| abc_to_matrix(deg(a[0]), deg(a[1]), deg(a[2])))
+                .collect();
+            study
+                .stylus_verification_orientations
+                .push((k, orientations));
+        }
         Ok(Scenario {
             study,
             file: path.to_path_buf(),
@@ -484,6 +572,7 @@ impl Scenario {
             scene,
             pin_enabled: raw.pin.enabled,
             pretravel,
+            stylus_pretravel,
             controller,
             robot_noise,
             operator,
@@ -644,6 +733,8 @@ fn validate_study(raw: &RawScenario, bad: &dyn Fn(&str, String) -> Error) -> Res
             None => None,
         },
         verification_orientations,
+        stylus_verification_orientations: Vec::new(),
+        verification_pole: Pole::StylusAxis,
         gates,
         trials_csv: raw.outputs.trials_csv,
         plots: raw.outputs.plots,

@@ -4,6 +4,7 @@
 
 use crate::robot::KinematicErrorModel;
 use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
 
 /// The whole file.
 #[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
@@ -174,6 +175,32 @@ pub struct RawProbe {
     pub pretravel_axial_um: f64,
     /// Unidirectional repeatability, 2σ, µm (default: 0).
     pub repeatability_2sigma_um: f64,
+    /// Per-stylus values, `[probe.stylus.NAME]`: a stylus's own pretravel (a probe is
+    /// qualified per stylus because pretravel depends on the stylus's length, stiffness
+    /// and direction); keys left out take the `[probe]` value (default: none).
+    #[serde(skip_serializing_if = "BTreeMap::is_empty")]
+    pub stylus: BTreeMap<String, RawStylusProbe>,
+}
+
+/// `[probe.stylus.NAME]`: the `[probe]` keys for one stylus, each optional.
+#[derive(Debug, Clone, PartialEq, Default, Deserialize, Serialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RawStylusProbe {
+    /// Mean lateral pretravel, µm.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub pretravel_lateral_um: Option<f64>,
+    /// Amplitude of the three-lobed lateral pretravel variation, µm.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub lobe_amplitude_um: Option<f64>,
+    /// Azimuth of the first lobe maximum around the stylus axis, deg.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub lobe_phase_deg: Option<f64>,
+    /// Axial pretravel, µm.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub pretravel_axial_um: Option<f64>,
+    /// Unidirectional repeatability, 2σ, µm.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub repeatability_2sigma_um: Option<f64>,
 }
 
 /// `[controller]`.
@@ -266,6 +293,9 @@ pub struct RawProcedure {
     /// `radial` (toward the sphere centre) or `axial` (every touch along the stylus axis)
     /// (default: `radial`).
     pub approach: String,
+    /// Where each group's pattern is centred: `stylus_axis` (where the stylus points) or
+    /// `sphere_top` (base +z, touching from above) (default: `stylus_axis`).
+    pub pole: String,
     /// Stand-off before the touch, mm (default: 5).
     pub standoff_mm: f64,
     /// Retract distance after the touch, mm (default: 5).
@@ -286,6 +316,7 @@ impl Default for RawProcedure {
             touches_per_group: 5,
             ring_polar_deg: 45.0,
             approach: "radial".into(),
+            pole: "stylus_axis".into(),
             standoff_mm: 5.0,
             retract_mm: 5.0,
         }
@@ -349,6 +380,23 @@ pub struct RawVerification {
     /// Measure at another station: the sphere centre there, base frame, mm (default:
     /// none, the calibration sphere). The paper claims the TCP holds "at any station".
     pub station_center_mm: Option<[f64; 3]>,
+    /// The measurements' pattern pole, `stylus_axis` or `sphere_top` (default: the
+    /// procedure's).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub pole: Option<String>,
+    /// Per-stylus orientations, `[verification.stylus.NAME]` (default: none, every
+    /// stylus uses `orientations_abc_deg`).
+    #[serde(skip_serializing_if = "BTreeMap::is_empty")]
+    pub stylus: BTreeMap<String, RawStylusVerification>,
+}
+
+/// `[verification.stylus.NAME]`.
+#[derive(Debug, Clone, PartialEq, Default, Deserialize, Serialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RawStylusVerification {
+    /// This stylus's measurement orientations, A, B, C deg (measurement k uses
+    /// orientation k mod len).
+    pub orientations_abc_deg: Vec<[f64; 3]>,
 }
 
 impl Default for RawVerification {
@@ -357,6 +405,8 @@ impl Default for RawVerification {
             station_center_mm: None,
             measurements: 0,
             orientations_abc_deg: vec![[-180.0, 0.0, -180.0]],
+            pole: None,
+            stylus: BTreeMap::new(),
         }
     }
 }

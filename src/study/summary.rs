@@ -24,6 +24,20 @@ pub struct MetricSet {
     pub verification_spread_mm: Statistic,
     /// Verification: |mean measured centre − the calibration's own centre|, per trial.
     pub verification_vs_calibration_mm: Statistic,
+    /// Verification: mean measured centre − true centre, x component, per trial.
+    pub verification_offset_x_mm: Statistic,
+    /// y component.
+    pub verification_offset_y_mm: Statistic,
+    /// z component.
+    pub verification_offset_z_mm: Statistic,
+    /// Verification: this stylus's mean measured centre − that of the first verified
+    /// stylus of the same trial and method, x component (multi-stylus agreement, the
+    /// paper's Table 4).
+    pub stylus_difference_x_mm: Statistic,
+    /// y component.
+    pub stylus_difference_y_mm: Statistic,
+    /// z component.
+    pub stylus_difference_z_mm: Statistic,
     /// Calibrations whose 95 % region covered the truth.
     pub covered: u64,
     /// Calibrations that gave a result.
@@ -44,6 +58,12 @@ impl MetricSet {
             "verification_center_error_mm" => &self.verification_center_error_mm,
             "verification_spread_mm" => &self.verification_spread_mm,
             "verification_vs_calibration_mm" => &self.verification_vs_calibration_mm,
+            "verification_offset_x_mm" => &self.verification_offset_x_mm,
+            "verification_offset_y_mm" => &self.verification_offset_y_mm,
+            "verification_offset_z_mm" => &self.verification_offset_z_mm,
+            "stylus_difference_x_mm" => &self.stylus_difference_x_mm,
+            "stylus_difference_y_mm" => &self.stylus_difference_y_mm,
+            "stylus_difference_z_mm" => &self.stylus_difference_z_mm,
             _ => return None,
         })
     }
@@ -80,6 +100,15 @@ impl MetricSet {
         self.verification_spread_mm.merge(&o.verification_spread_mm);
         self.verification_vs_calibration_mm
             .merge(&o.verification_vs_calibration_mm);
+        self.verification_offset_x_mm
+            .merge(&o.verification_offset_x_mm);
+        self.verification_offset_y_mm
+            .merge(&o.verification_offset_y_mm);
+        self.verification_offset_z_mm
+            .merge(&o.verification_offset_z_mm);
+        self.stylus_difference_x_mm.merge(&o.stylus_difference_x_mm);
+        self.stylus_difference_y_mm.merge(&o.stylus_difference_y_mm);
+        self.stylus_difference_z_mm.merge(&o.stylus_difference_z_mm);
         self.covered += o.covered;
         self.calibrations += o.calibrations;
         self.failures += o.failures;
@@ -129,6 +158,7 @@ impl StudyStats {
             return;
         }
         for (mi, per_method) in t.results.iter().enumerate() {
+            let first_offset = per_method.iter().find_map(|r| r.verification_offset);
             for (si, r) in per_method.iter().enumerate() {
                 let set = &mut self.sets[mi][si];
                 for rep in &r.repeats {
@@ -155,6 +185,17 @@ impl StudyStats {
                 }
                 if let Some(v) = r.verification_vs_calibration {
                     set.verification_vs_calibration_mm.add(to_mm(v));
+                }
+                if let Some(v) = r.verification_offset {
+                    set.verification_offset_x_mm.add(to_mm(v.x));
+                    set.verification_offset_y_mm.add(to_mm(v.y));
+                    set.verification_offset_z_mm.add(to_mm(v.z));
+                    if let Some(first) = first_offset {
+                        let d = v - first;
+                        set.stylus_difference_x_mm.add(to_mm(d.x));
+                        set.stylus_difference_y_mm.add(to_mm(d.y));
+                        set.stylus_difference_z_mm.add(to_mm(d.z));
+                    }
                 }
             }
         }

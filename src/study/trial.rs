@@ -44,6 +44,8 @@ pub struct MethodStylusTrial {
     /// cell that knows its sphere only through the robot can measure (the paper's
     /// Table 3 reference was measured by the same robot).
     pub verification_vs_calibration: Option<f64>,
+    /// Verification: mean measured centre − true centre (metres).
+    pub verification_offset: Option<Vec3>,
     /// Verification: the K measured centres (metres).
     pub verification_centers: Vec<Vec3>,
 }
@@ -110,6 +112,9 @@ pub struct TrialContext<'a> {
     pub kinds: CalibrationKinds,
     /// The verification procedure (its orientations are the verification orientations).
     pub verification: Procedure,
+    /// Styli (indices into the tool) measured at their own orientations, with their
+    /// verification procedure.
+    pub stylus_verification: Vec<(usize, Procedure)>,
 }
 
 impl<'a> TrialContext<'a> {
@@ -118,11 +123,23 @@ impl<'a> TrialContext<'a> {
         let methods = &scenario.study.methods;
         let mut verification = scenario.procedure.clone();
         verification.orientations = scenario.study.verification_orientations.clone();
+        verification.pole = scenario.study.verification_pole;
+        let stylus_verification = scenario
+            .study
+            .stylus_verification_orientations
+            .iter()
+            .map(|(k, orientations)| {
+                let mut p = verification.clone();
+                p.orientations.clone_from(orientations);
+                (*k, p)
+            })
+            .collect();
         TrialContext {
             scenario,
             seed,
             models: ProbingModels {
                 pretravel: scenario.pretravel,
+                stylus_pretravel: scenario.stylus_pretravel.clone(),
                 controller: scenario.controller,
                 noise: scenario.robot_noise,
                 record_joints: false,
@@ -132,6 +149,7 @@ impl<'a> TrialContext<'a> {
                 pin: methods.iter().any(|m| m.method == Method::FourPoint),
             },
             verification,
+            stylus_verification,
         }
     }
 
@@ -197,8 +215,9 @@ impl<'a> TrialContext<'a> {
                             {
                                 let mean = centers.iter().sum::<Vec3>() / centers.len() as f64;
                                 slot.verification_centers = centers;
-                                slot.verification_center_error =
-                                    Some((mean - verify_world.scene.sphere_center).norm());
+                                let offset = mean - verify_world.scene.sphere_center;
+                                slot.verification_offset = Some(offset);
+                                slot.verification_center_error = Some(offset.norm());
                                 // The calibration's own centre is at the calibration sphere.
                                 slot.verification_vs_calibration = worlds
                                     .station
@@ -239,18 +258,23 @@ impl<'a> TrialContext<'a> {
         let stylus = &world.tool.styli[k];
         let axis = (stylus.ball_center - stylus.stem_from).normalize();
         let n = self.scenario.study.verification_measurements;
-        let groups = self.verification.orientations.len();
+        let procedure = self
+            .stylus_verification
+            .iter()
+            .find(|(s, _)| *s == k)
+            .map_or(&self.verification, |(_, p)| p);
+        let groups = procedure.orientations.len();
         let mut centers = Vec::with_capacity(n);
-        let mut seed = self.verification.ik_seed;
+        let mut seed = procedure.ik_seed;
         for j in 0..n {
-            let mut points = Vec::with_capacity(self.verification.touches_per_group);
-            for target in self.verification.group_targets(j % groups, &axis) {
+            let mut points = Vec::with_capacity(procedure.touches_per_group);
+            for target in procedure.group_targets(j % groups, &axis) {
                 let touch = simulate_touch(
                     world,
                     &self.models,
                     k,
                     &target,
-                    self.verification.standoff,
+                    procedure.standoff,
                     &mut seed,
                     rng,
                 )
