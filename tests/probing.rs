@@ -324,3 +324,26 @@ fn joint_with_nominal_radii_is_biased_by_overtravel_and_free_radius_is_not() {
     assert!(to_mm((r.styli[0].tcp - truth).norm()) < 1e-6);
     assert!((to_mm(r.styli[0].rho.unwrap()) - (15.5 - 0.02)).abs() < 1e-6);
 }
+
+#[test]
+fn the_sphere_top_pole_touches_from_above_at_every_orientation_and_stays_exact() {
+    // Tilted orientations: the default pole would follow the stylus; `sphere_top` keeps
+    // every group's pattern centred on the top of the sphere.
+    let s = scenario(
+        "[tool]\nstyli = [\"main\"]\n[pin]\nenabled = false\n[procedure]\npole = \"sphere_top\"\norientations_abc_deg = [[-180, 0, -180], [0, 0, -180], [-150, 20, 180], [-120, -15, 165]]\n",
+    );
+    let sim = simulate(&s, 1, 0);
+    assert!(sim.faults.is_empty(), "{:?}", sim.faults);
+    let approach = sim.log.approach.as_ref().expect("approach directions");
+    for g in &sim.log.groups {
+        let pole = approach[g.start];
+        assert!(
+            (pole + Vec3::z()).norm() < 1e-12,
+            "group {}: {pole:?}",
+            g.label
+        );
+    }
+    for (name, e) in tcp_error_mm(&sim.log, Method::VirtualReference, SphereFit::Algebraic) {
+        assert!(e.norm() < 1e-6, "{name}: {:e} mm", e.norm());
+    }
+}

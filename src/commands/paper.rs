@@ -247,6 +247,38 @@ fn verification_table(out: &mut String, r: &Reproduced, title: &str, paper_note:
             set.true_error_mm.mean()
         );
     }
+    if r.run.stats.styli.len() > 1 {
+        let first = &r.run.stats.styli[0];
+        let _ = writeln!(
+            out,
+            "
+Mean centre of each stylus − that of `{first}`, per trial (signed, mm):
+"
+        );
+        let _ = writeln!(
+            out,
+            "| stylus | x mean | std | y mean | std | z mean | std |"
+        );
+        let _ = writeln!(out, "|---|---|---|---|---|---|---|");
+        for (si, stylus) in r.run.stats.styli.iter().enumerate().skip(1) {
+            let set = &r.run.stats.sets[mi][si];
+            let (x, y, z) = (
+                &set.stylus_difference_x_mm,
+                &set.stylus_difference_y_mm,
+                &set.stylus_difference_z_mm,
+            );
+            let _ = writeln!(
+                out,
+                "| {stylus} | {:.4} | {:.4} | {:.4} | {:.4} | {:.4} | {:.4} |",
+                x.mean(),
+                x.std(),
+                y.mean(),
+                y.std(),
+                z.mean(),
+                z.std()
+            );
+        }
+    }
     let _ = writeln!(out);
 }
 
@@ -283,7 +315,7 @@ pub fn paper(args: &PaperArgs) -> Result<PaperReport> {
         &mut md,
         &t4,
         "Table 4 — multi-stylus consistency: the star's lower and upper styli",
-        "The paper: lower error 0.021 mm, upper 0.030 mm (distance from each stylus's own mean); the two styli's mean centres differ by about 0.2 mm in z, which the paper blames on probe pretravel.",
+        "The paper: lower error 0.021 mm, upper 0.030 mm (distance from each stylus's own mean); the two styli's mean centres differ by about 0.2 mm in z, which the paper blames on probe pretravel. In our physics pretravel cannot do it (it goes into each stylus's TCP along its axis and cancels in the measurement) and the robot's kinematic errors make the styli disagree by the paper's amount only when they measure in different configurations, and then in x and y as much as in z (`results/studies/README.md`, star_pretravel and star_orientations).",
     );
     let gates: Vec<&GateResult> = [&t2, &t3, &t4]
         .iter()
