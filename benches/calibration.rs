@@ -10,11 +10,8 @@ mod cell;
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use std::hint::black_box;
 use std::path::Path;
-use tcpcal::calibration::sphere_fit_algebraic::fit_algebraic;
-use tcpcal::calibration::tcp_joint::{JointSolver, JointState, JointTouch};
-use tcpcal::calibration::{
-    CalibrationOptions, Method, calibrate, tcp_stacked, tcp_virtual_reference,
-};
+use tcpcal::calibration::tcp_joint::{JointSolver, JointState, JointTouch, stacked_start};
+use tcpcal::calibration::{CalibrationOptions, Method, calibrate, tcp_virtual_reference};
 use tcpcal::touchlog::{format_touch_log, parse_touch_log};
 
 fn paper_like() -> cell::Cell {
@@ -63,15 +60,7 @@ fn benches(c: &mut Criterion) {
         b.iter(|| {
             let log = black_box(log);
             // Start from the stacked solution, as `calibrate` does.
-            let (t, c) = tcp_stacked::solve(log.groups.iter().map(|gr| {
-                (
-                    gr.rotation,
-                    fit_algebraic(log.group_positions(gr))
-                        .map(|s| s.center)
-                        .unwrap_or_default(),
-                )
-            }))
-            .unwrap();
+            let (t, c) = stacked_start(log, &log.groups).unwrap();
             state.tcp[0] = t;
             state.center = c;
             state.rho[0] = rho;

@@ -6,9 +6,8 @@
 use crate::util::cell::{CellSpec, cell};
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
-use tcpcal::calibration::sphere_fit_algebraic::fit_algebraic;
-use tcpcal::calibration::tcp_joint::{JointSolver, JointState, JointTouch};
-use tcpcal::calibration::{tcp_stacked, tcp_virtual_reference};
+use tcpcal::calibration::tcp_joint::{JointSolver, JointState, JointTouch, stacked_start};
+use tcpcal::calibration::tcp_virtual_reference;
 
 thread_local! {
     static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
@@ -80,13 +79,7 @@ fn two_step_and_joint_hot_paths_do_not_allocate() {
         center: Default::default(),
     };
     let mut run = |state: &mut JointState| {
-        let (t, center) = tcp_stacked::solve(log.groups.iter().map(|g| {
-            (
-                g.rotation,
-                fit_algebraic(log.group_positions(g)).unwrap().center,
-            )
-        }))
-        .unwrap();
+        let (t, center) = stacked_start(log, &log.groups).unwrap();
         state.tcp[0] = t;
         state.center = center;
         solver.solve(&touches, state).unwrap();

@@ -11,8 +11,27 @@
 //! [`JointSolver`] is built.
 
 use super::levenberg_marquardt::{at_rounding_floor, converged};
+use super::sphere_fit_algebraic::fit_algebraic;
+use super::tcp_stacked;
 use crate::math::{Mat3, Vec3};
+use crate::touchlog::{Group, TouchLog};
 use nalgebra::{Matrix4, Matrix4x3, Vector4};
+
+/// The joint method's start for one stylus: the stacked solution (TCP, sphere centre)
+/// from the algebraic sphere fits of its groups `groups` of `log`, without allocating;
+/// `None` when a fit or the stacked solve fails.
+pub fn stacked_start<'a>(
+    log: &TouchLog,
+    groups: impl IntoIterator<Item = &'a Group>,
+) -> Option<(Vec3, Vec3)> {
+    let mut failed = false;
+    let solution = tcp_stacked::solve(groups.into_iter().map(|g| {
+        let center = fit_algebraic(log.group_positions(g)).map(|s| s.center);
+        failed |= center.is_err();
+        (g.rotation, center.unwrap_or_default())
+    }));
+    if failed { None } else { solution }
+}
 
 /// One touch as the joint problem sees it.
 #[derive(Debug, Clone, Copy)]

@@ -5,6 +5,7 @@ use crate::error::{Error, Result};
 use crate::report::plots::{error_distribution_svg, scatter_svg};
 use crate::report::summary_json::summary_json;
 use crate::report::summary_md::summary_md;
+use crate::report::sweep_table::{SweepTable, toml_text};
 use crate::report::write_atomic;
 use crate::scenario::Scenario;
 use crate::study::gates::{GateResult, describe, evaluate};
@@ -302,16 +303,6 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<RunReport> {
     Ok(report(&scenario, &run, &gates, out))
 }
 
-/// A labelled line of a sweep plot: `(label, [(x, y)])`.
-type Curve = (String, Vec<(f64, f64)>);
-
-fn toml_text(v: &toml::Value) -> String {
-    match v {
-        toml::Value::String(s) => s.clone(),
-        other => other.to_string(),
-    }
-}
-
 /// Runs a sweep: the study at every point, then `sweep.csv`, `sweep.md` and one plot per
 /// figure.
 fn run_sweep(args: &RunArgs, scenario: &Scenario) -> Result<RunReport> {
@@ -337,22 +328,9 @@ fn run_sweep(args: &RunArgs, scenario: &Scenario) -> Result<RunReport> {
         shard: None,
         progress: !args.quiet,
     };
-    let mut csv = format!(
-        "{},method,stylus,{}\n",
-        sweep.parameters.join(","),
-        sweep.metrics.join(",")
-    );
-    let mut md = format!(
-        "# {}: sweep\n\n| {} | method | stylus | {} |\n|{}\n",
-        scenario.name,
-        sweep.parameters.join(" | "),
-        sweep.metrics.join(" | "),
-        "---|".repeat(sweep.parameters.len() + 2 + sweep.metrics.len())
-    );
+    let mut table = SweepTable::new(&scenario.name, sweep);
     let mut all_pass = true;
     let mut gate_lines = String::new();
-    // curves[metric][label] = points
-    let mut curves: Vec<Vec<Curve>> = vec![Vec::new(); sweep.metrics.len()];
     for (pi, point) in points.iter().enumerate() {
         let run = run_study(&point.scenario, &options, None)?;
         let gates = evaluate(&point.scenario.study.gates, &run.stats);
@@ -366,94 +344,13 @@ fn run_sweep(args: &RunArgs, scenario: &Scenario) -> Result<RunReport> {
             all_pass &= g.pass;
             gate_lines.push_str(&format!("{where_}: {}\n", describe(g)));
         }
-        let several_styli = run.stats.styli.len() > 1;
-        for (stylus, method) in run
-            .stats
-            .styli
-            .iter()
-            .flat_map(|s| run.stats.methods.iter().map(move |m| (s, m)))
-        {
-            let Some(set) = run.stats.set(method, stylus) else {
-                continue;
-            };
-            let figures: Vec<f64> = sweep
-                .metrics
-                .iter()
-                .map(|m| set.figure(m).unwrap_or(f64::NAN))
-                .collect();
-            let vals: Vec<String> = point.values.iter().map(|(_, v)| toml_text(v)).collect();
-            csv.push_str(&format!(
-                "{},{method},{stylus},{}\n",
-                vals.join(","),
-                figures
-                    .iter()
-                    .map(|f| f.to_string())
-                    .collect::<Vec<_>>()
-                    .join(",")
-            ));
-            md.push_str(&format!(
-                "| {} | {method} | {stylus} | {} |\n",
-                vals.join(" | "),
-                figures
-                    .iter()
-                    .map(|f| format!("{f:.5}"))
-                    .collect::<Vec<_>>()
-                    .join(" | ")
-            ));
-            let x = point.values[0]
-                .1
-                .as_float()
-                .or_else(|| point.values[0].1.as_integer().map(|i| i as f64))
-                .unwrap_or((pi + 1) as f64); // non-numeric values: the point's number
-            let curve = if several_styli {
-                format!("{method}, {stylus}")
-            } else {
-                method.clone()
-            };
-            let label = match point.values.get(1) {
-                Some((k, v)) => format!("{curve}, {k} = {}", toml_text(v)),
-                None => curve,
-            };
-            for (mi, f) in figures.iter().enumerate() {
-                match curves[mi].iter_mut().find(|c| c.0 == label) {
-                    Some(c) => c.1.push((x, *f)),
-                    None => curves[mi].push((label.clone(), vec![(x, *f)])),
-                }
-            }
-        }
+        table.add_point(pi, &point.values, &run.stats);
     }
-    write_atomic(&out.join("sweep.csv"), csv.as_bytes())?;
-    if !gate_lines.is_empty() {
-        md.push_str(&format!(
-            "\nGates at every point:\n\n{}",
-            gate_lines
-                .lines()
-                .map(|l| format!("- {l}\n"))
-                .collect::<String>()
-        ));
-    }
-    write_atomic(&out.join("sweep.md"), md.as_bytes())?;
     write_atomic(
         &out.join("scenario.used.toml"),
         scenario.resolved_toml().as_bytes(),
     )?;
-    if scenario.study.plots {
-        for (mi, metric) in sweep.metrics.iter().enumerate() {
-            let file = out.join(format!("sweep_{}.svg", metric.replace([':', '.'], "_")));
-            let title = format!(
-                "{}: {metric} against {}",
-                scenario.name, sweep.parameters[0]
-            );
-            let svg = crate::report::plots::sweep_svg(
-                &file,
-                &title,
-                &sweep.parameters[0],
-                metric,
-                &curves[mi],
-            )?;
-            write_atomic(&file, svg.as_bytes())?;
-        }
-    }
+    let md = table.write(&scenario.name, &out, &gate_lines, scenario.study.plots)?;
     let text = format!(
         "{}: sweep of {} points; results in {}\n{md}",
         scenario.name,

@@ -6,6 +6,7 @@ pub mod calibration_text;
 pub mod plots;
 pub mod summary_json;
 pub mod summary_md;
+pub mod sweep_table;
 
 use crate::error::{Error, Result};
 use std::path::Path;
