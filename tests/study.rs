@@ -36,6 +36,17 @@ fn write_scenario(dir: &Path, text: &str) -> PathBuf {
     path
 }
 
+/// `tcpcal run SCENARIO --quiet --out OUT`.
+fn run_quiet(scenario: &Path, out: &Path) -> std::process::Output {
+    tcpcal(&[
+        "run",
+        scenario.to_str().unwrap(),
+        "--quiet",
+        "--out",
+        out.to_str().unwrap(),
+    ])
+}
+
 fn summary_without_timing(dir: &Path) -> serde_json::Value {
     let mut v: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
@@ -199,13 +210,7 @@ fn bad_scenarios_exit_2_with_line_and_key() {
         ),
     ] {
         let scenario = write_scenario(&dir, &SMOKE.replace(edit.0, edit.1));
-        let out = tcpcal(&[
-            "run",
-            scenario.to_str().unwrap(),
-            "--quiet",
-            "--out",
-            dir.join("o").to_str().unwrap(),
-        ]);
+        let out = run_quiet(&scenario, &dir.join("o"));
         let (_, err) = text(&out);
         assert_eq!(out.status.code(), Some(2), "{name}: {err}");
         for n in needles {
@@ -353,13 +358,7 @@ fn a_two_point_sweep_matches_plain_runs_at_each_point() {
         "{SMOKE}\n[sweep]\nparameters = [\"robot_noise.repeatability_rp_mm\"]\nvalues = [[0.02, 0.08]]\nmetrics = [\"true_error_mm.mean\", \"repeatability_mm.p95\"]\n"
     );
     let scenario = write_scenario(&dir, &sweep);
-    let out = tcpcal(&[
-        "run",
-        scenario.to_str().unwrap(),
-        "--quiet",
-        "--out",
-        dir.join("sweep").to_str().unwrap(),
-    ]);
+    let out = run_quiet(&scenario, &dir.join("sweep"));
     let (stdout, err) = text(&out);
     assert!(out.status.success(), "{stdout}{err}");
     let csv = std::fs::read_to_string(dir.join("sweep").join("sweep.csv")).unwrap();
@@ -373,13 +372,7 @@ fn a_two_point_sweep_matches_plain_runs_at_each_point() {
                 &format!("repeatability_rp_mm = {rp}"),
             ),
         );
-        let out = tcpcal(&[
-            "run",
-            plain.to_str().unwrap(),
-            "--quiet",
-            "--out",
-            plain_dir.join("o").to_str().unwrap(),
-        ]);
+        let out = run_quiet(&plain, &plain_dir.join("o"));
         assert!(out.status.success());
         let v = summary_without_timing(&plain_dir.join("o"));
         for method in ["four-point", "virtual-reference", "joint"] {
@@ -439,13 +432,7 @@ measurements = 1
 plots = false
 "#,
     );
-    let out = tcpcal(&[
-        "run",
-        scenario.to_str().unwrap(),
-        "--quiet",
-        "--out",
-        dir.join("o").to_str().unwrap(),
-    ]);
+    let out = run_quiet(&scenario, &dir.join("o"));
     let (stdout, err) = text(&out);
     assert!(out.status.success(), "{stdout}{err}");
     let v = summary_without_timing(&dir.join("o"));

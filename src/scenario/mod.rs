@@ -296,10 +296,11 @@ impl Scenario {
                 "name at least one stylus to calibrate".into(),
             ));
         }
-        for name in &raw.tool.styli {
-            let (k, _) = tool.stylus(name).ok_or_else(|| {
+        // A stylus named under `key` must be one of the tool's.
+        let tool_stylus = |key: &str, name: &str| -> Result<usize> {
+            tool.stylus(name).map(|(k, _)| k).ok_or_else(|| {
                 bad(
-                    "tool.styli",
+                    key,
                     format!(
                         "the tool has no stylus `{name}` (it has {})",
                         tool.styli
@@ -309,8 +310,10 @@ impl Scenario {
                             .join(", ")
                     ),
                 )
-            })?;
-            styli.push(k);
+            })
+        };
+        for name in &raw.tool.styli {
+            styli.push(tool_stylus("tool.styli", name)?);
         }
 
         let finite = |key: &str, v: f64| -> Result<f64> {
@@ -366,25 +369,9 @@ impl Scenario {
                 p.repeatability_2sigma_um,
             )? * 0.5e-6,
         };
-        // A stylus named in a per-stylus table must be one of the tool's.
-        let tool_stylus = |table: &str, name: &str| -> Result<usize> {
-            tool.stylus(name).map(|(k, _)| k).ok_or_else(|| {
-                bad(
-                    &format!("{table}.{name}"),
-                    format!(
-                        "the tool has no stylus `{name}` (it has {})",
-                        tool.styli
-                            .iter()
-                            .map(|s| s.name.as_str())
-                            .collect::<Vec<_>>()
-                            .join(", ")
-                    ),
-                )
-            })
-        };
         let mut stylus_pretravel = Vec::new();
         for (name, o) in &p.stylus {
-            let k = tool_stylus("probe.stylus", name)?;
+            let k = tool_stylus(&format!("probe.stylus.{name}"), name)?;
             let key = |field: &str| format!("probe.stylus.{name}.{field}");
             let value = |field: &str, v: Option<f64>| -> Result<Option<f64>> {
                 v.map(|v| finite(&key(field), v)).transpose()
@@ -542,7 +529,7 @@ impl Scenario {
             None => pole,
         };
         for (name, o) in &raw.verification.stylus {
-            let k = tool_stylus("verification.stylus", name)?;
+            let k = tool_stylus(&format!("verification.stylus.{name}"), name)?;
             if o.orientations_abc_deg.is_empty() {
                 return Err(bad(
                     &format!("verification.stylus.{name}.orientations_abc_deg"),
