@@ -181,10 +181,9 @@ pub fn simulate_touch<R: Rng + ?Sized>(
         None => rho_nominal,
     };
     // The Jacobian at the cast's contact estimate (to first order) and the exact nominal
-    // joints there:
-    // the refinement then moves by micrometres, where the first-order joint motion
-    // `dq_contact` predicts the joints to ~1e-11 rad; it solves exactly only once the
-    // steps are small, and converges on exact solutions only.
+    // joints there. The refinement then moves by micrometres, where the first-order
+    // joint motion `dq_contact` predicts the joints to ~1e-11 rad; it solves exactly only
+    // once its steps are small, and converges on exact solutions only.
     let mut s = first.distance_m;
     let guess = q_start + dq * s;
     let contact_ik = LocalIk::at(robot, &guess).unwrap_or_else(|| local.clone());
