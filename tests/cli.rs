@@ -303,4 +303,20 @@ fn check_reports_pose_quality_and_names_colliding_touches() {
     let (_, err) = text(&out);
     assert_eq!(out.status.code(), Some(2), "{err}");
     assert!(err.contains("orientation 1 (A, B, C = -180.0°, 0.0°, -180.0°), touch 2: collision fault: the stem of stylus `main`"), "{err}");
+    // The verification's patterns are checked too: a horizontal star arm touching the
+    // sphere's top on a 45° ring lays its stem across the sphere.
+    std::fs::write(
+        &bad,
+        "[tool]\nfile = \"tools/paper_probe.toml\"\nstyli = [\"main\", \"upper\"]\n[verification]\nmeasurements = 1\npole = \"sphere_top\"\n",
+    )
+    .unwrap();
+    let out = tcpcal(&["check", bad.to_str().unwrap()]);
+    let (_, err) = text(&out);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("verification, stylus `upper`, orientation 1")
+            && err.contains("collision fault"),
+        "{err}"
+    );
+    assert!(!err.contains("verification, stylus `main`"), "{err}");
 }

@@ -5,11 +5,14 @@
 use crate::calibration::pose_design::{PoseDesign, WEAK_SINGULAR_VALUE};
 use crate::error::{Error, Result};
 use crate::math::matrix_to_abc;
+use crate::probing::procedure::Procedure;
 use crate::probing::touch::{ProbingModels, simulate_touch};
 use crate::robot::Pose;
 use crate::scenario::Scenario;
+use crate::study::trial::{TrialContext, TrialWorlds};
 use crate::world::World;
 use rand::SeedableRng;
+use rand::rngs::StdRng;
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -65,54 +68,49 @@ pub fn check(path: &Path) -> Result<String> {
         );
     }
     for &k in &s.styli {
-        let stylus = &world.tool.styli[k];
-        let axis = (stylus.ball_center - stylus.stem_from).normalize();
-        let mut ok = 0;
-        for g in 0..s.procedure.orientations.len() {
-            let mut seed = s.procedure.ik_seed;
-            let (a, b, c) = matrix_to_abc(&s.procedure.orientations[g]);
-            for target in s.procedure.group_targets(g, &axis) {
-                let name = format!(
-                    "stylus `{}`, orientation {} (A, B, C = {:.1}°, {:.1}°, {:.1}°), touch {}",
-                    stylus.name,
-                    g + 1,
-                    a.to_degrees(),
-                    b.to_degrees(),
-                    c.to_degrees(),
-                    target.index + 1
-                );
-                match simulate_touch(
-                    &world,
-                    &models,
-                    k,
-                    &target,
-                    s.procedure.standoff,
-                    &mut seed,
-                    &mut rng,
-                ) {
-                    Ok(touch) => {
-                        let retract = Pose::new(
-                            target.rotation,
-                            touch.recorded.translation - target.direction * s.procedure.retract,
-                        );
-                        match world
-                            .robot
-                            .inverse_nominal(&retract, &touch.joints.unwrap_or(s.procedure.ik_seed))
-                        {
-                            Ok(_) => ok += 1,
-                            Err(e) => problems.push(format!("{name}, retract pose: {e}")),
-                        }
-                    }
-                    Err(f) => problems.push(format!("{name}: {f}")),
-                }
-            }
-        }
+        let ok = check_touches(
+            &world,
+            &models,
+            &s.procedure,
+            k,
+            "",
+            &mut rng,
+            &mut problems,
+        );
         let _ = writeln!(
             out,
             "stylus `{}`: {ok} of {} touches reachable and collision-free",
-            stylus.name,
+            world.tool.styli[k].name,
             s.procedure.orientations.len() * s.procedure.touches_per_group
         );
+    }
+    if s.study.verification_measurements > 0 {
+        // The measurements' patterns, as the trials run them, at their station.
+        let context = TrialContext::new(&s, s.seed);
+        let worlds = TrialWorlds::new(&s)?;
+        let station = worlds.station.as_ref().unwrap_or(&world);
+        for &k in &s.styli {
+            let procedure = context
+                .stylus_verification
+                .iter()
+                .find(|(j, _)| *j == k)
+                .map_or(&context.verification, |(_, p)| p);
+            let ok = check_touches(
+                station,
+                &models,
+                procedure,
+                k,
+                "verification, ",
+                &mut rng,
+                &mut problems,
+            );
+            let _ = writeln!(
+                out,
+                "stylus `{}`: {ok} of {} verification touches reachable and collision-free",
+                world.tool.styli[k].name,
+                procedure.orientations.len() * procedure.touches_per_group
+            );
+        }
     }
     if s.pin_enabled {
         let mut seed = s.procedure.ik_seed;
@@ -145,4 +143,61 @@ pub fn check(path: &Path) -> Result<String> {
         s.resolved_toml()
     );
     Ok(out)
+}
+
+/// Simulates every touch of `procedure` by stylus `k` in `world` with ideal models;
+/// returns how many are reachable and collision-free, retract pose included, and adds a
+/// line per problem (prefixed by `what`) to `problems`.
+fn check_touches(
+    world: &World,
+    models: &ProbingModels,
+    procedure: &Procedure,
+    k: usize,
+    what: &str,
+    rng: &mut StdRng,
+    problems: &mut Vec<String>,
+) -> usize {
+    let stylus = &world.tool.styli[k];
+    let axis = (stylus.ball_center - stylus.stem_from).normalize();
+    let mut ok = 0;
+    for g in 0..procedure.orientations.len() {
+        let mut seed = procedure.ik_seed;
+        let (a, b, c) = matrix_to_abc(&procedure.orientations[g]);
+        for target in procedure.group_targets(g, &axis) {
+            let name = format!(
+                "{what}stylus `{}`, orientation {} (A, B, C = {:.1}°, {:.1}°, {:.1}°), touch {}",
+                stylus.name,
+                g + 1,
+                a.to_degrees(),
+                b.to_degrees(),
+                c.to_degrees(),
+                target.index + 1
+            );
+            match simulate_touch(
+                world,
+                models,
+                k,
+                &target,
+                procedure.standoff,
+                &mut seed,
+                rng,
+            ) {
+                Ok(touch) => {
+                    let retract = Pose::new(
+                        target.rotation,
+                        touch.recorded.translation - target.direction * procedure.retract,
+                    );
+                    match world
+                        .robot
+                        .inverse_nominal(&retract, &touch.joints.unwrap_or(procedure.ik_seed))
+                    {
+                        Ok(_) => ok += 1,
+                        Err(e) => problems.push(format!("{name}, retract pose: {e}")),
+                    }
+                }
+                Err(f) => problems.push(format!("{name}: {f}")),
+            }
+        }
+    }
+    ok
 }
