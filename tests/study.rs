@@ -457,3 +457,28 @@ plots = false
         }
     }
 }
+
+#[test]
+fn verifications_that_give_no_centre_are_counted_not_hidden() {
+    // A horizontal star arm touching the sphere's top lays its stem across the sphere.
+    let dir = temp_dir("verification-failures");
+    let scenario = write_scenario(
+        &dir,
+        "[tool]\nfile = \"tools/paper_probe.toml\"\nstyli = [\"main\", \"upper\"]\n[verification]\nmeasurements = 1\npole = \"sphere_top\"\n[study]\ntrials = 3\nrepeats = 1\nmethods = [\"virtual-reference\"]\n[outputs]\nplots = false\n",
+    );
+    let out = run_quiet(&scenario, &dir.join("o"));
+    let (stdout, err) = text(&out);
+    assert!(out.status.success(), "{stdout}{err}");
+    assert!(
+        stdout.contains("3 verifications of `virtual-reference`, stylus `upper` gave no centre"),
+        "{stdout}"
+    );
+    let v = summary_without_timing(&dir.join("o"));
+    let m = &v["methods"]["virtual-reference"];
+    assert_eq!(m["upper"]["verification_failures"].as_u64(), Some(3));
+    assert!(m["main"].get("verification_failures").is_none());
+    assert_eq!(
+        m["main"]["verification_center_error_mm"]["count"].as_u64(),
+        Some(3)
+    );
+}

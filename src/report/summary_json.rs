@@ -32,6 +32,9 @@ pub fn summary_json(scenario: &str, run: &StudyRun, gates: &[GateResult], timing
                 "calibrations": set.calibrations,
                 "failures": set.failures,
             });
+            if set.verification_failures > 0 {
+                o["verification_failures"] = set.verification_failures.into();
+            }
             if set.verification_center_error_mm.count() > 0 {
                 o["verification_center_error_mm"] = full(&set.verification_center_error_mm);
                 o["verification_spread_mm"] = full(&set.verification_spread_mm);

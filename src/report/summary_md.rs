@@ -81,6 +81,17 @@ pub fn summary_md(
             );
         }
     }
+    for (mi, m) in st.methods.iter().enumerate() {
+        for (si, s) in st.styli.iter().enumerate() {
+            let n = st.sets[mi][si].verification_failures;
+            if n > 0 {
+                let _ = writeln!(
+                    out,
+                    "\n{n} verifications of `{m}`, stylus `{s}` gave no centre (a measuring touch missed, collided or was unreachable: see `tcpcal check`)."
+                );
+            }
+        }
+    }
     if !gates.is_empty() {
         let _ = writeln!(out, "\nGates:\n");
         for g in gates {

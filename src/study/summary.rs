@@ -44,6 +44,9 @@ pub struct MetricSet {
     pub calibrations: u64,
     /// Calibrations that failed (an error instead of a result).
     pub failures: u64,
+    /// Verifications that gave no centre (a measurement's touch missed, collided or was
+    /// unreachable).
+    pub verification_failures: u64,
 }
 
 impl MetricSet {
@@ -112,6 +115,7 @@ impl MetricSet {
         self.covered += o.covered;
         self.calibrations += o.calibrations;
         self.failures += o.failures;
+        self.verification_failures += o.verification_failures;
     }
 }
 
@@ -186,6 +190,7 @@ impl StudyStats {
                 if let Some(v) = r.verification_vs_calibration {
                     set.verification_vs_calibration_mm.add(to_mm(v));
                 }
+                set.verification_failures += u64::from(r.verification_failed);
                 if let Some(v) = r.verification_offset {
                     set.verification_offset_x_mm.add(to_mm(v.x));
                     set.verification_offset_y_mm.add(to_mm(v.y));

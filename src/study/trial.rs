@@ -46,6 +46,9 @@ pub struct MethodStylusTrial {
     pub verification_vs_calibration: Option<f64>,
     /// Verification: mean measured centre − true centre (metres).
     pub verification_offset: Option<Vec3>,
+    /// Verification was asked for but a measurement gave no centre (a touch missed,
+    /// collided or could not be reached).
+    pub verification_failed: bool,
     /// Verification: the K measured centres (metres).
     pub verification_centers: Vec<Vec3>,
 }
@@ -210,9 +213,9 @@ impl<'a> TrialContext<'a> {
                     slot.repeats.push(result);
                     if repeat == 0 && s.study.verification_measurements > 0 {
                         if let Some(r) = result {
-                            if let Some((centers, spread)) =
-                                self.verify(verify_world, k, &r.tcp, &mut rng)
-                            {
+                            let verified = self.verify(verify_world, k, &r.tcp, &mut rng);
+                            slot.verification_failed = verified.is_none();
+                            if let Some((centers, spread)) = verified {
                                 let mean = centers.iter().sum::<Vec3>() / centers.len() as f64;
                                 slot.verification_centers = centers;
                                 let offset = mean - verify_world.scene.sphere_center;
