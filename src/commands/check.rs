@@ -4,7 +4,6 @@
 
 use crate::calibration::pose_design::{PoseDesign, WEAK_SINGULAR_VALUE};
 use crate::error::{Error, Result};
-use crate::math::matrix_to_abc;
 use crate::probing::procedure::Procedure;
 use crate::probing::touch::{ProbingModels, simulate_touch};
 use crate::robot::Pose;
@@ -162,15 +161,11 @@ fn check_touches(
     let mut ok = 0;
     for g in 0..procedure.orientations.len() {
         let mut seed = procedure.ik_seed;
-        let (a, b, c) = matrix_to_abc(&procedure.orientations[g]);
+        let orientation = procedure.describe_orientation(g);
         for target in procedure.group_targets(g, &axis) {
             let name = format!(
-                "{what}stylus `{}`, orientation {} (A, B, C = {:.1}°, {:.1}°, {:.1}°), touch {}",
+                "{what}stylus `{}`, {orientation}, touch {}",
                 stylus.name,
-                g + 1,
-                a.to_degrees(),
-                b.to_degrees(),
-                c.to_degrees(),
                 target.index + 1
             );
             match simulate_touch(

@@ -86,6 +86,18 @@ pub fn around(pole: &Vec3, polar: f64, azimuth: f64) -> Vec3 {
 }
 
 impl Procedure {
+    /// `orientation 2 (A, B, C = 0.0°, 0.0°, -180.0°)`, for messages.
+    pub fn describe_orientation(&self, group: usize) -> String {
+        let (a, b, c) = crate::math::matrix_to_abc(&self.orientations[group]);
+        format!(
+            "orientation {} (A, B, C = {:.1}°, {:.1}°, {:.1}°)",
+            group + 1,
+            a.to_degrees(),
+            b.to_degrees(),
+            c.to_degrees()
+        )
+    }
+
     /// The touches of one group for a stylus with unit axis `axis` (flange frame).
     pub fn group_targets(
         &self,

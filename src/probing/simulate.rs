@@ -6,7 +6,6 @@ use super::operator::OperatorModel;
 use super::procedure::Procedure;
 use super::touch::{ProbingModels, TouchFault, simulate_touch};
 use crate::error::{Error, Result};
-use crate::math::matrix_to_abc;
 use crate::touchlog::{TouchKind, TouchLog, TouchLogBuilder, TouchRow};
 use crate::world::World;
 use rand::Rng;
@@ -27,17 +26,6 @@ pub struct SimulatedCalibration {
     pub log: TouchLog,
     /// Touches that gave no pose, with what happened (never in the log).
     pub faults: Vec<String>,
-}
-
-fn describe_orientation(procedure: &Procedure, group: usize) -> String {
-    let (a, b, c) = matrix_to_abc(&procedure.orientations[group]);
-    format!(
-        "orientation {} (A, B, C = {:.1}°, {:.1}°, {:.1}°)",
-        group + 1,
-        a.to_degrees(),
-        b.to_degrees(),
-        c.to_degrees()
-    )
 }
 
 /// Simulates one calibration of `styli` (indices into the world's tool).
@@ -98,7 +86,7 @@ pub fn simulate_calibration<R: Rng + ?Sized>(
                                 pose: format!(
                                     "stylus `{}`, {}, touch {}",
                                     stylus.name,
-                                    describe_orientation(procedure, group),
+                                    procedure.describe_orientation(group),
                                     target.index + 1
                                 ),
                                 message: m,
@@ -107,7 +95,7 @@ pub fn simulate_calibration<R: Rng + ?Sized>(
                         Err(fault) => faults.push(format!(
                             "stylus `{}`, {}, touch {}: {fault}",
                             stylus.name,
-                            describe_orientation(procedure, group),
+                            procedure.describe_orientation(group),
                             target.index + 1
                         )),
                     }
@@ -134,7 +122,7 @@ pub fn simulate_calibration<R: Rng + ?Sized>(
                             pose: format!(
                                 "stylus `{}`, pin alignment at {}",
                                 stylus.name,
-                                describe_orientation(procedure, group)
+                                procedure.describe_orientation(group)
                             ),
                             message: fault.to_string(),
                         });

@@ -18,6 +18,42 @@ use rapier3d_f64::prelude::QueryFilter;
 /// the pairwise tests (more parts are boxed twice).
 const CACHED_BOUNDS: usize = 16;
 
+/// The boxes of moving parts during one cast: their union (for the broad phase) and each
+/// part's own, kept for the first [`CACHED_BOUNDS`] parts.
+struct PartBoxes {
+    all: Bounds,
+    cache: [Bounds; CACHED_BOUNDS],
+}
+
+impl PartBoxes {
+    fn new(parts: &[MovingCollider], boxed: impl Fn(&MovingCollider) -> Bounds) -> Self {
+        let mut cache = [Bounds::empty(); CACHED_BOUNDS];
+        let mut all = Bounds::empty();
+        for (i, m) in parts.iter().enumerate() {
+            let b = boxed(m);
+            if i < CACHED_BOUNDS {
+                cache[i] = b;
+            }
+            all = all.merged(&b);
+        }
+        PartBoxes { all, cache }
+    }
+
+    /// The box of part `i` (`m`), kept or computed again.
+    fn of(
+        &self,
+        i: usize,
+        m: &MovingCollider,
+        boxed: impl Fn(&MovingCollider) -> Bounds,
+    ) -> Bounds {
+        if i < CACHED_BOUNDS {
+            self.cache[i]
+        } else {
+            boxed(m)
+        }
+    }
+}
+
 impl World {
     /// Candidate scene colliders (a bit mask over [`SceneItem::ALL`]) whose boxes meet
     /// `bounds`, from the query pipeline's BVH.
@@ -46,26 +82,14 @@ impl World {
             Vec3::zeros()
         };
         let swept = |m: &MovingCollider| world_bounds(&m.geometry, flange).swept(translation);
-        let mut cache = [Bounds::empty(); CACHED_BOUNDS];
-        let mut all = Bounds::empty();
-        for (i, m) in self.tool_colliders.iter().enumerate() {
-            let b = swept(m);
-            if i < CACHED_BOUNDS {
-                cache[i] = b;
-            }
-            all = all.merged(&b);
-        }
-        let mask = self.scene_candidates(&all);
+        let boxes = PartBoxes::new(&self.tool_colliders, swept);
+        let mask = self.scene_candidates(&boxes.all);
         if mask == 0 {
             return None;
         }
         let mut best: Option<Contact> = None;
         for (i, m) in self.tool_colliders.iter().enumerate() {
-            let part_bounds = if i < CACHED_BOUNDS {
-                cache[i]
-            } else {
-                swept(m)
-            };
+            let part_bounds = boxes.of(i, m, swept);
             for (index, s) in self.scene_colliders.iter().enumerate() {
                 if mask & (1 << index) == 0 || !part_bounds.overlaps(&s.bounds) {
                     continue;
@@ -241,27 +265,15 @@ impl World {
             let b = m.body.unwrap_or(1) - 1;
             world_bounds(&m.geometry, &fs[b]).merged(&world_bounds(&m.geometry, &fe[b]))
         };
-        let mut cache = [Bounds::empty(); CACHED_BOUNDS];
-        let mut all = Bounds::empty();
-        for (i, m) in self.link_colliders.iter().enumerate() {
-            let b = moved(m);
-            if i < CACHED_BOUNDS {
-                cache[i] = b;
-            }
-            all = all.merged(&b);
-        }
-        let mask = self.scene_candidates(&all);
+        let boxes = PartBoxes::new(&self.link_colliders, moved);
+        let mask = self.scene_candidates(&boxes.all);
         if mask == 0 {
             return None;
         }
         let mut best: Option<Contact> = None;
         for (i, m) in self.link_colliders.iter().enumerate() {
             let b = m.body.unwrap_or(1) - 1;
-            let bounds = if i < CACHED_BOUNDS {
-                cache[i]
-            } else {
-                moved(m)
-            };
+            let bounds = boxes.of(i, m, moved);
             for (index, s) in self.scene_colliders.iter().enumerate() {
                 if mask & (1 << index) == 0 || !bounds.overlaps(&s.bounds) {
                     continue;
