@@ -347,3 +347,34 @@ fn the_sphere_top_pole_touches_from_above_at_every_orientation_and_stays_exact()
         assert!(e.norm() < 1e-6, "{name}: {:e} mm", e.norm());
     }
 }
+
+#[test]
+fn chord_steps_reach_the_closed_form_solution_from_a_factorisation_nearby() {
+    use tcpcal::probing::local_ik::LocalIk;
+    use tcpcal::robot::Pose;
+    let s = scenario("[pin]\nenabled = false\n");
+    let robot = &s.robot;
+    let rotation = s.procedure.orientations[0];
+    let start = Pose::new(rotation, s.scene.sphere_center + Vec3::new(0.0, 0.0, 0.45));
+    let q0 = robot.inverse_nominal(&start, &s.procedure.ik_seed).unwrap();
+    let local = LocalIk::at(robot, &q0).expect("not singular");
+    // From 1 µm to 50 mm away, along a few directions: the same joints as the closed
+    // form (nearest the start), to the solvers' tolerance.
+    for distance in [1e-6, 1e-3, 1e-2, 5e-2] {
+        for direction in [
+            Vec3::x(),
+            Vec3::y(),
+            -Vec3::z(),
+            Vec3::new(1.0, -1.0, 0.5).normalize(),
+        ] {
+            let target = Pose::new(rotation, start.translation + direction * distance);
+            let guess = q0 + local.joint_motion(&(direction * distance));
+            let chord = local.solve(&target, &guess).unwrap();
+            let closed = robot.inverse_nominal(&target, &q0).unwrap();
+            let gap = (chord - closed).amax();
+            assert!(gap < 1e-11, "{distance} m along {direction:?}: {gap:e} rad");
+            let reached = robot.nominal.forward(&chord);
+            assert!((reached.translation - target.translation).amax() < 1e-12);
+        }
+    }
+}
