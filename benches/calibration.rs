@@ -10,7 +10,7 @@ mod cell;
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use std::hint::black_box;
 use std::path::Path;
-use tcpcal::calibration::tcp_joint::{JointSolver, JointState, JointTouch, stacked_start};
+use tcpcal::calibration::tcp_joint::{JointSolver, JointState, push_sphere_touches, stacked_start};
 use tcpcal::calibration::{CalibrationOptions, Method, calibrate, tcp_virtual_reference};
 use tcpcal::touchlog::{format_touch_log, parse_touch_log};
 
@@ -41,21 +41,11 @@ fn benches(c: &mut Criterion) {
             )
         })
     });
-    let touches: Vec<JointTouch> = (0..log.len())
-        .map(|i| JointTouch {
-            stylus: 0,
-            rotation: log.rotations[i],
-            position: log.positions[i],
-        })
-        .collect();
+    let mut touches = Vec::new();
+    push_sphere_touches(log, 0, 0, &mut touches);
     let rho = log.sphere_radius.unwrap() + log.styli[0].ball_radius.unwrap();
     let mut solver = JointSolver::new();
-    let mut state = JointState {
-        tcp: vec![Default::default()],
-        rho: vec![rho],
-        rho_free: vec![false],
-        center: Default::default(),
-    };
+    let mut state = JointState::with_known_radii(&[rho]);
     g.bench_function("joint_touches_to_tcp", |b| {
         b.iter(|| {
             let log = black_box(log);

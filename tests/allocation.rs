@@ -6,7 +6,7 @@
 use crate::util::cell::{CellSpec, cell};
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
-use tcpcal::calibration::tcp_joint::{JointSolver, JointState, JointTouch, stacked_start};
+use tcpcal::calibration::tcp_joint::{JointSolver, JointState, push_sphere_touches, stacked_start};
 use tcpcal::calibration::tcp_virtual_reference;
 
 thread_local! {
@@ -63,21 +63,11 @@ fn two_step_and_joint_hot_paths_do_not_allocate() {
     });
     assert_eq!(n, 0, "virtual-reference allocated {n} times");
 
-    let touches: Vec<JointTouch> = (0..log.len())
-        .map(|i| JointTouch {
-            stylus: 0,
-            rotation: log.rotations[i],
-            position: log.positions[i],
-        })
-        .collect();
+    let mut touches = Vec::new();
+    push_sphere_touches(log, 0, 0, &mut touches);
     let rho = log.sphere_radius.unwrap() + log.styli[0].ball_radius.unwrap();
     let mut solver = JointSolver::new();
-    let mut state = JointState {
-        tcp: vec![Default::default()],
-        rho: vec![rho],
-        rho_free: vec![false],
-        center: Default::default(),
-    };
+    let mut state = JointState::with_known_radii(&[rho]);
     let mut run = |state: &mut JointState| {
         let (t, center) = stacked_start(log, &log.groups).unwrap();
         state.tcp[0] = t;

@@ -4,7 +4,7 @@
 use super::diagnostics::{check_design, check_groups, outlier_warnings, small_cap_warning};
 use super::group_fit::{GroupSphere, cap_half_angle, center_information_inverse, fit_group};
 use super::pose_design::PoseDesign;
-use super::tcp_joint::{JointFailure, JointSolver, JointState, JointTouch};
+use super::tcp_joint::{JointFailure, JointSolver, JointState, push_sphere_touches};
 use super::warnings::Warnings;
 use super::{
     Calibration, CalibrationOptions, GroupReport, Method, SphereFit, StylusCalibration,
@@ -363,15 +363,7 @@ fn joint(
         start.rho.push(known.unwrap_or(fitted_rho));
         start.rho_free.push(known.is_none());
         start.center += c / styli.len() as f64;
-        for g in log.groups_of(s).filter(|g| g.kind == TouchKind::Sphere) {
-            for i in g.start..g.end {
-                touches.push(JointTouch {
-                    stylus: k,
-                    rotation: log.rotations[i],
-                    position: log.positions[i],
-                });
-            }
-        }
+        push_sphere_touches(log, s, k, &mut touches);
     }
     let mut solver = JointSolver::new();
     let mut state = start;

@@ -44,6 +44,21 @@ pub struct JointTouch {
     pub position: Vec3,
 }
 
+/// Appends the sphere touches of `log`'s stylus `stylus` to `touches` as the joint
+/// problem's stylus `k`.
+pub fn push_sphere_touches(log: &TouchLog, stylus: usize, k: usize, touches: &mut Vec<JointTouch>) {
+    for g in log
+        .groups_of(stylus)
+        .filter(|g| g.kind == crate::touchlog::TouchKind::Sphere)
+    {
+        touches.extend((g.start..g.end).map(|i| JointTouch {
+            stylus: k,
+            rotation: log.rotations[i],
+            position: log.positions[i],
+        }));
+    }
+}
+
 /// The unknowns of the joint problem.
 #[derive(Debug, PartialEq, Default)]
 pub struct JointState {
@@ -55,6 +70,18 @@ pub struct JointState {
     pub rho_free: Vec<bool>,
     /// The shared sphere centre, metres.
     pub center: Vec3,
+}
+
+impl JointState {
+    /// A start for styli whose `ρ_k` are known (`rho`) and held: TCPs and centre at 0.
+    pub fn with_known_radii(rho: &[f64]) -> Self {
+        JointState {
+            tcp: vec![Vec3::zeros(); rho.len()],
+            rho: rho.to_vec(),
+            rho_free: vec![false; rho.len()],
+            center: Vec3::zeros(),
+        }
+    }
 }
 
 impl Clone for JointState {
