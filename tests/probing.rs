@@ -2,6 +2,7 @@
 //! every shipped robot, the effect of each error source against its analytic value,
 //! collision faults, unreachable poses and determinism.
 
+use rand::rngs::StdRng;
 use std::path::Path;
 use tcpcal::calibration::{CalibrationOptions, Method, SphereFit, calibrate};
 use tcpcal::commands::simulate::{probing_models, trial_world};
@@ -10,6 +11,7 @@ use tcpcal::probing::simulate::{CalibrationKinds, SimulatedCalibration, simulate
 use tcpcal::probing::trial_rng;
 use tcpcal::scenario::Scenario;
 use tcpcal::touchlog::{TouchLog, format_touch_log};
+use tcpcal::world::World;
 
 /// A scenario from TOML text (paths relative to the source tree).
 fn scenario(text: &str) -> Scenario {
@@ -20,8 +22,18 @@ fn scenario(text: &str) -> Scenario {
 fn simulate(s: &Scenario, seed: u64, trial: u64) -> SimulatedCalibration {
     let mut rng = trial_rng(seed, trial);
     let world = trial_world(s, &mut rng).unwrap();
+    simulate_in(&world, s, &mut rng).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// One calibration of scenario `s`'s styli in `world` (sphere touches, and pin
+/// alignments when the scenario enables the pin).
+fn simulate_in(
+    world: &World,
+    s: &Scenario,
+    rng: &mut StdRng,
+) -> tcpcal::Result<SimulatedCalibration> {
     simulate_calibration(
-        &world,
+        world,
         &s.procedure,
         &probing_models(s),
         &s.operator,
@@ -30,9 +42,8 @@ fn simulate(s: &Scenario, seed: u64, trial: u64) -> SimulatedCalibration {
             sphere: true,
             pin: s.pin_enabled,
         },
-        &mut rng,
+        rng,
     )
-    .unwrap_or_else(|e| panic!("{e}"))
 }
 
 fn tcp_error_mm(log: &TouchLog, method: Method, fit: SphereFit) -> Vec<(String, Vec3)> {
@@ -195,19 +206,7 @@ fn kinematic_errors_bias_the_tcp_while_repeats_stay_close() {
     let world = trial_world(&s, &mut rng).unwrap();
     let mut estimates = Vec::new();
     for _ in 0..4 {
-        let sim = simulate_calibration(
-            &world,
-            &s.procedure,
-            &probing_models(&s),
-            &s.operator,
-            &s.styli,
-            CalibrationKinds {
-                sphere: true,
-                pin: false,
-            },
-            &mut rng,
-        )
-        .unwrap();
+        let sim = simulate_in(&world, &s, &mut rng).unwrap();
         let r = calibrate(
             &sim.log,
             &CalibrationOptions {
@@ -251,19 +250,7 @@ fn an_unreachable_orientation_is_an_error_naming_it() {
     let s = scenario("[sphere]\ncenter_mm = [245.1, 1250.0, 284.0]\n[pin]\nenabled = false\n");
     let mut rng = trial_rng(1, 0);
     let world = trial_world(&s, &mut rng).unwrap();
-    let err = simulate_calibration(
-        &world,
-        &s.procedure,
-        &probing_models(&s),
-        &s.operator,
-        &s.styli,
-        CalibrationKinds {
-            sphere: true,
-            pin: false,
-        },
-        &mut rng,
-    )
-    .unwrap_err();
+    let err = simulate_in(&world, &s, &mut rng).unwrap_err();
     let msg = err.to_string();
     assert!(
         msg.contains("orientation 1 (A, B, C = -180.0°, 0.0°, -180.0°)")
