@@ -21,6 +21,23 @@ const COLORS: [RGBColor; 10] = [
     RGBColor(23, 190, 207),
 ];
 
+/// The legend of a chart, boxed, at `position`.
+fn draw_legend<'a, DB, CT>(
+    chart: &mut ChartContext<'a, DB, CT>,
+    position: SeriesLabelPosition,
+) -> std::result::Result<(), DrawingAreaErrorKind<DB::ErrorType>>
+where
+    DB: DrawingBackend + 'a,
+    CT: plotters::coord::CoordTranslate,
+{
+    chart
+        .configure_series_labels()
+        .position(position)
+        .border_style(BLACK)
+        .background_style(WHITE)
+        .draw()
+}
+
 fn plot_error<E: std::fmt::Display>(path: &Path) -> impl Fn(E) -> Error + '_ {
     move |e| Error::Io {
         path: path.to_path_buf(),
@@ -109,12 +126,7 @@ pub fn error_distribution_svg(run: &StudyRun, path: &Path, title: &str) -> Resul
                     PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
                 });
         }
-        chart
-            .configure_series_labels()
-            .border_style(BLACK)
-            .background_style(WHITE)
-            .draw()
-            .map_err(&err)?;
+        draw_legend(&mut chart, SeriesLabelPosition::MiddleRight).map_err(&err)?;
         root.present().map_err(&err)?;
     }
     Ok(svg)
@@ -170,12 +182,7 @@ pub fn scatter_svg(run: &StudyRun, path: &Path, title: &str) -> Result<String> {
                     BLACK.stroke_width(2),
                 )))
                 .map_err(&err)?;
-            chart
-                .configure_series_labels()
-                .border_style(BLACK)
-                .background_style(WHITE)
-                .draw()
-                .map_err(&err)?;
+            draw_legend(&mut chart, SeriesLabelPosition::MiddleRight).map_err(&err)?;
         }
         root.present().map_err(&err)?;
     }
@@ -255,13 +262,7 @@ pub fn sweep_svg(
                 .draw_series(pts.iter().map(|p| Circle::new(*p, 3, color.filled())))
                 .map_err(&err)?;
         }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperLeft)
-            .border_style(BLACK)
-            .background_style(WHITE)
-            .draw()
-            .map_err(&err)?;
+        draw_legend(&mut chart, SeriesLabelPosition::UpperLeft).map_err(&err)?;
         root.present().map_err(&err)?;
     }
     Ok(svg)
