@@ -59,8 +59,8 @@ fn benches(c: &mut Criterion) {
                 .map(|s| s.cost)
         })
     });
-    for method in Method::ALL {
-        if method == Method::FourPoint {
+    for method in Method::all() {
+        if method.name() == "four-point" {
             continue;
         }
         g.bench_function(format!("calibrate_full_report_{method}"), |b| {

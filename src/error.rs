@@ -56,20 +56,22 @@ pub enum Error {
 
     /// The data cannot determine the result: too few touches, degenerate orientations,
     /// a singular system. Collect more or better-spread data.
-    #[error("stylus `{stylus}`: {message}")]
+    #[error("{at}{message}")]
     Degenerate {
-        /// The stylus concerned (or `*` for all).
-        stylus: String,
+        /// The stylus and group concerned (none for the whole log).
+        at: DataContext,
         /// What is degenerate, with numbers.
         message: String,
     },
 
     /// An iterative solver did not converge (for example the paper's Jacobi iteration on
     /// a matrix that is not diagonally dominant). Use a direct solver instead.
-    #[error("{what} did not converge after {iterations} iterations: {message}")]
+    #[error("{what}{} did not converge after {iterations} iterations: {message}", at.suffix())]
     NotConverged {
-        /// The solver and the problem ("Jacobi iteration, group 2 of `main`").
+        /// The solver ("Jacobi iteration").
         what: String,
+        /// The stylus and group it was solving (none for the whole log).
+        at: DataContext,
         /// Iterations spent.
         iterations: usize,
         /// The last change or residual, and a hint.
@@ -91,11 +93,102 @@ pub enum Error {
 pub type Result<T, E = Error> = std::result::Result<T, E>;
 
 impl Error {
-    /// A `Degenerate` error for a stylus.
+    /// A `Degenerate` error for a named stylus.
     pub fn degenerate(stylus: impl Into<String>, message: impl Into<String>) -> Self {
         Error::Degenerate {
-            stylus: stylus.into(),
+            at: DataContext::stylus(stylus),
             message: message.into(),
         }
+    }
+
+    /// A `Degenerate` error about the data as a whole (no one stylus).
+    pub fn degenerate_data(message: impl Into<String>) -> Self {
+        Error::Degenerate {
+            at: DataContext::default(),
+            message: message.into(),
+        }
+    }
+
+    /// The same error placed in a group of a stylus (for the errors of a data problem,
+    /// `Degenerate` and `NotConverged`; any other error is returned unchanged).
+    pub fn in_group(self, stylus: &str, label: &str, line: u64) -> Self {
+        let place = || DataContext {
+            stylus: Some(stylus.to_string()),
+            group: Some(GroupContext {
+                label: label.to_string(),
+                line,
+            }),
+        };
+        match self {
+            Error::Degenerate { message, .. } => Error::Degenerate {
+                at: place(),
+                message,
+            },
+            Error::NotConverged {
+                what,
+                iterations,
+                message,
+                ..
+            } => Error::NotConverged {
+                what,
+                at: place(),
+                iterations,
+                message,
+            },
+            other => other,
+        }
+    }
+}
+
+/// Where in a touch log a data problem is: a stylus, optionally one of its groups.
+/// Empty means the log as a whole.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct DataContext {
+    /// The stylus's name.
+    pub stylus: Option<String>,
+    /// The group, when the problem is in one.
+    pub group: Option<GroupContext>,
+}
+
+/// A group of a touch log, as an error names it.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct GroupContext {
+    /// The group's label (the `group` column).
+    pub label: String,
+    /// The line of its first touch.
+    pub line: u64,
+}
+
+impl DataContext {
+    /// A whole stylus.
+    pub fn stylus(name: impl Into<String>) -> Self {
+        DataContext {
+            stylus: Some(name.into()),
+            group: None,
+        }
+    }
+
+    /// `, group `2` of stylus `main` (line 14)` (after a solver's name), or nothing.
+    fn suffix(&self) -> String {
+        match (&self.stylus, &self.group) {
+            (Some(s), Some(g)) => {
+                format!(", group `{}` of stylus `{s}` (line {})", g.label, g.line)
+            }
+            (Some(s), None) => format!(", stylus `{s}`"),
+            (None, _) => String::new(),
+        }
+    }
+}
+
+impl std::fmt::Display for DataContext {
+    /// `stylus `main`: group `2` (line 14): ` (before a message), or nothing.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        if let Some(s) = &self.stylus {
+            write!(f, "stylus `{s}`: ")?;
+        }
+        if let Some(g) = &self.group {
+            write!(f, "group `{}` (line {}): ", g.label, g.line)?;
+        }
+        Ok(())
     }
 }

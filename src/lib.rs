@@ -24,6 +24,7 @@ pub mod commands;
 pub mod error;
 pub mod math;
 pub mod probing;
+pub mod registry;
 pub mod report;
 pub mod robot;
 pub mod scenario;

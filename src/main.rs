@@ -58,25 +58,7 @@ fn run(cli: Cli) -> tcpcal::Result<(String, u8)> {
             let report = commands::run::merge(&dirs, &out)?;
             Ok(gated(report.text, report.gates_pass))
         }
-        Command::Calibrate {
-            touches,
-            method,
-            sphere_fit,
-            sphere_radius_mm,
-            ball_radius_mm,
-            json,
-            free_radius,
-        } => text(commands::calibrate::calibrate(
-            &commands::calibrate::CalibrateArgs {
-                touches,
-                method,
-                sphere_fit,
-                sphere_radius_mm,
-                ball_radius_mm,
-                json,
-                free_radius,
-            },
-        )),
+        Command::Calibrate(args) => text(commands::calibrate::calibrate(&args)),
         Command::Check { scenario } => text(commands::check::check(&scenario)),
         Command::Simulate {
             scenario,

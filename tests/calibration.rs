@@ -2,6 +2,7 @@
 //! degenerate data.
 
 use crate::util::cell::{Cell, CellSpec, cell, paper_orientations, random_tilt};
+use crate::util::method;
 use proptest::prelude::*;
 use rand::SeedableRng;
 use tcpcal::Error;
@@ -45,12 +46,12 @@ proptest! {
         let spec = CellSpec { styli, orientations, touches, max_tilt_deg: tilt, points: true, ..CellSpec::default() };
         let c = cell(seed, &spec);
         for (method, fit) in [
-            (Method::VirtualReference, SphereFit::Algebraic),
-            (Method::VirtualReference, SphereFit::Geometric),
-            (Method::VirtualReference, SphereFit::KnownRadius),
-            (Method::Stacked, SphereFit::Algebraic),
-            (Method::Joint, SphereFit::Algebraic),
-            (Method::FourPoint, SphereFit::Algebraic),
+            (method("virtual-reference"), SphereFit::Algebraic),
+            (method("virtual-reference"), SphereFit::Geometric),
+            (method("virtual-reference"), SphereFit::KnownRadius),
+            (method("stacked"), SphereFit::Algebraic),
+            (method("joint"), SphereFit::Algebraic),
+            (method("four-point"), SphereFit::Algebraic),
         ] {
             let e = max_error_mm(&c, method, fit);
             prop_assert!(e < 1e-6, "{method}/{fit}: error {e:e} mm");
@@ -58,9 +59,9 @@ proptest! {
         // The joint method with unknown radii too.
         let mut free = c.clone();
         free.log.sphere_radius = None;
-        let e = max_error_mm(&free, Method::Joint, SphereFit::Algebraic);
+        let e = max_error_mm(&free, method("joint"), SphereFit::Algebraic);
         prop_assert!(e < 1e-6, "joint with free radii: error {e:e} mm");
-        let result = run(&c.log, Method::Joint, SphereFit::Algebraic);
+        let result = run(&c.log, method("joint"), SphereFit::Algebraic);
         prop_assert!((result.sphere_center.unwrap() - c.center).norm() < 1e-9);
     }
 
@@ -144,7 +145,7 @@ fn invariant_under_base_change_and_ordering() {
     let mut rng = rand::rngs::StdRng::seed_from_u64(5);
     let q = random_tilt(&mut rng, 3.0);
     let d = vec_mm(120.0, -340.0, 55.0);
-    for method in Method::ALL {
+    for method in Method::all() {
         let base = run(&c.log, method, SphereFit::Algebraic);
         // A rigid change of the base frame never changes the TCPs.
         let moved = run(
@@ -173,7 +174,7 @@ fn invariant_under_base_change_and_ordering() {
             );
         }
         // Group order does not matter for stacked, joint and four-point.
-        if method != Method::VirtualReference {
+        if method.name() != "virtual-reference" {
             let groups = run(
                 &transformed(&c.log, &Mat3::identity(), &Vec3::zeros(), true, false),
                 method,
@@ -228,7 +229,11 @@ fn paper_log() -> (TouchLog, Vec3, Vec3) {
 #[test]
 fn paper_table1_exact_and_duplicate_flagged() {
     let (log, tcp, center) = paper_log();
-    for method in [Method::VirtualReference, Method::Stacked, Method::Joint] {
+    for method in [
+        method("virtual-reference"),
+        method("stacked"),
+        method("joint"),
+    ] {
         let r = run(&log, method, SphereFit::Algebraic);
         let s = &r.styli[0];
         assert!(to_mm((s.tcp - tcp).norm()) < 1e-6, "{method}");
@@ -253,7 +258,7 @@ fn paper_table1_exact_and_duplicate_flagged() {
         );
     }
     // Jacobi on the paper's pattern converges to the same answer.
-    let r = run(&log, Method::VirtualReference, SphereFit::Jacobi);
+    let r = run(&log, method("virtual-reference"), SphereFit::Jacobi);
     assert!(to_mm((r.styli[0].tcp - tcp).norm()) < 1e-6);
 }
 
@@ -278,7 +283,7 @@ fn rotations_about_one_axis_are_an_error_naming_the_direction() {
         }
     }
     let bad = b.finish().unwrap();
-    for method in [Method::VirtualReference, Method::Joint] {
+    for method in [method("virtual-reference"), method("joint")] {
         match calibrate(
             &bad,
             &CalibrationOptions {
@@ -337,7 +342,7 @@ fn outlier_is_named() {
     c.log.lines = (1..=c.log.len() as u64).collect();
     let dir = (c.log.positions[i] - (c.center - c.log.rotations[i] * c.tcp[0])).normalize();
     c.log.positions[i] += dir * mm(0.2);
-    let r = run(&c.log, Method::Joint, SphereFit::Algebraic);
+    let r = run(&c.log, method("joint"), SphereFit::Algebraic);
     let line = c.log.lines[i];
     assert!(
         r.warnings
@@ -355,7 +360,7 @@ fn small_cap_is_warned_with_numbers() {
         ..CellSpec::default()
     };
     let c = cell(4, &spec);
-    let r = run(&c.log, Method::VirtualReference, SphereFit::Algebraic);
+    let r = run(&c.log, method("virtual-reference"), SphereFit::Algebraic);
     assert!(
         r.warnings
             .iter()

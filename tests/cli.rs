@@ -181,7 +181,7 @@ proptest! {
         let mut bytes = paper_rows().into_bytes();
         let i = cut % bytes.len();
         bytes[i] = byte;
-        for method in tcpcal::calibration::Method::ALL {
+        for method in tcpcal::calibration::Method::all() {
             let result = std::panic::catch_unwind(|| {
                 if let Ok(log) = tcpcal::touchlog::parse_touch_log(&bytes, Path::new("fuzz.csv")) {
                     let _ = tcpcal::calibration::calibrate(&log, &tcpcal::calibration::CalibrationOptions { method, ..Default::default() });

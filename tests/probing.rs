@@ -2,6 +2,7 @@
 //! every shipped robot, the effect of each error source against its analytic value,
 //! collision faults, unreachable poses and determinism.
 
+use crate::util::method;
 use rand::rngs::StdRng;
 use std::path::Path;
 use tcpcal::calibration::{CalibrationOptions, Method, SphereFit, calibrate};
@@ -95,7 +96,7 @@ fn every_error_source_off_recovers_the_truth_on_every_robot() {
         let s = scenario(text);
         let sim = simulate(&s, 1, 0);
         assert!(sim.faults.is_empty(), "{robot}: {:?}", sim.faults);
-        for method in Method::ALL {
+        for method in Method::all() {
             for (name, e) in tcp_error_mm(&sim.log, method, SphereFit::Algebraic) {
                 assert!(
                     e.norm() < 1e-6,
@@ -113,7 +114,7 @@ fn shipped_exact_scenario_is_exact() {
     let s = Scenario::load(&path).unwrap();
     let sim = simulate(&s, s.seed, 0);
     assert!(sim.faults.is_empty(), "{:?}", sim.faults);
-    for method in Method::ALL {
+    for method in Method::all() {
         for (name, e) in tcp_error_mm(&sim.log, method, SphereFit::Algebraic) {
             assert!(e.norm() < 1e-6, "{method} {name}: {:e} mm", e.norm());
         }
@@ -126,7 +127,7 @@ fn radial_constant_overtravel_keeps_centres_and_shrinks_the_radius() {
     let s = scenario("[controller]\nlatency_ms = 2.0\n[pin]\nenabled = false\n");
     let overtravel_mm = 10.0 * 2e-3;
     let sim = simulate(&s, 1, 0);
-    for (name, e) in tcp_error_mm(&sim.log, Method::VirtualReference, SphereFit::Algebraic) {
+    for (name, e) in tcp_error_mm(&sim.log, method("virtual-reference"), SphereFit::Algebraic) {
         assert!(
             e.norm() < 1e-6,
             "{name}: the centres moved: {:e} mm",
@@ -136,7 +137,7 @@ fn radial_constant_overtravel_keeps_centres_and_shrinks_the_radius() {
     let r = calibrate(
         &sim.log,
         &CalibrationOptions {
-            method: Method::VirtualReference,
+            method: method("virtual-reference"),
             ..Default::default()
         },
     )
@@ -164,7 +165,7 @@ fn axial_approach_biases_the_tcp_along_the_stylus_by_the_overtravel() {
     let stylus = &s.tool.styli[0];
     let axis = (stylus.ball_center - stylus.stem_from).normalize();
     let sim = simulate(&s, 1, 0);
-    for method in [Method::VirtualReference, Method::Stacked] {
+    for method in [method("virtual-reference"), method("stacked")] {
         for (name, e) in tcp_error_mm(&sim.log, method, SphereFit::Algebraic) {
             let expected = -axis * o_mm;
             assert!(
@@ -210,7 +211,7 @@ fn kinematic_errors_bias_the_tcp_while_repeats_stay_close() {
         let r = calibrate(
             &sim.log,
             &CalibrationOptions {
-                method: Method::VirtualReference,
+                method: method("virtual-reference"),
                 ..Default::default()
             },
         )
@@ -276,13 +277,13 @@ fn manual_alignment_with_operator_noise_scatters_like_its_model() {
     // the order of the alignment error, and the sphere method stays exact.
     let s = scenario("[operator]\nlateral_sigma_mm = 0.1\ndepth_sigma_mm = 0.2\n");
     let sim = simulate(&s, 3, 0);
-    let fp = tcp_error_mm(&sim.log, Method::FourPoint, SphereFit::Algebraic);
+    let fp = tcp_error_mm(&sim.log, method("four-point"), SphereFit::Algebraic);
     assert!(
         fp[0].1.norm() > 0.01 && fp[0].1.norm() < 2.0,
         "{:?}",
         fp[0].1
     );
-    let vr = tcp_error_mm(&sim.log, Method::VirtualReference, SphereFit::Algebraic);
+    let vr = tcp_error_mm(&sim.log, method("virtual-reference"), SphereFit::Algebraic);
     assert!(vr[0].1.norm() < 1e-6);
 }
 
@@ -292,7 +293,7 @@ fn joint_with_nominal_radii_is_biased_by_overtravel_and_free_radius_is_not() {
     // Holding ρ at sphere + ball then pulls the TCP off; estimating ρ does not.
     let s = scenario("[controller]\nlatency_ms = 2.0\n[pin]\nenabled = false\n");
     let sim = simulate(&s, 1, 0);
-    let nominal = tcp_error_mm(&sim.log, Method::Joint, SphereFit::Algebraic);
+    let nominal = tcp_error_mm(&sim.log, method("joint"), SphereFit::Algebraic);
     assert!(
         nominal[0].1.norm() > 1e-3,
         "nominal radii: {:?}",
@@ -301,8 +302,8 @@ fn joint_with_nominal_radii_is_biased_by_overtravel_and_free_radius_is_not() {
     let r = calibrate(
         &sim.log,
         &CalibrationOptions {
-            method: Method::Joint,
-            estimate_radius: true,
+            method: method("joint"),
+            radius: tcpcal::calibration::RadiusMode::Free,
             ..Default::default()
         },
     )
@@ -330,7 +331,7 @@ fn the_sphere_top_pole_touches_from_above_at_every_orientation_and_stays_exact()
             g.label
         );
     }
-    for (name, e) in tcp_error_mm(&sim.log, Method::VirtualReference, SphereFit::Algebraic) {
+    for (name, e) in tcp_error_mm(&sim.log, method("virtual-reference"), SphereFit::Algebraic) {
         assert!(e.norm() < 1e-6, "{name}: {:e} mm", e.norm());
     }
 }

@@ -2,8 +2,9 @@
 //! results computed by an independent implementation, and the truth of noise-free logs.
 
 use crate::util::data;
+use crate::util::method;
 use serde_json::Value;
-use tcpcal::calibration::{CalibrationOptions, Method, calibrate};
+use tcpcal::calibration::{CalibrationOptions, calibrate};
 use tcpcal::math::to_mm;
 use tcpcal::touchlog::read_touch_log;
 
@@ -34,8 +35,8 @@ fn virtual_reference_and_joint_agree_with_the_reference_implementation() {
     for name in LOGS {
         let log = read_touch_log(&data(&format!("{name}.csv"))).unwrap();
         for (method, key) in [
-            (Method::VirtualReference, "virtual-reference"),
-            (Method::Joint, "joint"),
+            (method("virtual-reference"), "virtual-reference"),
+            (method("joint"), "joint"),
         ] {
             let result = calibrate(
                 &log,
@@ -55,7 +56,7 @@ fn virtual_reference_and_joint_agree_with_the_reference_implementation() {
                     s.name
                 );
             }
-            if method == Method::Joint {
+            if method.name() == "joint" {
                 let c = &expected[name]["joint"]["sphere_center_mm"];
                 let got = result.sphere_center.unwrap();
                 for i in 0..3 {
@@ -74,7 +75,11 @@ fn noise_free_logs_recover_the_truth() {
     let expected = expected();
     for name in ["paper-table1-exact", "one-stylus-exact-rotvec"] {
         let log = read_touch_log(&data(&format!("{name}.csv"))).unwrap();
-        for method in [Method::VirtualReference, Method::Stacked, Method::Joint] {
+        for method in [
+            method("virtual-reference"),
+            method("stacked"),
+            method("joint"),
+        ] {
             let result = calibrate(
                 &log,
                 &CalibrationOptions {

@@ -19,7 +19,7 @@ fn reported_std_matches_scatter_and_95_percent_region_covers() {
     let exact = cell(99, &spec);
     let noise = Normal::new(0.0, mm(0.005)).unwrap();
     let mut rng = rand::rngs::StdRng::seed_from_u64(2026);
-    for method in Method::ALL {
+    for method in Method::all() {
         let mut estimates = Vec::with_capacity(REPEATS);
         let mut reported_variance = Vec3::zeros();
         let mut covered = 0usize;

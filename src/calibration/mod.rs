@@ -1,6 +1,9 @@
 //! Calibration: from touches to TCPs, with uncertainty and diagnostics.
 //!
-//! Shared by simulated and real data. The methods (selected by [`Method`]):
+//! Shared by simulated and real data. A method is one type implementing
+//! [`CalibrationMethod`], in one file under `methods/`, registered in one line of
+//! [`methods::METHODS`]; the CLI, the reports and the studies find it there by name
+//! ([`Method`]). The shipped methods:
 //! - `virtual-reference` — the paper: a sphere fit per group gives the group's virtual
 //!   reference point `P_i`, then eq. 21's consecutive differences give `t`;
 //! - `stacked` — the same fits, then `[R_i  −I]·[t; c] = −P_i` for `t` and `c` together;
@@ -9,89 +12,56 @@
 //! - `four-point` — `point` rows (tip aligned on a fixed point) solved for `t` and the
 //!   point, as robot controllers do it.
 //!
-//! [`calibrate`] runs a method on a [`crate::touchlog::TouchLog`] and returns a
-//! [`Calibration`]. The allocation-free solvers behind it ([`tcp_virtual_reference`],
-//! [`tcp_stacked`], [`tcp_joint`]) can be called directly on hot paths.
+//! [`calibrate`] prepares a [`crate::touchlog::TouchLog`] once for every method (group
+//! checks, one sphere fit per group, the pose design), runs the method and returns a
+//! [`Calibration`]. The allocation-free solvers behind the methods
+//! ([`tcp_virtual_reference`], [`tcp_stacked`], [`tcp_joint`]) can be called directly on
+//! hot paths.
+//!
+//! ```
+//! use tcpcal::calibration::{CalibrationOptions, Method, calibrate};
+//! use tcpcal::math::vec_mm;
+//! use tcpcal::touchlog::read_touch_log;
+//!
+//! // The paper's Table 1 orientations, noise-free, true TCP (−1.870, −0.023, 389.313) mm.
+//! let path = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/paper-table1-exact.csv");
+//! let log = read_touch_log(path.as_ref())?;
+//! let options = CalibrationOptions {
+//!     method: "virtual-reference".parse::<Method>().expect("a registered method"),
+//!     ..CalibrationOptions::default()
+//! };
+//! let calibration = calibrate(&log, &options)?;
+//! let main = calibration.stylus("main").expect("calibrated");
+//! assert!((main.tcp - vec_mm(-1.870, -0.023, 389.313)).norm() < 1e-9);
+//! // The paper's table repeats one orientation: a warning says so.
+//! assert!(calibration.warnings.iter().any(|w| w.contains("same orientation")));
+//! # Ok::<(), tcpcal::Error>(())
+//! ```
 
 mod calibrate;
 mod diagnostics;
 pub mod group_fit;
 pub mod levenberg_marquardt;
+mod method;
+pub mod methods;
 pub mod pose_design;
+mod result;
 pub mod sphere_fit_algebraic;
 pub mod sphere_fit_geometric;
 pub mod tcp_joint;
 pub mod tcp_stacked;
 pub mod tcp_virtual_reference;
-mod warnings;
+mod two_step;
+pub mod warnings;
 
 pub use calibrate::calibrate;
+pub use method::{CalibrationMethod, FittedGroup, Method, MethodInput, MethodOutput, StylusInput};
 pub use pose_design::PoseDesign;
+pub use result::{Calibration, GroupReport, StylusCalibration, TouchResidual};
 pub use sphere_fit_algebraic::{JacobiOptions, Sphere};
 
-use crate::math::{Mat3, Vec3};
 use std::fmt;
 use std::str::FromStr;
-
-/// A TCP calibration method.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
-pub enum Method {
-    /// The paper's two steps: sphere fit per group, then eq. 21.
-    VirtualReference,
-    /// Sphere fit per group, then the stacked solve for `t` and `c`.
-    Stacked,
-    /// One nonlinear least-squares problem over all touches (the default).
-    #[default]
-    Joint,
-    /// Manual alignment on a fixed point (`point` rows).
-    FourPoint,
-}
-
-impl Method {
-    /// Every method.
-    pub const ALL: [Method; 4] = [
-        Method::VirtualReference,
-        Method::Stacked,
-        Method::Joint,
-        Method::FourPoint,
-    ];
-
-    /// The name used on the command line and in files.
-    pub fn name(self) -> &'static str {
-        match self {
-            Method::VirtualReference => "virtual-reference",
-            Method::Stacked => "stacked",
-            Method::Joint => "joint",
-            Method::FourPoint => "four-point",
-        }
-    }
-
-    /// Whether the method uses `sphere` rows (otherwise `point` rows).
-    pub fn uses_sphere(self) -> bool {
-        self != Method::FourPoint
-    }
-}
-
-impl fmt::Display for Method {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.name())
-    }
-}
-
-impl FromStr for Method {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        Method::ALL
-            .into_iter()
-            .find(|m| m.name() == s)
-            .ok_or_else(|| {
-                format!(
-                    "unknown method `{s}` (known: {})",
-                    Method::ALL.map(Method::name).join(", ")
-                )
-            })
-    }
-}
 
 /// The sphere fit of the two-step methods.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
@@ -148,6 +118,20 @@ impl FromStr for SphereFit {
     }
 }
 
+/// Whether a method holds each stylus's `ρ` (sphere + ball radius) at its nominal value
+/// or estimates it from the touches.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum RadiusMode {
+    /// Hold `ρ` at sphere + ball radius when both are known; estimate it otherwise (the
+    /// default).
+    #[default]
+    Nominal,
+    /// Estimate `ρ` even when the radii are known: pretravel, the servo tick and the
+    /// stopping distance all shrink the effective radius, so holding the nominal one
+    /// biases the TCP.
+    Free,
+}
+
 /// How to calibrate.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct CalibrationOptions {
@@ -157,111 +141,26 @@ pub struct CalibrationOptions {
     pub sphere_fit: SphereFit,
     /// Options of the Jacobi iteration (default: [`JacobiOptions::default`]).
     pub jacobi: JacobiOptions,
-    /// `joint`: estimate `ρ_k` (sphere + effective ball radius) even when the radii are
-    /// known. Pretravel, the servo tick and the stopping distance all shrink the
-    /// effective radius, so holding the nominal one biases the TCP (default: false).
-    pub estimate_radius: bool,
+    /// Whether `ρ` is held or estimated by the methods that can do either (`joint`)
+    /// (default: [`RadiusMode::Nominal`]).
+    pub radius: RadiusMode,
 }
 
-/// What a method found for one group.
-#[derive(Debug, Clone, PartialEq)]
-pub struct GroupReport {
-    /// The group's label.
-    pub label: String,
-    /// The line of its first touch (0 when not from a file).
-    pub line: u64,
-    /// The number of touches (rows).
-    pub touches: usize,
-    /// The group's virtual reference point `P_i` (sphere methods), metres.
-    pub center: Option<Vec3>,
-    /// The fitted (or used) radius `ρ` of the flange-point sphere, metres.
-    pub radius: Option<f64>,
-    /// Root mean square of the group's touch residuals, metres.
-    pub rms_residual: f64,
-    /// Condition number of the group's fit (sphere methods).
-    pub condition: Option<f64>,
-    /// Half-angle of the cap the touches cover, radians (sphere methods).
-    pub cap_half_angle: Option<f64>,
-    /// How far this group disagrees with the result: `|R_i·t + P_i − c|` (metres).
-    pub closure: f64,
-    /// Iterations of an iterative fit.
-    pub iterations: Option<usize>,
-}
-
-/// The residual of one touch.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct TouchResidual {
-    /// Its line in the file (0 when not from a file).
-    pub line: u64,
-    /// Index into [`StylusCalibration::groups`].
-    pub group: usize,
-    /// The residual, metres: distance from the fitted sphere (sphere methods) or the
-    /// length of the misfit `R·t + p − q` (four-point).
-    pub residual: f64,
-}
-
-/// The calibration of one stylus.
-#[derive(Debug, Clone, PartialEq)]
-pub struct StylusCalibration {
-    /// The stylus's name.
-    pub name: String,
-    /// The TCP in the flange frame, metres.
-    pub tcp: Vec3,
-    /// Its covariance, m².
-    pub covariance: Mat3,
-    /// Degrees of freedom of the residual variance behind the covariance.
-    pub dof: usize,
-    /// Root mean square of the touch residuals, metres.
-    pub rms_residual: f64,
-    /// The reference point in the base frame: the sphere centre (sphere methods) or the
-    /// pin point (four-point), metres.
-    pub reference_point: Vec3,
-    /// The radius `ρ` = sphere + ball (fitted mean or known), metres.
-    pub rho: Option<f64>,
-    /// Per-group results, in order of first appearance.
-    pub groups: Vec<GroupReport>,
-    /// Per-touch residuals.
-    pub residuals: Vec<TouchResidual>,
-    /// The quality of the orientation set.
-    pub design: PoseDesign,
-}
-
-impl StylusCalibration {
-    /// Standard deviations of the TCP components, metres.
-    pub fn std(&self) -> Vec3 {
-        self.covariance.diagonal().map(|v| v.max(0.0).sqrt())
-    }
-
-    /// Whether `point` lies in the 95 % coverage region of the estimate (an ellipsoid
-    /// from the covariance, scaled for the residual degrees of freedom).
-    pub fn covers_95(&self, point: &Vec3) -> bool {
-        let d = point - self.tcp;
-        let Some(ch) = self.covariance.cholesky() else {
-            return false;
+impl CalibrationOptions {
+    /// The options a study's method name stands for: `METHOD` or `METHOD:VARIANT`, where
+    /// the variant is a sphere fit (`virtual-reference:geometric`) or a method's own
+    /// ([`CalibrationMethod::apply_variant`], e.g. `joint:free-radius`).
+    ///
+    /// # Errors
+    /// A message naming the unknown method or variant and the known ones.
+    pub fn from_spec(spec: &str) -> Result<Self, String> {
+        let (name, variant) = spec.split_once(':').unwrap_or((spec, "algebraic"));
+        let method: Method = name.parse()?;
+        let mut options = CalibrationOptions {
+            method,
+            ..CalibrationOptions::default()
         };
-        let m2 = d.dot(&ch.solve(&d));
-        m2 <= crate::stats::coverage_radius_squared(0.95, 3, self.dof)
-    }
-}
-
-/// The result of a calibration.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Calibration {
-    /// The method used.
-    pub method: Method,
-    /// The sphere fit used by a two-step method.
-    pub sphere_fit: SphereFit,
-    /// One result per calibrated stylus, in order of first appearance.
-    pub styli: Vec<StylusCalibration>,
-    /// The shared sphere centre of the joint method, metres.
-    pub sphere_center: Option<Vec3>,
-    /// Warnings about the data, each naming the stylus, group or line and with numbers.
-    pub warnings: Vec<String>,
-}
-
-impl Calibration {
-    /// The result of a stylus by name.
-    pub fn stylus(&self, name: &str) -> Option<&StylusCalibration> {
-        self.styli.iter().find(|s| s.name == name)
+        method.get().apply_variant(variant, &mut options)?;
+        Ok(options)
     }
 }

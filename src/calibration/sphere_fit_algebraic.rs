@@ -80,10 +80,9 @@ impl AlgebraicSystem {
     pub fn new(points: &[Vec3]) -> Result<Self> {
         let n = points.len();
         if n < 4 {
-            return Err(Error::degenerate(
-                "*",
-                format!("a sphere fit needs at least 4 points, got {n}"),
-            ));
+            return Err(Error::degenerate_data(format!(
+                "a sphere fit needs at least 4 points, got {n}"
+            )));
         }
         let mean = points.iter().sum::<Vec3>() / n as f64;
         let mut matrix = Mat3::zeros();
@@ -124,8 +123,7 @@ impl AlgebraicSystem {
             .map(|c| c.solve(&self.rhs))
             .filter(|x| x.iter().all(|v| v.is_finite()))
             .ok_or_else(|| {
-                Error::degenerate(
-                    "*",
+                Error::degenerate_data(
                     "the touch points of a group are coplanar or collinear: no unique sphere",
                 )
             })?;
@@ -144,8 +142,7 @@ impl AlgebraicSystem {
         let a = &self.matrix;
         let d = Vec3::new(a[(0, 0)], a[(1, 1)], a[(2, 2)]);
         if d.iter().any(|&v| v <= 0.0 || !v.is_finite()) {
-            return Err(Error::degenerate(
-                "*",
+            return Err(Error::degenerate_data(
                 "Jacobi iteration: a diagonal entry of the fit matrix is zero (points in a plane)",
             ));
         }
@@ -159,6 +156,7 @@ impl AlgebraicSystem {
             x = next;
             if !change.is_finite() || x.amax() > 1e6 * scale {
                 return Err(Error::NotConverged {
+                    at: crate::error::DataContext::default(),
                     what: "Jacobi iteration of the sphere fit".into(),
                     iterations: k,
                     message: format!(
@@ -172,6 +170,7 @@ impl AlgebraicSystem {
             }
         }
         Err(Error::NotConverged {
+            at: crate::error::DataContext::default(),
             what: "Jacobi iteration of the sphere fit".into(),
             iterations: options.max_iterations,
             message: format!(

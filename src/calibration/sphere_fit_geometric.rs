@@ -25,11 +25,11 @@ pub struct GeometricFit {
 
 fn failure(what: &str, f: Failure) -> Error {
     match f {
-        Failure::Singular => Error::degenerate(
-            "*",
-            format!("{what}: singular normal matrix (points coplanar or too few)"),
-        ),
+        Failure::Singular => Error::degenerate_data(format!(
+            "{what}: singular normal matrix (points coplanar or too few)"
+        )),
         Failure::NotConverged => Error::NotConverged {
+            at: crate::error::DataContext::default(),
             what: what.into(),
             iterations: MAX_ITERATIONS,
             message: "Levenberg–Marquardt did not settle".into(),

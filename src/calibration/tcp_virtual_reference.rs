@@ -79,5 +79,5 @@ pub fn solve_touches<'a>(
     if let Some(e) = fit_error {
         return Err(e);
     }
-    t.ok_or_else(|| crate::Error::degenerate("*", "the orientations do not determine the TCP"))
+    t.ok_or_else(|| crate::Error::degenerate_data("the orientations do not determine the TCP"))
 }

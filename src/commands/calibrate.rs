@@ -3,26 +3,36 @@
 use crate::calibration::{CalibrationOptions, Method, SphereFit, calibrate as run_calibration};
 use crate::error::{Error, Result};
 use crate::math::mm;
-use crate::report::{calibration_json::calibration_json, calibration_text::calibration_text};
+use crate::report::OutputFormat;
 use crate::touchlog::{TouchLog, read_touch_log};
 use std::path::PathBuf;
 
-/// The arguments of `calibrate`.
-#[derive(Debug, Clone)]
+/// The arguments of `calibrate` (its clap definition: `tcpcal calibrate --help`).
+#[derive(Debug, Clone, clap::Args)]
 pub struct CalibrateArgs {
-    /// The touch log.
+    /// The touch log (see README: "The touch-log CSV").
     pub touches: PathBuf,
-    /// The method (default: joint).
+    /// The calibration method.
+    #[arg(long, default_value = "joint", value_parser = Method::value_parser())]
     pub method: Method,
-    /// The sphere fit of the two-step methods (default: algebraic).
+    /// Sphere fit of the two-step methods: algebraic | jacobi | geometric | known-radius.
+    #[arg(long, default_value = "algebraic")]
     pub sphere_fit: SphereFit,
-    /// `--sphere-radius-mm`.
+    /// Calibration sphere radius in mm (overrides the log's comment line).
+    #[arg(long, value_name = "R")]
     pub sphere_radius_mm: Option<f64>,
-    /// `--ball-radius-mm`: `r` for every stylus or `NAME=r,NAME=r`.
+    /// Ball radius in mm for every stylus (`1.0`) or per stylus (`main=1.0,upper=1.5`).
+    #[arg(long, value_name = "r|NAME=r,...")]
     pub ball_radius_mm: Option<String>,
-    /// Print JSON instead of the readable report.
+    /// What to print.
+    #[arg(long, default_value = "text", value_parser = OutputFormat::value_parser())]
+    pub format: OutputFormat,
+    /// Short for `--format json`.
+    #[arg(long, conflicts_with = "format")]
     pub json: bool,
-    /// `joint`: estimate the effective radius even when the radii are known.
+    /// joint: estimate ρ = sphere + effective ball radius even when the radii are known
+    /// (pretravel and overtravel shrink the effective radius).
+    #[arg(long)]
     pub free_radius: bool,
 }
 
@@ -100,16 +110,18 @@ pub fn calibrate(args: &CalibrateArgs) -> Result<String> {
     let options = CalibrationOptions {
         method: args.method,
         sphere_fit: args.sphere_fit,
-        estimate_radius: args.free_radius,
+        radius: if args.free_radius {
+            crate::calibration::RadiusMode::Free
+        } else {
+            crate::calibration::RadiusMode::Nominal
+        },
         ..CalibrationOptions::default()
     };
     let result = run_calibration(&log, &options)?;
-    Ok(if args.json {
-        let mut s = serde_json::to_string_pretty(&calibration_json(&log, &result))
-            .unwrap_or_else(|e| format!("{{\"error\": \"{e}\"}}"));
-        s.push('\n');
-        s
+    let format = if args.json {
+        OutputFormat::by_name("json").expect("the json format is registered")
     } else {
-        calibration_text(&log, &result)
-    })
+        args.format
+    };
+    Ok(format.get().render(&log, &result))
 }

@@ -5,7 +5,7 @@
 //!   "sphere_center_mm" | "reference_point_mm", "rho_mm", "design", "groups", ...}]}`.
 //! Lengths in millimetres, angles in degrees; a value that cannot be estimated is `null`.
 
-use crate::calibration::{Calibration, Method};
+use crate::calibration::Calibration;
 use crate::math::{Mat3, Vec3, to_mm};
 use crate::touchlog::TouchLog;
 use serde_json::{Value, json};
@@ -39,7 +39,7 @@ pub fn calibration_json(log: &TouchLog, calibration: &Calibration) -> Value {
                         "rms_residual_mm": to_mm(g.rms_residual),
                         "condition": g.condition,
                         "cap_half_angle_deg": g.cap_half_angle.map(f64::to_degrees),
-                        "closure_mm": to_mm(g.closure),
+                        "closure_mm": g.closure.map(to_mm),
                         "iterations": g.iterations,
                     })
                 })
@@ -75,8 +75,8 @@ pub fn calibration_json(log: &TouchLog, calibration: &Calibration) -> Value {
         "warnings": calibration.warnings,
         "styli": styli,
     });
-    if calibration.method == Method::VirtualReference || calibration.method == Method::Stacked {
-        out["sphere_fit"] = json!(calibration.sphere_fit.name());
+    if let Some(fit) = calibration.sphere_fit {
+        out["sphere_fit"] = json!(fit.name());
     }
     if let Some(c) = &calibration.sphere_center {
         out["sphere_center_mm"] = mm3(c);

@@ -1,7 +1,7 @@
 //! The readable report of `tcpcal calibrate`: per stylus the TCP with its standard
 //! deviations, the residuals, the per-group fits, the pose design, and the warnings.
 
-use crate::calibration::{Calibration, Method};
+use crate::calibration::Calibration;
 use crate::math::{Vec3, to_mm};
 use crate::touchlog::TouchLog;
 use std::fmt::Write as _;
@@ -22,10 +22,9 @@ pub const MAX_GROUP_ROWS: usize = 50;
 /// Formats a calibration of `log` for people.
 pub fn calibration_text(log: &TouchLog, c: &Calibration) -> String {
     let mut out = String::new();
-    let fit = match c.method {
-        Method::VirtualReference | Method::Stacked => format!(", sphere fit `{}`", c.sphere_fit),
-        _ => String::new(),
-    };
+    let fit = c
+        .sphere_fit
+        .map_or(String::new(), |f| format!(", sphere fit `{f}`"));
     let _ = writeln!(
         out,
         "{}: {} touches, {} {}, method `{}`{fit}",
@@ -91,7 +90,7 @@ pub fn calibration_text(log: &TouchLog, c: &Calibration) -> String {
         for g in s.groups.iter().take(MAX_GROUP_ROWS) {
             let _ = writeln!(
                 out,
-                "  {:>8} {:>5} {:>7} {:>34} {:>10} {:>9.4} {:>8} {:>10.4}",
+                "  {:>8} {:>5} {:>7} {:>34} {:>10} {:>9.4} {:>8} {:>10}",
                 g.label,
                 g.line,
                 g.touches,
@@ -100,7 +99,7 @@ pub fn calibration_text(log: &TouchLog, c: &Calibration) -> String {
                 to_mm(g.rms_residual),
                 g.cap_half_angle
                     .map_or("-".into(), |a| format!("{:.1}", a.to_degrees())),
-                to_mm(g.closure)
+                g.closure.map_or("-".into(), |c| format!("{:.4}", to_mm(c)))
             );
         }
     }

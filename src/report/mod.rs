@@ -1,12 +1,15 @@
 //! Reports: what tcpcal writes for people and for other tools, and how files are written
 //! (always atomically: a temporary file renamed into place, never a half-written result).
 
+pub mod calibration_format;
 pub mod calibration_json;
 pub mod calibration_text;
 pub mod plots;
 pub mod summary_json;
 pub mod summary_md;
 pub mod sweep_table;
+
+pub use calibration_format::{CalibrationFormat, OutputFormat};
 
 use crate::error::{Error, Result};
 use std::path::Path;

@@ -607,7 +607,7 @@ fn validate_study(raw: &RawScenario, bad: &dyn Fn(&str, String) -> Error) -> Res
     for name in &st.methods {
         let (m, f) = name.split_once(':').unwrap_or((name.as_str(), "algebraic"));
         let method: Method = m.parse().map_err(|e: String| bad("study.methods", e))?;
-        let estimate_radius = method == Method::Joint && f == "free-radius";
+        let estimate_radius = method.name() == "joint" && f == "free-radius";
         let sphere_fit: SphereFit = if estimate_radius {
             SphereFit::Algebraic
         } else {

@@ -2,9 +2,7 @@
 //! (common random numbers: the same robot and the same simulated touches for every
 //! method), and optionally verify each calibration by measuring the sphere.
 
-use crate::calibration::{
-    CalibrationOptions, Method, calibrate, sphere_fit_algebraic::fit_algebraic,
-};
+use crate::calibration::{CalibrationOptions, calibrate, sphere_fit_algebraic::fit_algebraic};
 use crate::math::Vec3;
 use crate::probing::procedure::Procedure;
 use crate::probing::simulate::{CalibrationKinds, simulate_calibration};
@@ -149,7 +147,7 @@ impl<'a> TrialContext<'a> {
             },
             kinds: CalibrationKinds {
                 sphere: methods.iter().any(|m| m.method.uses_sphere()),
-                pin: methods.iter().any(|m| m.method == Method::FourPoint),
+                pin: methods.iter().any(|m| !m.method.uses_sphere()),
             },
             verification,
             stylus_verification,
@@ -194,7 +192,11 @@ impl<'a> TrialContext<'a> {
                 let options = CalibrationOptions {
                     method: m.method,
                     sphere_fit: m.sphere_fit,
-                    estimate_radius: m.estimate_radius,
+                    radius: if m.estimate_radius {
+                        crate::calibration::RadiusMode::Free
+                    } else {
+                        crate::calibration::RadiusMode::Nominal
+                    },
                     ..CalibrationOptions::default()
                 };
                 let calibration = calibrate(&sim.log, &options).ok();

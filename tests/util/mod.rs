@@ -37,3 +37,8 @@ pub fn text(o: &Output) -> (String, String) {
         String::from_utf8_lossy(&o.stderr).into_owned(),
     )
 }
+
+/// The registered calibration method called `name`.
+pub fn method(name: &str) -> tcpcal::calibration::Method {
+    tcpcal::calibration::Method::by_name(name).expect("a registered method")
+}

@@ -1,0 +1,121 @@
+//! What a calibration returns: per stylus the TCP with its covariance, the per-group and
+//! per-touch residuals and the pose design; for the whole log the warnings.
+
+use super::SphereFit;
+use super::method::Method;
+use super::pose_design::PoseDesign;
+use crate::math::{Mat3, Vec3};
+
+/// What a method found for one group.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GroupReport {
+    /// The group's label.
+    pub label: String,
+    /// The line of its first touch (0 when not from a file).
+    pub line: u64,
+    /// The number of touches (rows).
+    pub touches: usize,
+    /// The group's virtual reference point `P_i` (sphere methods), metres.
+    pub center: Option<Vec3>,
+    /// The fitted (or used) radius `ρ` of the flange-point sphere, metres.
+    pub radius: Option<f64>,
+    /// Root mean square of the group's touch residuals, metres.
+    pub rms_residual: f64,
+    /// Condition number of the group's fit (sphere methods).
+    pub condition: Option<f64>,
+    /// Half-angle of the cap the touches cover, radians (sphere methods).
+    pub cap_half_angle: Option<f64>,
+    /// How far this group on its own disagrees with the result, metres: `|R_i·t + P_i − c|`
+    /// with `P_i` the group's own estimate (its sphere fit's centre; for a `point` group
+    /// the mean of its flange positions carried through `t`) and `c` the calibration's
+    /// reference point. `None` when the group has no estimate of its own.
+    pub closure: Option<f64>,
+    /// Iterations of an iterative fit.
+    pub iterations: Option<usize>,
+}
+
+/// The residual of one touch.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TouchResidual {
+    /// Its line in the file (0 when not from a file).
+    pub line: u64,
+    /// Index into [`StylusCalibration::groups`].
+    pub group: usize,
+    /// The residual, metres: distance from the fitted sphere (sphere methods) or the
+    /// length of the misfit `R·t + p − q` (four-point).
+    pub residual: f64,
+}
+
+/// The calibration of one stylus.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StylusCalibration {
+    /// The stylus's name.
+    pub name: String,
+    /// The TCP in the flange frame, metres.
+    pub tcp: Vec3,
+    /// Its covariance, m².
+    pub covariance: Mat3,
+    /// Degrees of freedom of the residual variance behind the covariance.
+    pub dof: usize,
+    /// Root mean square of the touch residuals, metres.
+    pub rms_residual: f64,
+    /// The reference point in the base frame: the sphere centre (sphere methods) or the
+    /// pin point (four-point), metres.
+    pub reference_point: Vec3,
+    /// The radius `ρ` = sphere + ball (fitted mean or known), metres.
+    pub rho: Option<f64>,
+    /// Per-group results, in order of first appearance.
+    pub groups: Vec<GroupReport>,
+    /// Per-touch residuals.
+    pub residuals: Vec<TouchResidual>,
+    /// The quality of the orientation set.
+    pub design: PoseDesign,
+}
+
+impl StylusCalibration {
+    /// Standard deviations of the TCP components, metres.
+    pub fn std(&self) -> Vec3 {
+        self.covariance.diagonal().map(|v| v.max(0.0).sqrt())
+    }
+
+    /// Whether `point` lies in the 95 % coverage region of the estimate (an ellipsoid
+    /// from the covariance, scaled for the residual degrees of freedom).
+    pub fn covers_95(&self, point: &Vec3) -> bool {
+        let d = point - self.tcp;
+        let Some(ch) = self.covariance.cholesky() else {
+            return false;
+        };
+        let m2 = d.dot(&ch.solve(&d));
+        m2 <= crate::stats::coverage_radius_squared(0.95, 3, self.dof)
+    }
+}
+
+/// The result of a calibration.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Calibration {
+    /// The method used.
+    pub method: Method,
+    /// The sphere fit of the groups, when the method's result depends on it (the two-step
+    /// methods; see [`Method::uses_sphere_fit`]).
+    pub sphere_fit: Option<SphereFit>,
+    /// One result per calibrated stylus, in order of first appearance.
+    pub styli: Vec<StylusCalibration>,
+    /// The sphere centre shared by every stylus, when the method estimates one (`joint`),
+    /// metres.
+    pub sphere_center: Option<Vec3>,
+    /// Warnings about the data, each naming the stylus, group or line and with numbers.
+    pub warnings: Vec<String>,
+}
+
+impl Calibration {
+    /// The result of a stylus by name.
+    pub fn stylus(&self, name: &str) -> Option<&StylusCalibration> {
+        self.styli.iter().find(|s| s.name == name)
+    }
+}
+
+/// Root mean square of `values` (0 for none).
+pub(crate) fn rms(values: impl Iterator<Item = f64>) -> f64 {
+    let (sum, n) = values.fold((0.0, 0usize), |(s, n), v| (s + v * v, n + 1));
+    if n == 0 { 0.0 } else { (sum / n as f64).sqrt() }
+}

@@ -1,0 +1,162 @@
+//! What the two-step methods share: from the driver's sphere fit of every group (step 1)
+//! and a method's solve of `t` from the pairs `(R_i, P_i)` (step 2), the TCP with its
+//! covariance propagated through both steps, the per-group closures and residuals.
+
+use super::result::{GroupReport, StylusCalibration, TouchResidual, rms};
+use super::warnings::Warnings;
+use super::{FittedGroup, MethodInput, MethodOutput, StylusInput};
+use crate::error::{Error, Result};
+use crate::math::{Mat3, Vec3};
+use crate::touchlog::TouchLog;
+
+/// Step 2 of a two-step method.
+pub trait TwoStepSolve {
+    /// From the pairs `(R_i, P_i)` (group orientation, virtual reference point): the TCP
+    /// `t`, the reference point `c`, and the coefficient matrices `K_i` with
+    /// `t = Σ K_i·P_i + …`, so that `Cov(t) = Σ K_i·Cov(P_i)·K_iᵀ`. `None` when the
+    /// orientations do not determine `t`.
+    fn solve(&self, pairs: &[(Mat3, Vec3)]) -> Option<(Vec3, Vec3, Vec<Mat3>)>;
+}
+
+/// The error of a design that cannot determine the TCP.
+pub fn degenerate_design(name: &str) -> Error {
+    Error::degenerate(
+        name,
+        "the orientations do not determine the TCP (singular design)",
+    )
+}
+
+/// Runs step 2 on every stylus of `input`.
+///
+/// # Errors
+/// [`Error::Degenerate`] for a singular design.
+pub fn calibrate_two_step(
+    input: &MethodInput<'_>,
+    step2: &dyn TwoStepSolve,
+    warnings: &mut Warnings,
+) -> Result<MethodOutput> {
+    let styli = input
+        .styli
+        .iter()
+        .map(|s| two_step_stylus(input.log, s, step2, warnings))
+        .collect::<Result<Vec<_>>>()?;
+    Ok(MethodOutput {
+        styli,
+        shared_sphere_center: None,
+    })
+}
+
+fn two_step_stylus(
+    log: &TouchLog,
+    stylus: &StylusInput<'_>,
+    step2: &dyn TwoStepSolve,
+    warnings: &mut Warnings,
+) -> Result<StylusCalibration> {
+    let name = log.styli[stylus.index].name.clone();
+    let fits = &stylus.fits;
+    let pairs: Vec<(Mat3, Vec3)> = fits
+        .iter()
+        .map(|f| (f.group.rotation, f.fit.sphere.center))
+        .collect();
+    let (tcp, center, coefficients) = step2
+        .solve(&pairs)
+        .ok_or_else(|| degenerate_design(&name))?;
+    let covariance = propagated_covariance(&name, fits, &coefficients, warnings);
+    let dof = fits
+        .iter()
+        .map(|f| f.group.len() - f.fit.parameters())
+        .sum();
+    let mut groups = Vec::with_capacity(fits.len());
+    let mut residuals = Vec::with_capacity(log.len());
+    for (gi, f) in fits.iter().enumerate() {
+        let closure = (f.group.rotation * tcp + f.fit.sphere.center - center).norm();
+        groups.push(fitted_group_report(log, f, Some(closure)));
+        for i in f.group.start..f.group.end {
+            residuals.push(TouchResidual {
+                line: log.lines[i],
+                group: gi,
+                residual: f.fit.sphere.residual(&log.positions[i]),
+            });
+        }
+    }
+    let rho = fits.iter().map(|f| f.fit.sphere.radius).sum::<f64>() / fits.len() as f64;
+    if let Some(known) = stylus.known_rho(log) {
+        radius_warning(&name, rho, known, warnings);
+    }
+    Ok(StylusCalibration {
+        name,
+        tcp,
+        covariance,
+        dof,
+        rms_residual: rms(residuals.iter().map(|r| r.residual)),
+        reference_point: center,
+        rho: Some(rho),
+        groups,
+        residuals,
+        design: stylus.design.clone(),
+    })
+}
+
+/// `Cov(t) = s²·Σ K_i·(J_iᵀJ_i)⁻¹·K_iᵀ` with `s²` pooled over the groups' fits; unknown
+/// (NaN, with a warning) when no fit has a redundant touch.
+fn propagated_covariance(
+    name: &str,
+    fits: &[FittedGroup<'_>],
+    coefficients: &[Mat3],
+    warnings: &mut Warnings,
+) -> Mat3 {
+    let ssr: f64 = fits.iter().map(|f| f.ssr).sum();
+    let dof: usize = fits
+        .iter()
+        .map(|f| f.group.len() - f.fit.parameters())
+        .sum();
+    let variance = if dof > 0 { ssr / dof as f64 } else { f64::NAN };
+    if dof == 0 {
+        warnings.push("no redundancy", format!(
+            "stylus `{name}`: every group has exactly as many touches as its sphere fit has unknowns, so nothing is left to estimate the noise: the uncertainty is unknown (add touches)"
+        ));
+    }
+    let mut covariance = Mat3::zeros();
+    for (f, k) in fits.iter().zip(coefficients) {
+        let v = f
+            .info_inv
+            .unwrap_or_else(|| Mat3::from_diagonal_element(f64::INFINITY));
+        covariance += k * v * k.transpose() * variance;
+    }
+    covariance
+}
+
+/// A warning when the mean fitted `ρ` differs from sphere + ball radius by more than
+/// 0.05 mm.
+fn radius_warning(name: &str, rho: f64, known: f64, warnings: &mut Warnings) {
+    let diff = rho - known;
+    if diff.abs() > 0.05e-3 {
+        warnings.push("radius", format!(
+            "stylus `{name}`: the fitted radius {:.4} mm differs from sphere + ball {:.4} mm by {:+.4} mm: check the radii, the pretravel or the stopping distance",
+            rho * 1e3,
+            known * 1e3,
+            diff * 1e3
+        ));
+    }
+}
+
+/// The report of a group from its own sphere fit.
+pub fn fitted_group_report(
+    log: &TouchLog,
+    g: &FittedGroup<'_>,
+    closure: Option<f64>,
+) -> GroupReport {
+    let points = log.group_positions(g.group);
+    GroupReport {
+        label: g.group.label.clone(),
+        line: log.group_line(g.group),
+        touches: g.group.len(),
+        center: Some(g.fit.sphere.center),
+        radius: Some(g.fit.sphere.radius),
+        rms_residual: g.fit.sphere.rms(points),
+        condition: Some(g.fit.condition),
+        cap_half_angle: Some(g.cap_half_angle),
+        closure,
+        iterations: g.fit.iterations,
+    }
+}
