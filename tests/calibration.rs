@@ -344,12 +344,28 @@ fn outlier_is_named() {
     c.log.positions[i] += dir * mm(0.2);
     let r = run(&c.log, method("joint"), SphereFit::Algebraic);
     let line = c.log.lines[i];
+    // Exactly one outlier is flagged, the moved touch, with its residual (≈ 0.2 mm out)
+    // and its group.
+    let outliers: Vec<&String> = r
+        .warnings
+        .iter()
+        .filter(|w| w.contains("outlier"))
+        .collect();
+    assert_eq!(outliers.len(), 1, "{:?}", r.warnings);
+    let w = outliers[0];
+    let prefix = format!(
+        "stylus `main`: touch at line {line} (group `{}`) is an outlier: residual ",
+        c.log.groups[2].label
+    );
+    assert!(w.starts_with(&prefix), "{w}");
+    let residual_mm: f64 = w[prefix.len()..]
+        .split_whitespace()
+        .next()
+        .and_then(|v| v.parse().ok())
+        .expect("a residual in mm");
     assert!(
-        r.warnings
-            .iter()
-            .any(|w| w.contains("outlier") && w.contains(&format!("line {line} "))),
-        "{:?}",
-        r.warnings
+        (0.15..0.21).contains(&residual_mm),
+        "the moved touch is 0.2 mm out, less what the fit absorbs: {w}"
     );
 }
 

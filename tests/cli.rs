@@ -138,27 +138,47 @@ fn example_calibrates_from_the_command_line() {
     assert!(out.status.success(), "{err}");
     let v: serde_json::Value = serde_json::from_str(&stdout).unwrap();
     assert_eq!(v["method"], "joint");
-    assert!(v["warnings"].is_array());
+    // The example's truth (its comment lines): a 0.005 mm-noise log calibrates to within
+    // a few std of it, and the JSON carries the truth and the error it reports.
     let s = &v["styli"][0];
-    for key in [
-        "name",
-        "tcp_mm",
-        "std_mm",
-        "rms_residual_mm",
-        "sphere_center_mm",
-    ] {
-        assert!(!s[key].is_null(), "missing {key}");
-    }
+    assert_eq!(s["name"], "main");
+    let tcp: Vec<f64> = serde_json::from_value(s["tcp_mm"].clone()).unwrap();
+    let std: Vec<f64> = serde_json::from_value(s["std_mm"].clone()).unwrap();
+    let truth = [-1.87, -0.023, 389.313];
+    let error = tcp
+        .iter()
+        .zip(truth)
+        .map(|(a, b)| (a - b).powi(2))
+        .sum::<f64>()
+        .sqrt();
+    assert!(error < 0.05, "TCP {tcp:?} is {error} mm from the truth");
+    assert!(std.iter().all(|s| *s > 0.0005 && *s < 0.02), "{std:?}");
+    assert!((s["true_error_mm"].as_f64().unwrap() - error).abs() < 1e-9);
+    let center: Vec<f64> = serde_json::from_value(v["sphere_center_mm"].clone()).unwrap();
+    let true_center = [245.1135, 907.839, 284.0553];
+    assert!(
+        center
+            .iter()
+            .zip(true_center)
+            .all(|(a, b)| (a - b).abs() < 0.05),
+        "{center:?}"
+    );
+    assert_eq!(s["groups"].as_array().unwrap().len(), 6);
+    // The readable report of the paper's method, with the same `--format` choice.
     let out = tcpcal(&[
         "calibrate",
         example.to_str().unwrap(),
         "--method",
         "virtual-reference",
+        "--format",
+        "text",
     ]);
     let (stdout, _) = text(&out);
     assert!(out.status.success());
     assert!(
-        stdout.contains("stylus `main`") && stdout.contains("TCP (mm)"),
+        stdout.contains("method `virtual-reference`, sphere fit `algebraic`")
+            && stdout.contains("stylus `main`")
+            && stdout.contains("truth (mm)      (-1.8700, -0.0230, 389.3130)"),
         "{stdout}"
     );
 }

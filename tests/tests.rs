@@ -13,6 +13,7 @@ mod probing;
 mod reference_logs;
 mod robot;
 mod rotations;
+mod snapshots;
 mod sphere_fit;
 mod study;
 mod touchlog;
