@@ -7,9 +7,8 @@
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use std::hint::black_box;
 use std::path::Path;
-use tcpcal::commands::simulate::{probing_models, trial_world};
 use tcpcal::probing::simulate::{CalibrationKinds, simulate_calibration};
-use tcpcal::probing::touch::simulate_touch;
+use tcpcal::probing::touch::{ProbingModels, simulate_touch};
 use tcpcal::probing::trial_rng;
 use tcpcal::scenario::Scenario;
 
@@ -18,8 +17,11 @@ fn benches(c: &mut Criterion) {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/bench.toml");
     let s = Scenario::from_toml_str(text, &path).expect("scenario");
     let mut rng = trial_rng(1, 0);
-    let world = trial_world(&s, &mut rng).expect("world");
-    let models = probing_models(&s);
+    let world = s.trial_world(&mut rng).expect("world");
+    let models = ProbingModels {
+        record_joints: true,
+        ..ProbingModels::from(&s)
+    };
     let stylus = &world.tool.styli[0];
     let axis = (stylus.ball_center - stylus.stem_from).normalize();
     let targets: Vec<_> = (0..s.procedure.orientations.len())
@@ -45,7 +47,7 @@ fn benches(c: &mut Criterion) {
     });
     // As studies run it: the recorded pose without solving the recorded joints (exact
     // without encoder noise, see `ProbingModels::record_joints`).
-    let study_models = tcpcal::probing::touch::ProbingModels {
+    let study_models = ProbingModels {
         record_joints: false,
         ..models.clone()
     };

@@ -85,6 +85,12 @@ pub enum Error {
         /// What is wrong: the IK failure, or what is in the way.
         message: String,
     },
+
+    /// The user cancelled a study (the cancel flag of
+    /// [`RunOptions`](crate::study::RunOptions) was set): it stopped between trials and
+    /// wrote no results, not even partial ones. Run it again to get them.
+    #[error("cancelled by the user (Ctrl-C): no results were written")]
+    Cancelled,
 }
 
 /// The crate's result type.

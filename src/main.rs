@@ -34,7 +34,13 @@ fn run(cli: Cli) -> tcpcal::Result<(String, u8)> {
                 threads,
                 out,
                 quiet,
-                shard,
+                shard: shard.map(|s| s.parse()).transpose().map_err(|message| {
+                    tcpcal::Error::Usage {
+                        flag: "--shard".into(),
+                        message,
+                    }
+                })?,
+                cancel: None,
             })?;
             Ok(gated(report.text, report.gates_pass))
         }
@@ -51,6 +57,7 @@ fn run(cli: Cli) -> tcpcal::Result<(String, u8)> {
                 scenarios,
                 threads,
                 quiet,
+                cancel: None,
             })?;
             Ok(gated(report.text, report.gates_pass))
         }

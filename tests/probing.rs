@@ -5,9 +5,9 @@
 use rand::rngs::StdRng;
 use std::path::Path;
 use tcpcal::calibration::{CalibrationOptions, Method, SphereFit, calibrate};
-use tcpcal::commands::simulate::{probing_models, trial_world};
 use tcpcal::math::{Vec3, to_mm};
 use tcpcal::probing::simulate::{CalibrationKinds, SimulatedCalibration, simulate_calibration};
+use tcpcal::probing::touch::ProbingModels;
 use tcpcal::probing::trial_rng;
 use tcpcal::scenario::Scenario;
 use tcpcal::touchlog::{TouchLog, format_touch_log};
@@ -21,7 +21,7 @@ fn scenario(text: &str) -> Scenario {
 
 fn simulate(s: &Scenario, seed: u64, trial: u64) -> SimulatedCalibration {
     let mut rng = trial_rng(seed, trial);
-    let world = trial_world(s, &mut rng).unwrap();
+    let world = s.trial_world(&mut rng).unwrap();
     simulate_in(&world, s, &mut rng).unwrap_or_else(|e| panic!("{e}"))
 }
 
@@ -35,7 +35,10 @@ fn simulate_in(
     simulate_calibration(
         world,
         &s.procedure,
-        &probing_models(s),
+        &ProbingModels {
+            record_joints: true,
+            ..ProbingModels::from(s)
+        },
         &s.operator,
         &s.styli,
         CalibrationKinds {
@@ -203,7 +206,7 @@ fn kinematic_errors_bias_the_tcp_while_repeats_stay_close() {
         "[robot.kinematic_errors]\norigin_translation_mm = { normal = { mean = 0.0, std = 0.3 } }\norigin_rotation_deg = { normal = { mean = 0.0, std = 0.02 } }\n[robot_noise]\nrepeatability_rp_mm = 0.01\n[pin]\nenabled = false\n",
     );
     let mut rng = trial_rng(7, 0);
-    let world = trial_world(&s, &mut rng).unwrap();
+    let world = s.trial_world(&mut rng).unwrap();
     let mut estimates = Vec::new();
     for _ in 0..4 {
         let sim = simulate_in(&world, &s, &mut rng).unwrap();
@@ -249,7 +252,7 @@ fn a_stem_hitting_the_sphere_is_a_collision_fault() {
 fn an_unreachable_orientation_is_an_error_naming_it() {
     let s = scenario("[sphere]\ncenter_mm = [245.1, 1250.0, 284.0]\n[pin]\nenabled = false\n");
     let mut rng = trial_rng(1, 0);
-    let world = trial_world(&s, &mut rng).unwrap();
+    let world = s.trial_world(&mut rng).unwrap();
     let err = simulate_in(&world, &s, &mut rng).unwrap_err();
     let msg = err.to_string();
     assert!(

@@ -2,35 +2,41 @@
 //! `tcpcal merge`: shards combined.
 
 use crate::error::{Error, Result};
+use crate::io::{AtomicFile, create_dir_all, read_to_string, write_atomic};
 use crate::report::plots::{error_distribution_svg, scatter_svg};
 use crate::report::summary_json::summary_json;
 use crate::report::summary_md::summary_md;
 use crate::report::sweep_table::{SweepTable, toml_text};
-use crate::report::write_atomic;
-use crate::scenario::Scenario;
+use crate::scenario::{Scenario, SweepSpec};
 use crate::study::gates::{GateResult, describe, evaluate};
 use crate::study::summary::StudyStats;
-use crate::study::{RunOptions, StudyRun, run as run_study};
+use crate::study::{RunOptions, Shard, StudyRun, run as run_study};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::sync::atomic::AtomicBool;
 
 /// The arguments of `run`.
 #[derive(Debug, Clone, Default)]
 pub struct RunArgs {
     /// The scenario file.
     pub scenario: PathBuf,
-    /// Trials override.
+    /// Trials, overriding the scenario's `study.trials` (default: the scenario's).
     pub trials: Option<u64>,
-    /// Seed override.
+    /// Seed, overriding the scenario's `seed` (default: the scenario's).
     pub seed: Option<u64>,
-    /// Worker threads.
+    /// Worker threads (default: all cores).
     pub threads: Option<usize>,
     /// Output directory (default: `results/<name>/`).
     pub out: Option<PathBuf>,
-    /// No progress bar.
+    /// No progress bar (default: false, a bar when stderr is a terminal).
     pub quiet: bool,
-    /// Shard `k/n`.
-    pub shard: Option<String>,
+    /// Run only this shard and write a mergeable `partial.json` (default: the whole
+    /// run).
+    pub shard: Option<Shard>,
+    /// Set to stop the run between trials with [`Error::Cancelled`], writing nothing
+    /// (default: none).
+    pub cancel: Option<Arc<AtomicBool>>,
 }
 
 /// What `run` did: the text to print and whether every gate passed.
@@ -61,22 +67,6 @@ pub struct Partial {
     pub stats: StudyStats,
     /// Wall time of this shard, seconds.
     pub elapsed_s: f64,
-}
-
-fn parse_shard(text: &str) -> Result<(u64, u64)> {
-    let bad = || Error::Usage {
-        flag: "--shard".into(),
-        message: format!("`{text}` is not K/N with 1 ≤ K ≤ N"),
-    };
-    let (k, n) = text.split_once('/').ok_or_else(bad)?;
-    let (k, n): (u64, u64) = (
-        k.trim().parse().map_err(|_| bad())?,
-        n.trim().parse().map_err(|_| bad())?,
-    );
-    if k == 0 || n == 0 || k > n {
-        return Err(bad());
-    }
-    Ok((k, n))
 }
 
 /// Writes every output of a finished study to `out` and returns the gate results.
@@ -121,13 +111,13 @@ pub fn write_outputs(scenario: &Scenario, run: &StudyRun, out: &Path) -> Result<
 /// Runs `run`.
 ///
 /// # Errors
-/// Bad scenario or flags, or files that cannot be written.
+/// Bad scenario or flags, files that cannot be written, or [`Error::Cancelled`] (then no
+/// result file is written).
 pub fn run(args: &RunArgs) -> Result<RunReport> {
     let scenario = Scenario::load(&args.scenario)?;
-    if scenario.raw.sweep.is_some() {
-        return run_sweep(args, &scenario);
+    if let Some(sweep) = &scenario.sweep {
+        return run_sweep(args, &scenario, sweep);
     }
-    let shard = args.shard.as_deref().map(parse_shard).transpose()?;
     if args.trials == Some(0) {
         return Err(Error::Usage {
             flag: "--trials".into(),
@@ -138,63 +128,63 @@ pub fn run(args: &RunArgs) -> Result<RunReport> {
         .out
         .clone()
         .unwrap_or_else(|| Path::new("results").join(&scenario.name));
-    std::fs::create_dir_all(&out).map_err(|source| Error::Io {
-        path: out.clone(),
-        action: "cannot create the output directory",
-        source,
-    })?;
-    let csv_tmp = out.join(format!("trials.csv.{}.tmp", std::process::id()));
-    let csv: Option<Box<dyn std::io::Write>> = if scenario.study.trials_csv {
-        let f = std::fs::File::create(&csv_tmp).map_err(|source| Error::Io {
-            path: csv_tmp.clone(),
-            action: "cannot write",
-            source,
-        })?;
-        Some(Box::new(std::io::BufWriter::new(f)))
+    create_dir_all(&out)?;
+    // Dropped uncommitted on an error: no half-written `trials.csv` is left.
+    let mut csv = if scenario.study.trials_csv {
+        Some(AtomicFile::create(&out.join("trials.csv"))?)
     } else {
         None
     };
-    let options = RunOptions {
+    let run = run_study(
+        &scenario,
+        &options(args, args.shard),
+        csv.as_mut().map(|f| f as &mut dyn std::io::Write),
+    )?;
+    if let Some(f) = csv {
+        f.commit()?;
+    }
+    if let Some(shard) = args.shard {
+        write_partial(&scenario, &run, args.trials, shard, &out)?;
+    }
+    let gates = write_outputs(&scenario, &run, &out)?;
+    Ok(report(&scenario, &run, &gates, &out))
+}
+
+/// The study options of `args`, with `shard`.
+fn options(args: &RunArgs, shard: Option<Shard>) -> RunOptions {
+    RunOptions {
         trials: args.trials,
         seed: args.seed,
         threads: args.threads,
         shard,
         progress: !args.quiet,
-    };
-    let result = run_study(&scenario, &options, csv);
-    let run = match result {
-        Ok(r) => r,
-        Err(e) => {
-            let _ = std::fs::remove_file(&csv_tmp);
-            return Err(e);
-        }
-    };
-    if scenario.study.trials_csv {
-        std::fs::rename(&csv_tmp, out.join("trials.csv")).map_err(|source| Error::Io {
-            path: out.join("trials.csv"),
-            action: "cannot move into place",
-            source,
-        })?;
+        cancel: args.cancel.clone(),
     }
-    if let Some((k, n)) = shard {
-        let total = args.trials.unwrap_or(match scenario.study.trials {
-            crate::scenario::Trials::Fixed(t) => t,
-            crate::scenario::Trials::Adaptive { .. } => 0,
-        });
-        let partial = Partial {
-            scenario: scenario.name.clone(),
-            scenario_file: scenario.file.clone(),
-            seed: run.seed,
-            total_trials: total,
-            shard: (k, n),
-            stats: run.stats.clone(),
-            elapsed_s: run.elapsed_s,
-        };
-        let text = serde_json::to_string(&partial).unwrap_or_default();
-        write_atomic(&out.join("partial.json"), text.as_bytes())?;
-    }
-    let gates = write_outputs(&scenario, &run, &out)?;
-    Ok(report(&scenario, &run, &gates, &out))
+}
+
+/// Writes `partial.json`, what `merge` reads back.
+fn write_partial(
+    scenario: &Scenario,
+    run: &StudyRun,
+    trials: Option<u64>,
+    shard: Shard,
+    out: &Path,
+) -> Result<()> {
+    let total = trials.unwrap_or(match scenario.study.trials {
+        crate::scenario::Trials::Fixed(t) => t,
+        crate::scenario::Trials::Adaptive { .. } => 0,
+    });
+    let partial = Partial {
+        scenario: scenario.name.clone(),
+        scenario_file: scenario.file.clone(),
+        seed: run.seed,
+        total_trials: total,
+        shard: (shard.index, shard.count),
+        stats: run.stats.clone(),
+        elapsed_s: run.elapsed_s,
+    };
+    let text = serde_json::to_string(&partial).unwrap_or_default();
+    write_atomic(&out.join("partial.json"), text.as_bytes())
 }
 
 fn report(scenario: &Scenario, run: &StudyRun, gates: &[GateResult], out: &Path) -> RunReport {
@@ -239,11 +229,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<RunReport> {
     let mut partials = Vec::new();
     for d in dirs {
         let path = d.join("partial.json");
-        let text = std::fs::read_to_string(&path).map_err(|source| Error::Io {
-            path: path.clone(),
-            action: "cannot read shard",
-            source,
-        })?;
+        let text = read_to_string(&path, "cannot read shard")?;
         let p: Partial = serde_json::from_str(&text).map_err(|e| Error::Config {
             file: path.clone(),
             key: None,
@@ -294,44 +280,29 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<RunReport> {
         adaptive_batches: 0,
         samples: vec![Vec::new(); partials[0].stats.methods.len()],
     };
-    std::fs::create_dir_all(out).map_err(|source| Error::Io {
-        path: out.to_path_buf(),
-        action: "cannot create the output directory",
-        source,
-    })?;
+    create_dir_all(out)?;
     let gates = write_outputs(&scenario, &run, out)?;
     Ok(report(&scenario, &run, &gates, out))
 }
 
 /// Runs a sweep: the study at every point, then `sweep.csv`, `sweep.md` and one plot per
-/// figure.
-fn run_sweep(args: &RunArgs, scenario: &Scenario) -> Result<RunReport> {
+/// figure (nothing is written until every point has run).
+fn run_sweep(args: &RunArgs, scenario: &Scenario, sweep: &SweepSpec) -> Result<RunReport> {
     if args.shard.is_some() {
         return Err(Error::Usage {
             flag: "--shard".into(),
             message: "a sweep cannot be sharded; shard each point's scenario instead".into(),
         });
     }
-    let text = std::fs::read_to_string(&scenario.file).unwrap_or_default();
-    let points = crate::study::sweep::points(&scenario.raw, &text, &scenario.file)?;
-    let Some(sweep) = &scenario.raw.sweep else {
-        unreachable!("checked by the caller")
-    };
     let out = args
         .out
         .clone()
         .unwrap_or_else(|| Path::new("results").join(&scenario.name));
-    let options = RunOptions {
-        trials: args.trials,
-        seed: args.seed,
-        threads: args.threads,
-        shard: None,
-        progress: !args.quiet,
-    };
+    let options = options(args, None);
     let mut table = SweepTable::new(&scenario.name, sweep);
     let mut all_pass = true;
     let mut gate_lines = String::new();
-    for (pi, point) in points.iter().enumerate() {
+    for (pi, point) in sweep.points.iter().enumerate() {
         let run = run_study(&point.scenario, &options, None)?;
         let gates = evaluate(&point.scenario.study.gates, &run.stats);
         let where_ = point
@@ -354,7 +325,7 @@ fn run_sweep(args: &RunArgs, scenario: &Scenario) -> Result<RunReport> {
     let text = format!(
         "{}: sweep of {} points; results in {}\n{md}",
         scenario.name,
-        points.len(),
+        sweep.points.len(),
         out.display()
     );
     Ok(RunReport {

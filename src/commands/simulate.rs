@@ -5,33 +5,9 @@ use crate::error::{Error, Result};
 use crate::probing::simulate::{CalibrationKinds, simulate_calibration};
 use crate::probing::touch::ProbingModels;
 use crate::probing::trial_rng;
-use crate::robot::Robot;
 use crate::scenario::Scenario;
 use crate::touchlog::write_touch_log;
-use crate::world::World;
 use std::path::Path;
-
-/// Builds the world of trial `trial`: the scenario's robot with kinematic errors drawn
-/// from the trial's random stream.
-///
-/// # Errors
-/// When the world cannot be built from the scenario.
-pub fn trial_world(scenario: &Scenario, rng: &mut impl rand::Rng) -> Result<World> {
-    let errors = scenario.kinematic_errors.draw(rng);
-    let robot = Robot::with_errors(scenario.robot.model.clone(), errors);
-    World::new(robot, scenario.tool.clone(), scenario.scene)
-}
-
-/// The probing models of a scenario.
-pub fn probing_models(scenario: &Scenario) -> ProbingModels {
-    ProbingModels {
-        pretravel: scenario.pretravel,
-        stylus_pretravel: scenario.stylus_pretravel.clone(),
-        controller: scenario.controller,
-        noise: scenario.robot_noise,
-        record_joints: true,
-    }
-}
 
 /// Runs `simulate` and returns the message to print.
 ///
@@ -41,11 +17,16 @@ pub fn simulate(scenario_file: &Path, export: &Path, seed: Option<u64>) -> Resul
     let scenario = Scenario::load(scenario_file)?;
     let seed = seed.unwrap_or(scenario.seed);
     let mut rng = trial_rng(seed, 0);
-    let world = trial_world(&scenario, &mut rng)?;
+    let world = scenario.trial_world(&mut rng)?;
+    // An exported log carries the recorded joint angles.
+    let models = ProbingModels {
+        record_joints: true,
+        ..ProbingModels::from(&scenario)
+    };
     let sim = simulate_calibration(
         &world,
         &scenario.procedure,
-        &probing_models(&scenario),
+        &models,
         &scenario.operator,
         &scenario.styli,
         CalibrationKinds {

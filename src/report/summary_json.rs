@@ -7,6 +7,7 @@
 use crate::study::StudyRun;
 use crate::study::accumulator::Statistic;
 use crate::study::gates::GateResult;
+use crate::study::metric::Metric;
 use serde_json::{Map, Value, json};
 
 fn full(s: &Statistic) -> Value {
@@ -39,13 +40,15 @@ pub fn summary_json(scenario: &str, run: &StudyRun, gates: &[GateResult], timing
                 o["verification_center_error_mm"] = full(&set.verification_center_error_mm);
                 o["verification_spread_mm"] = full(&set.verification_spread_mm);
                 o["verification_vs_calibration_mm"] = full(&set.verification_vs_calibration_mm);
-                for axis in ["x", "y", "z"] {
-                    for metric in ["verification_offset", "stylus_difference"] {
-                        let name = format!("{metric}_{axis}_mm");
-                        if let Some(stat) = set.statistic(&name) {
-                            o[name.as_str()] = full(stat);
-                        }
-                    }
+                for metric in [
+                    Metric::VerificationOffsetX,
+                    Metric::StylusDifferenceX,
+                    Metric::VerificationOffsetY,
+                    Metric::StylusDifferenceY,
+                    Metric::VerificationOffsetZ,
+                    Metric::StylusDifferenceZ,
+                ] {
+                    o[metric.name()] = full(set.statistic(metric));
                 }
             }
             styli.insert(s.clone(), o);
@@ -55,7 +58,7 @@ pub fn summary_json(scenario: &str, run: &StudyRun, gates: &[GateResult], timing
     let gates: Vec<Value> = gates
         .iter()
         .map(|g| {
-            json!({"metric": g.gate.metric, "method": g.gate.method, "over": g.gate.over, "stylus": g.gate.stylus,
+            json!({"metric": g.gate.metric.to_string(), "method": g.gate.method, "over": g.gate.over, "stylus": g.gate.stylus,
                    "min": g.gate.min, "max": g.gate.max, "value": g.value, "pass": g.pass})
         })
         .collect();

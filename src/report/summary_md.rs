@@ -1,8 +1,52 @@
 //! `summary.md`: the tables people paste into reports.
 
+use super::markdown::{FigureColumn, figure_table};
 use crate::study::StudyRun;
 use crate::study::gates::{GateResult, describe};
+use crate::study::metric::{Figure, Metric, Stat};
 use std::fmt::Write as _;
+
+/// The main table's figures, per method and stylus.
+const SUMMARY_COLUMNS: [FigureColumn<'static>; 8] = [
+    (
+        "true error mean (mm)",
+        Figure::Stat(Metric::TrueError, Stat::Mean),
+    ),
+    ("p50", Figure::Stat(Metric::TrueError, Stat::P50)),
+    ("p95", Figure::Stat(Metric::TrueError, Stat::P95)),
+    ("max", Figure::Stat(Metric::TrueError, Stat::Max)),
+    (
+        "repeatability mean (mm)",
+        Figure::Stat(Metric::Repeatability, Stat::Mean),
+    ),
+    ("p95", Figure::Stat(Metric::Repeatability, Stat::P95)),
+    ("coverage 95 %", Figure::Coverage95),
+    ("failures", Figure::Failures),
+];
+
+/// The verification table's figures, per verified method and stylus.
+const VERIFICATION_COLUMNS: [FigureColumn<'static>; 5] = [
+    (
+        "centre − truth, mean (mm)",
+        Figure::Stat(Metric::VerificationCenterError, Stat::Mean),
+    ),
+    (
+        "p95",
+        Figure::Stat(Metric::VerificationCenterError, Stat::P95),
+    ),
+    (
+        "centre − calibration's own centre, mean (mm)",
+        Figure::Stat(Metric::VerificationVsCalibration, Stat::Mean),
+    ),
+    (
+        "p95",
+        Figure::Stat(Metric::VerificationVsCalibration, Stat::P95),
+    ),
+    (
+        "spread mean (mm)",
+        Figure::Stat(Metric::VerificationSpread, Stat::Mean),
+    ),
+];
 
 /// Builds `summary.md`.
 pub fn summary_md(
@@ -22,64 +66,32 @@ pub fn summary_md(
         "{} trials, seed {}; {} trials could not run; {} touches were collision faults or misses.\n",
         st.trials, run.seed, st.failed_trials, st.faults
     );
-    let _ = writeln!(
-        out,
-        "| method | stylus | true error mean (mm) | p50 | p95 | max | repeatability mean (mm) | p95 | coverage 95 % | failures |"
+    let rows = st.methods.iter().enumerate().flat_map(|(mi, m)| {
+        st.styli
+            .iter()
+            .enumerate()
+            .map(move |(si, s)| (vec![m.clone(), s.clone()], &st.sets[mi][si]))
+    });
+    figure_table(
+        &mut out,
+        &["method", "stylus"],
+        &SUMMARY_COLUMNS,
+        rows.clone(),
     );
-    let _ = writeln!(out, "|---|---|---|---|---|---|---|---|---|---|");
-    for (mi, m) in st.methods.iter().enumerate() {
-        for (si, s) in st.styli.iter().enumerate() {
-            let set = &st.sets[mi][si];
-            let e = &set.true_error_mm;
-            let r = &set.repeatability_mm;
-            let _ = writeln!(
-                out,
-                "| {m} | {s} | {:.4} | {:.4} | {:.4} | {:.4} | {:.4} | {:.4} | {:.3} | {} |",
-                e.mean(),
-                e.quantile(0.5),
-                e.quantile(0.95),
-                e.max(),
-                r.mean(),
-                r.quantile(0.95),
-                set.coverage_95(),
-                set.failures
-            );
-        }
-    }
-    let verified: Vec<_> = st
-        .methods
-        .iter()
-        .enumerate()
-        .flat_map(|(mi, m)| {
-            st.styli
-                .iter()
-                .enumerate()
-                .map(move |(si, s)| (mi, si, m, s))
-        })
-        .filter(|(mi, si, ..)| st.sets[*mi][*si].verification_center_error_mm.count() > 0)
+    let verified: Vec<_> = rows
+        .filter(|(_, set)| set.verification_center_error_mm.count() > 0)
         .collect();
     if !verified.is_empty() {
         let _ = writeln!(
             out,
             "\nVerification (the sphere centre measured with the calibrated TCP):\n"
         );
-        let _ = writeln!(
-            out,
-            "| method | stylus | centre − truth, mean (mm) | p95 | centre − calibration's own centre, mean (mm) | p95 | spread mean (mm) |"
+        figure_table(
+            &mut out,
+            &["method", "stylus"],
+            &VERIFICATION_COLUMNS,
+            verified,
         );
-        let _ = writeln!(out, "|---|---|---|---|---|---|---|");
-        for (mi, si, m, s) in verified {
-            let set = &st.sets[mi][si];
-            let _ = writeln!(
-                out,
-                "| {m} | {s} | {:.4} | {:.4} | {:.4} | {:.4} | {:.4} |",
-                set.verification_center_error_mm.mean(),
-                set.verification_center_error_mm.quantile(0.95),
-                set.verification_vs_calibration_mm.mean(),
-                set.verification_vs_calibration_mm.quantile(0.95),
-                set.verification_spread_mm.mean()
-            );
-        }
     }
     for (mi, m) in st.methods.iter().enumerate() {
         for (si, s) in st.styli.iter().enumerate() {

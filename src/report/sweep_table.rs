@@ -3,9 +3,9 @@
 //! when there are several), built point by point.
 
 use super::plots::sweep_svg;
-use super::write_atomic;
 use crate::error::Result;
-use crate::scenario::raw::RawSweep;
+use crate::io::write_atomic;
+use crate::scenario::SweepSpec;
 use crate::study::summary::StudyStats;
 use std::path::Path;
 
@@ -22,7 +22,7 @@ pub fn toml_text(v: &toml::Value) -> String {
 
 /// The tables and curves of a sweep, filled one point at a time.
 pub struct SweepTable<'a> {
-    sweep: &'a RawSweep,
+    sweep: &'a SweepSpec,
     csv: String,
     md: String,
     /// `curves[metric]`: one curve per method (and stylus).
@@ -31,16 +31,17 @@ pub struct SweepTable<'a> {
 
 impl<'a> SweepTable<'a> {
     /// An empty table for scenario `name`'s sweep.
-    pub fn new(name: &str, sweep: &'a RawSweep) -> Self {
+    pub fn new(name: &str, sweep: &'a SweepSpec) -> Self {
+        let metrics: Vec<String> = sweep.metrics.iter().map(ToString::to_string).collect();
         let csv = format!(
             "{},method,stylus,{}\n",
             sweep.parameters.join(","),
-            sweep.metrics.join(",")
+            metrics.join(",")
         );
         let md = format!(
             "# {name}: sweep\n\n| {} | method | stylus | {} |\n|{}\n",
             sweep.parameters.join(" | "),
-            sweep.metrics.join(" | "),
+            metrics.join(" | "),
             "---|".repeat(sweep.parameters.len() + 2 + sweep.metrics.len())
         );
         SweepTable {
@@ -72,12 +73,7 @@ impl<'a> SweepTable<'a> {
                 let Some(set) = stats.set(method, stylus) else {
                     continue;
                 };
-                let figures: Vec<f64> = self
-                    .sweep
-                    .metrics
-                    .iter()
-                    .map(|m| set.figure(m).unwrap_or(f64::NAN))
-                    .collect();
+                let figures: Vec<f64> = self.sweep.metrics.iter().map(|m| set.figure(*m)).collect();
                 let joined = |separator: &str, format: &dyn Fn(f64) -> String| {
                     figures
                         .iter()
@@ -140,9 +136,10 @@ impl<'a> SweepTable<'a> {
         if plots {
             let parameter = &self.sweep.parameters[0];
             for (metric, curves) in self.sweep.metrics.iter().zip(&self.curves) {
+                let metric = metric.to_string();
                 let file = out.join(format!("sweep_{}.svg", metric.replace([':', '.'], "_")));
                 let title = format!("{name}: {metric} against {parameter}");
-                let svg = sweep_svg(&file, &title, parameter, metric, curves)?;
+                let svg = sweep_svg(&file, &title, parameter, &metric, curves)?;
                 write_atomic(&file, svg.as_bytes())?;
             }
         }

@@ -2,6 +2,8 @@
 //! unknown keys rejected. Units are in every key name (mm, deg, um, ms, mm_s, mm_s2).
 //! [`super::Scenario`] is the validated form in SI units.
 
+use crate::probing::controller::RecordingMode;
+use crate::probing::procedure::{Approach, Pole};
 use crate::robot::KinematicErrorModel;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -213,8 +215,8 @@ pub struct RawController {
     pub cycle_ms: f64,
     /// Input latency, ms (default: 0).
     pub latency_ms: f64,
-    /// `latched` or `after_stop` (default: `latched`).
-    pub recording: String,
+    /// Which pose is recorded (default: `latched`).
+    pub recording: RawRecording,
     /// Deceleration of the stop, mm/s² (default: 1000).
     pub deceleration_mm_s2: f64,
 }
@@ -225,8 +227,27 @@ impl Default for RawController {
             approach_speed_mm_s: 10.0,
             cycle_ms: 0.0,
             latency_ms: 0.0,
-            recording: "latched".into(),
+            recording: RawRecording::Latched,
             deceleration_mm_s2: 1000.0,
+        }
+    }
+}
+
+/// `controller.recording`: which pose the controller records for a touch.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RawRecording {
+    /// `latched`: the pose at the servo tick that saw the trigger.
+    Latched,
+    /// `after_stop`: the pose after the arm has stopped.
+    AfterStop,
+}
+
+impl From<RawRecording> for RecordingMode {
+    fn from(r: RawRecording) -> Self {
+        match r {
+            RawRecording::Latched => RecordingMode::Latched,
+            RawRecording::AfterStop => RecordingMode::AfterStop,
         }
     }
 }
@@ -290,12 +311,10 @@ pub struct RawProcedure {
     /// Polar angle of the ring of touches around the pole, deg (default: 45; an assumed
     /// reading of the paper's 5 touches).
     pub ring_polar_deg: f64,
-    /// `radial` (toward the sphere centre) or `axial` (every touch along the stylus axis)
-    /// (default: `radial`).
-    pub approach: String,
-    /// Where each group's pattern is centred: `stylus_axis` (where the stylus points) or
-    /// `sphere_top` (base +z, touching from above) (default: `stylus_axis`).
-    pub pole: String,
+    /// How each touch approaches the sphere (default: `radial`).
+    pub approach: RawApproach,
+    /// Where each group's pattern is centred (default: `stylus_axis`).
+    pub pole: RawPole,
     /// Stand-off before the touch, mm (default: 5).
     pub standoff_mm: f64,
     /// Retract distance after the touch, mm (default: 5).
@@ -315,15 +334,56 @@ impl Default for RawProcedure {
             random_cone_deg: 30.0,
             touches_per_group: 5,
             ring_polar_deg: 45.0,
-            approach: "radial".into(),
-            pole: "stylus_axis".into(),
+            approach: RawApproach::Radial,
+            pole: RawPole::StylusAxis,
             standoff_mm: 5.0,
             retract_mm: 5.0,
         }
     }
 }
 
-/// `trials`: a number, or `"adaptive"` (JCGM 101 §7.9).
+/// `procedure.approach`: how a touch moves toward the sphere.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RawApproach {
+    /// `radial`: toward the sphere centre.
+    Radial,
+    /// `axial`: every touch along the pattern's axis (the stylus axis for the default
+    /// pole).
+    Axial,
+}
+
+impl From<RawApproach> for Approach {
+    fn from(a: RawApproach) -> Self {
+        match a {
+            RawApproach::Radial => Approach::Radial,
+            RawApproach::Axial => Approach::Axial,
+        }
+    }
+}
+
+/// `procedure.pole`, `verification.pole`: where a group's touch pattern is centred.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RawPole {
+    /// `stylus_axis`: where the stylus points.
+    StylusAxis,
+    /// `sphere_top`: base +z, touching from above.
+    SphereTop,
+}
+
+impl From<RawPole> for Pole {
+    fn from(p: RawPole) -> Self {
+        match p {
+            RawPole::StylusAxis => Pole::StylusAxis,
+            RawPole::SphereTop => Pole::SphereTop,
+        }
+    }
+}
+
+/// `trials`: a number, or `"adaptive"` (JCGM 101 §7.9). The mode stays a string (not a
+/// serde enum) so that a bad value is reported with the value itself: serde's message
+/// for an untagged enum names neither.
 #[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(untagged)]
 pub enum RawTrials {
@@ -380,10 +440,9 @@ pub struct RawVerification {
     /// Measure at another station: the sphere centre there, base frame, mm (default:
     /// none, the calibration sphere). The paper claims the TCP holds "at any station".
     pub station_center_mm: Option<[f64; 3]>,
-    /// The measurements' pattern pole, `stylus_axis` or `sphere_top` (default: the
-    /// procedure's).
+    /// The measurements' pattern pole (default: the procedure's).
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub pole: Option<String>,
+    pub pole: Option<RawPole>,
     /// Per-stylus orientations, `[verification.stylus.NAME]` (default: none, every
     /// stylus uses `orientations_abc_deg`).
     #[serde(skip_serializing_if = "BTreeMap::is_empty")]

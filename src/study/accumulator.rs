@@ -273,16 +273,4 @@ impl Statistic {
     pub fn histogram(&self) -> &Histogram {
         &self.histogram
     }
-
-    /// A named statistic: `mean`, `std`, `p50`, `p95`, `max`.
-    pub fn get(&self, name: &str) -> Option<f64> {
-        Some(match name {
-            "mean" => self.mean(),
-            "std" => self.std(),
-            "p50" => self.quantile(0.5),
-            "p95" => self.quantile(0.95),
-            "max" => self.max(),
-            _ => return None,
-        })
-    }
 }

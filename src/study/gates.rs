@@ -19,15 +19,14 @@ pub fn evaluate(gates: &[GateSpec], stats: &StudyStats) -> Vec<GateResult> {
     gates
         .iter()
         .map(|g| {
-            let figure = |method: &str, name: &str| {
+            let figure = |method: &str| {
                 stats
                     .set(method, &g.stylus)
-                    .and_then(|s| s.figure(name))
-                    .unwrap_or(f64::NAN)
+                    .map_or(f64::NAN, |s| s.figure(g.metric.figure))
             };
-            let value = match (g.metric.strip_prefix("ratio:"), &g.over) {
-                (Some(name), Some(over)) => figure(&g.method, name) / figure(over, name),
-                _ => figure(&g.method, &g.metric),
+            let value = match (g.metric.ratio, &g.over) {
+                (true, Some(over)) => figure(&g.method) / figure(over),
+                _ => figure(&g.method),
             };
             let pass = value.is_finite()
                 && g.min.is_none_or(|m| value >= m)

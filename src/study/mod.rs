@@ -10,8 +10,8 @@
 pub mod accumulator;
 pub mod adaptive;
 pub mod gates;
+pub mod metric;
 pub mod summary;
-pub mod sweep;
 pub mod trial;
 
 use crate::error::{Error, Result};
@@ -20,7 +20,8 @@ use crate::scenario::{Scenario, Trials};
 use adaptive::{AdaptiveRule, BatchSummary, batch_size};
 use rayon::prelude::*;
 use std::io::Write;
-use std::sync::Mutex;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
 use summary::StudyStats;
 use trial::{TrialContext, TrialOutcome, TrialWorlds};
 
@@ -29,14 +30,70 @@ use trial::{TrialContext, TrialOutcome, TrialWorlds};
 pub struct RunOptions {
     /// Override the scenario's trial count (default: the scenario's).
     pub trials: Option<u64>,
-    /// Override the scenario's seed.
+    /// Override the scenario's seed (default: the scenario's).
     pub seed: Option<u64>,
     /// Worker threads (default: all cores).
     pub threads: Option<usize>,
-    /// Run only shard `k` of `n` (1-based) of the trial indices.
-    pub shard: Option<(u64, u64)>,
-    /// Show a progress bar on stderr (only when stderr is a terminal).
+    /// Run only this shard of the trial indices (default: all trials).
+    pub shard: Option<Shard>,
+    /// Show a progress bar on stderr, only when stderr is a terminal (default: false).
     pub progress: bool,
+    /// Set (by a Ctrl-C handler, say) to stop the run between trials with
+    /// [`Error::Cancelled`] (default: none, the run cannot be cancelled).
+    pub cancel: Option<Arc<AtomicBool>>,
+}
+
+/// Shard `index` of `count` (1-based, `1 ≤ index ≤ count`) of a study's trial indices:
+/// `--shard K/N`. The shards of a run are contiguous ranges that together hold every
+/// trial once, and their statistics merged are exactly those of the whole run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Shard {
+    /// K, from 1.
+    pub index: u64,
+    /// N, the number of shards.
+    pub count: u64,
+}
+
+impl Shard {
+    /// Shard `index` of `count`.
+    ///
+    /// # Errors
+    /// The message of [`Shard::from_str`](std::str::FromStr) unless `1 ≤ index ≤ count`.
+    pub fn new(index: u64, count: u64) -> std::result::Result<Shard, String> {
+        if index == 0 || count == 0 || index > count {
+            return Err(format!("`{index}/{count}` is not K/N with 1 ≤ K ≤ N"));
+        }
+        Ok(Shard { index, count })
+    }
+
+    /// The trial indices of this shard among `total`: a contiguous range.
+    pub fn range(self, total: u64) -> std::ops::Range<u64> {
+        (total * (self.index - 1) / self.count)..(total * self.index / self.count)
+    }
+}
+
+impl std::str::FromStr for Shard {
+    type Err = String;
+
+    /// Parses `K/N`.
+    ///
+    /// # Errors
+    /// "`TEXT` is not K/N with 1 ≤ K ≤ N".
+    fn from_str(text: &str) -> std::result::Result<Shard, String> {
+        let bad = || format!("`{text}` is not K/N with 1 ≤ K ≤ N");
+        let (k, n) = text.split_once('/').ok_or_else(bad)?;
+        let (k, n): (u64, u64) = (
+            k.trim().parse().map_err(|_| bad())?,
+            n.trim().parse().map_err(|_| bad())?,
+        );
+        Shard::new(k, n).map_err(|_| bad())
+    }
+}
+
+impl std::fmt::Display for Shard {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}/{}", self.index, self.count)
+    }
 }
 
 /// A finished study.
@@ -58,72 +115,108 @@ pub struct StudyRun {
 /// How many TCP errors per method a run keeps for its scatter plots.
 pub const SAMPLES: usize = 2000;
 
-fn keep_samples(samples: &mut [Vec<[f64; 3]>], o: &TrialOutcome) {
-    for (mi, per_method) in o.results.iter().enumerate() {
-        if let Some(first) = per_method.first() {
-            for c in first.repeats.iter().flatten() {
-                if samples[mi].len() < SAMPLES {
-                    samples[mi].push([to_mm(c.error.x), to_mm(c.error.y), to_mm(c.error.z)]);
-                }
-            }
-        }
-    }
-}
-
 /// Trials per parallel chunk.
 const CHUNK: u64 = 512;
 
-/// The trial indices of shard `k` of `n` among `total`: a contiguous range.
-pub fn shard_range(total: u64, shard: Option<(u64, u64)>) -> std::ops::Range<u64> {
-    match shard {
-        None => 0..total,
-        Some((k, n)) => (total * (k - 1) / n)..(total * k / n),
+/// The trial indices of `shard` among `total` (all of them without a shard).
+pub fn shard_range(total: u64, shard: Option<Shard>) -> std::ops::Range<u64> {
+    shard.map_or(0..total, |s| s.range(total))
+}
+
+/// What runs the trials: the shared context, one set of worlds per worker, the pool, and
+/// what is checked or shown between trials.
+struct Engine<'a> {
+    ctx: TrialContext<'a>,
+    worlds: Vec<Mutex<TrialWorlds>>,
+    pool: rayon::ThreadPool,
+    cancel: Option<&'a AtomicBool>,
+}
+
+/// Where finished trials go besides the statistics: the scatter samples and the
+/// `trials.csv` rows.
+struct Sink<'w> {
+    samples: Vec<Vec<[f64; 3]>>,
+    csv: Option<&'w mut dyn Write>,
+}
+
+fn csv_error(source: std::io::Error) -> Error {
+    Error::Io {
+        path: "trials.csv".into(),
+        action: "cannot write",
+        source,
     }
 }
 
-/// Runs trials `range`, folding them into `stats` in order and writing each calibration
-/// to `csv` when given.
-#[allow(clippy::too_many_arguments)]
-fn run_range(
-    ctx: &TrialContext<'_>,
-    worlds: &[Mutex<TrialWorlds>],
-    pool: &rayon::ThreadPool,
-    range: std::ops::Range<u64>,
-    stats: &mut StudyStats,
-    samples: &mut [Vec<[f64; 3]>],
-    csv: &mut Option<Box<dyn Write>>,
-    progress: Option<&indicatif::ProgressBar>,
-) -> Result<()> {
-    let mut start = range.start;
-    while start < range.end {
-        let end = (start + CHUNK).min(range.end);
-        let outcomes: Vec<TrialOutcome> = pool.install(|| {
-            (start..end)
-                .into_par_iter()
-                .map(|i| {
-                    let slot = rayon::current_thread_index().unwrap_or(0) % worlds.len();
-                    let mut world = worlds[slot].lock().unwrap_or_else(|p| p.into_inner());
-                    ctx.run(&mut world, i)
-                })
-                .collect()
-        });
-        for o in &outcomes {
-            stats.add(o);
-            keep_samples(samples, o);
-            if let Some(w) = csv.as_mut() {
-                write_trial_rows(w, stats, o).map_err(|source| Error::Io {
-                    path: "trials.csv".into(),
-                    action: "cannot write",
-                    source,
-                })?;
+impl Sink<'_> {
+    /// Keeps the trial's samples and writes its rows.
+    fn add(&mut self, stats: &StudyStats, o: &TrialOutcome) -> Result<()> {
+        for (mi, per_method) in o.results.iter().enumerate() {
+            if let Some(first) = per_method.first() {
+                for c in first.repeats.iter().flatten() {
+                    if self.samples[mi].len() < SAMPLES {
+                        self.samples[mi].push([
+                            to_mm(c.error.x),
+                            to_mm(c.error.y),
+                            to_mm(c.error.z),
+                        ]);
+                    }
+                }
             }
         }
-        if let Some(p) = progress {
-            p.inc(end - start);
+        if let Some(w) = self.csv.as_mut() {
+            write_trial_rows(&mut **w, stats, o).map_err(csv_error)?;
         }
-        start = end;
+        Ok(())
     }
-    Ok(())
+}
+
+impl Engine<'_> {
+    fn cancelled(&self) -> bool {
+        self.cancel.is_some_and(|c| c.load(Ordering::Relaxed))
+    }
+
+    /// Runs trials `range`, folding them into `stats` in order and into `sink`.
+    ///
+    /// # Errors
+    /// [`Error::Cancelled`] when the cancel flag is set (checked before every trial; the
+    /// trials of the chunk that saw it are dropped), or when `csv` fails.
+    fn run_range(
+        &self,
+        range: std::ops::Range<u64>,
+        stats: &mut StudyStats,
+        sink: &mut Sink<'_>,
+        progress: Option<&indicatif::ProgressBar>,
+    ) -> Result<()> {
+        let mut start = range.start;
+        while start < range.end {
+            let end = (start + CHUNK).min(range.end);
+            let outcomes: Vec<Option<TrialOutcome>> = self.pool.install(|| {
+                (start..end)
+                    .into_par_iter()
+                    .map(|i| {
+                        if self.cancelled() {
+                            return None;
+                        }
+                        let slot = rayon::current_thread_index().unwrap_or(0) % self.worlds.len();
+                        let mut world = self.worlds[slot].lock().unwrap_or_else(|p| p.into_inner());
+                        Some(self.ctx.run(&mut world, i))
+                    })
+                    .collect()
+            });
+            if self.cancelled() {
+                return Err(Error::Cancelled);
+            }
+            for o in outcomes.iter().flatten() {
+                stats.add(o);
+                sink.add(stats, o)?;
+            }
+            if let Some(p) = progress {
+                p.inc(end - start);
+            }
+            start = end;
+        }
+        Ok(())
+    }
 }
 
 /// The header of `trials.csv`.
@@ -165,13 +258,83 @@ fn write_trial_rows(
 /// given.
 ///
 /// # Errors
-/// When the world cannot be built, the thread pool cannot start, or `csv` fails.
+/// When the world cannot be built, the thread pool cannot start, or `csv` fails;
+/// [`Error::Cancelled`] when `options.cancel` is set before the last trial.
 pub fn run(
     scenario: &Scenario,
     options: &RunOptions,
-    mut csv: Option<Box<dyn Write>>,
+    mut csv: Option<&mut dyn Write>,
 ) -> Result<StudyRun> {
     let seed = options.seed.unwrap_or(scenario.seed);
+    let engine = engine(scenario, options, seed)?;
+    let styli: Vec<String> = scenario
+        .styli
+        .iter()
+        .map(|&k| scenario.tool.styli[k].name.clone())
+        .collect();
+    let methods = scenario
+        .study
+        .methods
+        .iter()
+        .map(|m| m.name.clone())
+        .collect();
+    let mut stats = StudyStats::new(methods, styli);
+    if let Some(w) = csv.as_mut() {
+        w.write_all(TRIALS_CSV_HEADER.as_bytes())
+            .map_err(csv_error)?;
+    }
+    let started = std::time::Instant::now();
+    let mut sink = Sink {
+        samples: vec![Vec::new(); stats.methods.len()],
+        csv,
+    };
+    let trials = options
+        .trials
+        .map(Trials::Fixed)
+        .unwrap_or(scenario.study.trials);
+    let adaptive_batches = match trials {
+        Trials::Fixed(total) => {
+            let range = shard_range(total, options.shard);
+            let bar = progress_bar(options.progress, range.end - range.start);
+            engine.run_range(range, &mut stats, &mut sink, bar.as_ref())?;
+            if let Some(b) = bar {
+                b.finish_and_clear();
+            }
+            0
+        }
+        Trials::Adaptive { digits } => run_adaptive(
+            &engine,
+            scenario,
+            digits,
+            options.progress,
+            &mut stats,
+            &mut sink,
+        )?,
+    };
+    if stats.trials > 0 && stats.failed_trials == stats.trials {
+        return Err(Error::degenerate(
+            "*",
+            format!(
+                "{}: no trial could run; {}",
+                scenario.file.display(),
+                stats.first_failure.clone().unwrap_or_default()
+            ),
+        ));
+    }
+    if let Some(w) = sink.csv {
+        w.flush().map_err(csv_error)?;
+    }
+    Ok(StudyRun {
+        stats,
+        seed,
+        elapsed_s: started.elapsed().as_secs_f64(),
+        adaptive_batches,
+        samples: sink.samples,
+    })
+}
+
+/// The trial context, worlds and pool of a run with `seed`.
+fn engine<'a>(scenario: &'a Scenario, options: &'a RunOptions, seed: u64) -> Result<Engine<'a>> {
     let ctx = TrialContext::new(scenario, seed);
     if ctx.kinds.pin && !scenario.pin_enabled {
         return Err(Error::Config {
@@ -196,113 +359,57 @@ pub fn run(
     let worlds = (0..threads)
         .map(|_| TrialWorlds::new(scenario).map(Mutex::new))
         .collect::<Result<Vec<_>>>()?;
-    let names =
-        |v: &[crate::scenario::MethodSpec]| v.iter().map(|m| m.name.clone()).collect::<Vec<_>>();
-    let styli: Vec<String> = scenario
-        .styli
-        .iter()
-        .map(|&k| scenario.tool.styli[k].name.clone())
-        .collect();
-    let mut stats = StudyStats::new(names(&scenario.study.methods), styli);
-    if let Some(w) = csv.as_mut() {
-        w.write_all(TRIALS_CSV_HEADER.as_bytes())
-            .map_err(|source| Error::Io {
-                path: "trials.csv".into(),
-                action: "cannot write",
-                source,
-            })?;
-    }
-    let started = std::time::Instant::now();
-    let mut adaptive_batches = 0;
-    let mut samples = vec![Vec::new(); stats.methods.len()];
-    let fixed = options
-        .trials
-        .map(Trials::Fixed)
-        .unwrap_or(scenario.study.trials);
-    match fixed {
-        Trials::Fixed(total) => {
-            let range = shard_range(total, options.shard);
-            let bar = progress_bar(options.progress, range.end - range.start);
-            run_range(
-                &ctx,
-                &worlds,
-                &pool,
-                range,
-                &mut stats,
-                &mut samples,
-                &mut csv,
-                bar.as_ref(),
-            )?;
-            if let Some(b) = bar {
-                b.finish_and_clear();
-            }
-        }
-        Trials::Adaptive { digits } => {
-            let batch = batch_size(0.95);
-            let mut rule = AdaptiveRule::new(digits);
-            let watched = scenario.study.adaptive_metric.clone();
-            let bar = progress_bar(options.progress, batch * 2);
-            loop {
-                let h = rule.batches() as u64;
-                let mut batch_stats = StudyStats::new(stats.methods.clone(), stats.styli.clone());
-                run_range(
-                    &ctx,
-                    &worlds,
-                    &pool,
-                    h * batch..(h + 1) * batch,
-                    &mut batch_stats,
-                    &mut samples,
-                    &mut csv,
-                    bar.as_ref(),
-                )?;
-                stats.merge(&batch_stats);
-                let s = batch_stats.sets[0][0]
-                    .statistic(&watched)
-                    .cloned()
-                    .unwrap_or_default();
-                let stop = rule.add(BatchSummary {
-                    estimate: s.mean(),
-                    uncertainty: s.std(),
-                    low: s.quantile(0.025),
-                    high: s.quantile(0.975),
-                });
-                if let Some(b) = &bar {
-                    b.set_length((rule.batches() as u64 + 1) * batch);
-                }
-                if stop || rule.batches() >= 1000 {
-                    break;
-                }
-            }
-            adaptive_batches = rule.batches();
-            if let Some(b) = bar {
-                b.finish_and_clear();
-            }
-        }
-    }
-    if stats.trials > 0 && stats.failed_trials == stats.trials {
-        return Err(Error::degenerate(
-            "*",
-            format!(
-                "{}: no trial could run; {}",
-                scenario.file.display(),
-                stats.first_failure.clone().unwrap_or_default()
-            ),
-        ));
-    }
-    if let Some(mut w) = csv {
-        w.flush().map_err(|source| Error::Io {
-            path: "trials.csv".into(),
-            action: "cannot write",
-            source,
-        })?;
-    }
-    Ok(StudyRun {
-        stats,
-        seed,
-        elapsed_s: started.elapsed().as_secs_f64(),
-        adaptive_batches,
-        samples,
+    Ok(Engine {
+        ctx,
+        worlds,
+        pool,
+        cancel: options.cancel.as_deref(),
     })
+}
+
+/// JCGM 101 §7.9: batches until the watched metric of the first method and stylus is
+/// stable (at most 1000 batches); every batch is merged into `stats`. Returns the number
+/// of batches.
+fn run_adaptive(
+    engine: &Engine<'_>,
+    scenario: &Scenario,
+    digits: u32,
+    progress: bool,
+    stats: &mut StudyStats,
+    sink: &mut Sink<'_>,
+) -> Result<usize> {
+    let batch = batch_size(0.95);
+    let mut rule = AdaptiveRule::new(digits);
+    let watched = scenario.study.adaptive_metric;
+    let bar = progress_bar(progress, batch * 2);
+    loop {
+        let h = rule.batches() as u64;
+        let mut batch_stats = StudyStats::new(stats.methods.clone(), stats.styli.clone());
+        engine.run_range(
+            h * batch..(h + 1) * batch,
+            &mut batch_stats,
+            sink,
+            bar.as_ref(),
+        )?;
+        stats.merge(&batch_stats);
+        let s = batch_stats.sets[0][0].statistic(watched);
+        let stop = rule.add(BatchSummary {
+            estimate: s.mean(),
+            uncertainty: s.std(),
+            low: s.quantile(0.025),
+            high: s.quantile(0.975),
+        });
+        if let Some(b) = &bar {
+            b.set_length((rule.batches() as u64 + 1) * batch);
+        }
+        if stop || rule.batches() >= 1000 {
+            break;
+        }
+    }
+    if let Some(b) = bar {
+        b.finish_and_clear();
+    }
+    Ok(rule.batches())
 }
 
 fn progress_bar(wanted: bool, length: u64) -> Option<indicatif::ProgressBar> {

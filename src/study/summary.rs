@@ -1,6 +1,7 @@
 //! The statistics of a study, accumulated trial by trial, and the figures they give.
 
 use super::accumulator::Statistic;
+use super::metric::{Figure, Metric};
 use super::trial::TrialOutcome;
 use crate::math::to_mm;
 use serde::{Deserialize, Serialize};
@@ -50,25 +51,43 @@ pub struct MetricSet {
 }
 
 impl MetricSet {
-    /// The figure a gate or report names (`true_error_mm`, …).
-    pub fn statistic(&self, metric: &str) -> Option<&Statistic> {
-        Some(match metric {
-            "true_error_mm" => &self.true_error_mm,
-            "error_x_mm" => &self.error_x_mm,
-            "error_y_mm" => &self.error_y_mm,
-            "error_z_mm" => &self.error_z_mm,
-            "repeatability_mm" => &self.repeatability_mm,
-            "verification_center_error_mm" => &self.verification_center_error_mm,
-            "verification_spread_mm" => &self.verification_spread_mm,
-            "verification_vs_calibration_mm" => &self.verification_vs_calibration_mm,
-            "verification_offset_x_mm" => &self.verification_offset_x_mm,
-            "verification_offset_y_mm" => &self.verification_offset_y_mm,
-            "verification_offset_z_mm" => &self.verification_offset_z_mm,
-            "stylus_difference_x_mm" => &self.stylus_difference_x_mm,
-            "stylus_difference_y_mm" => &self.stylus_difference_y_mm,
-            "stylus_difference_z_mm" => &self.stylus_difference_z_mm,
-            _ => return None,
-        })
+    /// The statistic of a metric.
+    pub fn statistic(&self, metric: Metric) -> &Statistic {
+        match metric {
+            Metric::TrueError => &self.true_error_mm,
+            Metric::ErrorX => &self.error_x_mm,
+            Metric::ErrorY => &self.error_y_mm,
+            Metric::ErrorZ => &self.error_z_mm,
+            Metric::Repeatability => &self.repeatability_mm,
+            Metric::VerificationCenterError => &self.verification_center_error_mm,
+            Metric::VerificationSpread => &self.verification_spread_mm,
+            Metric::VerificationVsCalibration => &self.verification_vs_calibration_mm,
+            Metric::VerificationOffsetX => &self.verification_offset_x_mm,
+            Metric::VerificationOffsetY => &self.verification_offset_y_mm,
+            Metric::VerificationOffsetZ => &self.verification_offset_z_mm,
+            Metric::StylusDifferenceX => &self.stylus_difference_x_mm,
+            Metric::StylusDifferenceY => &self.stylus_difference_y_mm,
+            Metric::StylusDifferenceZ => &self.stylus_difference_z_mm,
+        }
+    }
+
+    fn statistic_mut(&mut self, metric: Metric) -> &mut Statistic {
+        match metric {
+            Metric::TrueError => &mut self.true_error_mm,
+            Metric::ErrorX => &mut self.error_x_mm,
+            Metric::ErrorY => &mut self.error_y_mm,
+            Metric::ErrorZ => &mut self.error_z_mm,
+            Metric::Repeatability => &mut self.repeatability_mm,
+            Metric::VerificationCenterError => &mut self.verification_center_error_mm,
+            Metric::VerificationSpread => &mut self.verification_spread_mm,
+            Metric::VerificationVsCalibration => &mut self.verification_vs_calibration_mm,
+            Metric::VerificationOffsetX => &mut self.verification_offset_x_mm,
+            Metric::VerificationOffsetY => &mut self.verification_offset_y_mm,
+            Metric::VerificationOffsetZ => &mut self.verification_offset_z_mm,
+            Metric::StylusDifferenceX => &mut self.stylus_difference_x_mm,
+            Metric::StylusDifferenceY => &mut self.stylus_difference_y_mm,
+            Metric::StylusDifferenceZ => &mut self.stylus_difference_z_mm,
+        }
     }
 
     /// The fraction of calibrations whose 95 % region covered the truth.
@@ -80,38 +99,19 @@ impl MetricSet {
         }
     }
 
-    /// A figure by its full name: `METRIC.STAT`, `coverage_95` or `failures`.
-    pub fn figure(&self, name: &str) -> Option<f64> {
-        match name {
-            "coverage_95" => Some(self.coverage_95()),
-            "failures" => Some(self.failures as f64),
-            _ => {
-                let (metric, stat) = name.split_once('.')?;
-                self.statistic(metric)?.get(stat)
-            }
+    /// The value of a figure (NaN when its statistic has too few values).
+    pub fn figure(&self, figure: Figure) -> f64 {
+        match figure {
+            Figure::Coverage95 => self.coverage_95(),
+            Figure::Failures => self.failures as f64,
+            Figure::Stat(metric, stat) => stat.of(self.statistic(metric)),
         }
     }
 
     fn merge(&mut self, o: &MetricSet) {
-        self.true_error_mm.merge(&o.true_error_mm);
-        self.error_x_mm.merge(&o.error_x_mm);
-        self.error_y_mm.merge(&o.error_y_mm);
-        self.error_z_mm.merge(&o.error_z_mm);
-        self.repeatability_mm.merge(&o.repeatability_mm);
-        self.verification_center_error_mm
-            .merge(&o.verification_center_error_mm);
-        self.verification_spread_mm.merge(&o.verification_spread_mm);
-        self.verification_vs_calibration_mm
-            .merge(&o.verification_vs_calibration_mm);
-        self.verification_offset_x_mm
-            .merge(&o.verification_offset_x_mm);
-        self.verification_offset_y_mm
-            .merge(&o.verification_offset_y_mm);
-        self.verification_offset_z_mm
-            .merge(&o.verification_offset_z_mm);
-        self.stylus_difference_x_mm.merge(&o.stylus_difference_x_mm);
-        self.stylus_difference_y_mm.merge(&o.stylus_difference_y_mm);
-        self.stylus_difference_z_mm.merge(&o.stylus_difference_z_mm);
+        for metric in Metric::ALL {
+            self.statistic_mut(metric).merge(o.statistic(metric));
+        }
         self.covered += o.covered;
         self.calibrations += o.calibrations;
         self.failures += o.failures;

@@ -10,7 +10,6 @@ use crate::probing::procedure::Procedure;
 use crate::probing::simulate::{CalibrationKinds, simulate_calibration};
 use crate::probing::touch::{ProbingModels, simulate_touch};
 use crate::probing::trial_rng;
-use crate::robot::Robot;
 use crate::scenario::Scenario;
 use crate::world::World;
 use rand::Rng;
@@ -140,13 +139,7 @@ impl<'a> TrialContext<'a> {
         TrialContext {
             scenario,
             seed,
-            models: ProbingModels {
-                pretravel: scenario.pretravel,
-                stylus_pretravel: scenario.stylus_pretravel.clone(),
-                controller: scenario.controller,
-                noise: scenario.robot_noise,
-                record_joints: false,
-            },
+            models: ProbingModels::from(scenario),
             kinds: CalibrationKinds {
                 sphere: methods.iter().any(|m| m.method.uses_sphere()),
                 pin: methods.iter().any(|m| m.method == Method::FourPoint),
@@ -160,8 +153,7 @@ impl<'a> TrialContext<'a> {
     pub fn run(&self, worlds: &mut TrialWorlds, index: u64) -> TrialOutcome {
         let s = self.scenario;
         let mut rng = trial_rng(self.seed, index);
-        let errors = s.kinematic_errors.draw(&mut rng);
-        worlds.main.robot = Robot::with_errors(s.robot.model.clone(), errors);
+        worlds.main.robot = s.true_robot(&mut rng);
         if let Some(station) = worlds.station.as_mut() {
             station.robot = worlds.main.robot.clone();
         }

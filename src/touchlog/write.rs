@@ -2,10 +2,10 @@
 
 use super::{OrientationFormat, TouchLog};
 use crate::error::Result;
+use crate::io::write_atomic;
 use crate::math::{
     Mat3, matrix_to_abc, matrix_to_quaternion, matrix_to_rotvec, matrix_to_rpy, to_mm,
 };
-use crate::report::write_atomic;
 use std::fmt::Write as _;
 use std::path::Path;
 
