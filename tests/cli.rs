@@ -320,3 +320,27 @@ fn check_reports_pose_quality_and_names_colliding_touches() {
     );
     assert!(!err.contains("verification, stylus `main`"), "{err}");
 }
+
+#[test]
+fn check_reports_a_bad_sweep_key_naming_it() {
+    let dir = temp_dir("check-sweep");
+    let path = dir.join("sweep.toml");
+    std::fs::write(
+        &path,
+        "[sweep]\nparameters = [\"robot_noise.repeatability_rp\"]\nvalues = [[0.01, 0.02]]\n",
+    )
+    .unwrap();
+    let out = tcpcal(&["check", path.to_str().unwrap()]);
+    let (_, err) = text(&out);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("robot_noise.repeatability_rp") && err.contains("unknown field"),
+        "{err}"
+    );
+    // A sweep without parameters is caught by `check` too.
+    std::fs::write(&path, "[sweep]\nparameters = []\n").unwrap();
+    let out = tcpcal(&["check", path.to_str().unwrap()]);
+    let (_, err) = text(&out);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("sweep.parameters"), "{err}");
+}

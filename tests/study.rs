@@ -482,3 +482,63 @@ fn verifications_that_give_no_centre_are_counted_not_hidden() {
         Some(3)
     );
 }
+
+#[test]
+fn a_cancelled_run_returns_cancelled_and_writes_no_results() {
+    use std::sync::Arc;
+    use std::sync::atomic::AtomicBool;
+    use tcpcal::commands::run::{RunArgs, run};
+    let dir = temp_dir("cancelled");
+    let scenario = write_scenario(&dir, SMOKE);
+    let out = dir.join("o");
+    let result = run(&RunArgs {
+        scenario,
+        out: Some(out.clone()),
+        quiet: true,
+        cancel: Some(Arc::new(AtomicBool::new(true))),
+        ..RunArgs::default()
+    });
+    let e = result.err().expect("a cancelled run is an error");
+    assert!(matches!(e, tcpcal::Error::Cancelled), "{e}");
+    assert_eq!(
+        e.to_string(),
+        "cancelled by the user (Ctrl-C): no results were written"
+    );
+    // Not even a temporary `trials.csv` (the scenario writes one) is left.
+    let left: Vec<_> = std::fs::read_dir(&out)
+        .map(|d| d.flatten().map(|e| e.file_name()).collect())
+        .unwrap_or_default();
+    assert!(left.is_empty(), "{left:?}");
+}
+
+#[test]
+fn figure_and_shard_names_round_trip_and_list_the_known_ones() {
+    use tcpcal::study::Shard;
+    use tcpcal::study::metric::{Figure, GateMetric, Metric, Stat};
+    for m in Metric::ALL {
+        assert_eq!(m.to_string().parse::<Metric>(), Ok(m));
+        for s in Stat::ALL {
+            let f = Figure::Stat(m, s);
+            assert_eq!(f.to_string(), format!("{m}.{s}"));
+            assert_eq!(f.to_string().parse::<Figure>(), Ok(f));
+        }
+    }
+    for name in ["coverage_95", "failures", "ratio:repeatability_mm.mean"] {
+        assert_eq!(name.parse::<GateMetric>().unwrap().to_string(), name);
+    }
+    let e = "true_error_mm.p97".parse::<Figure>().unwrap_err();
+    assert!(
+        e.contains("true_error_mm.p97") && e.contains("p50, p95"),
+        "{e}"
+    );
+    let e = "ratio:nope".parse::<GateMetric>().unwrap_err();
+    assert!(e.contains("`ratio:nope`") && e.contains("ratio:"), "{e}");
+    let e = "nope".parse::<Metric>().unwrap_err();
+    assert!(e.contains("verification_spread_mm"), "{e}");
+    assert_eq!("2/3".parse::<Shard>(), Ok(Shard { index: 2, count: 3 }));
+    assert_eq!(Shard::new(2, 3).unwrap().range(10), 3..6);
+    for bad in ["0/2", "3/2", "1/0", "1", "a/b"] {
+        let e = bad.parse::<Shard>().unwrap_err();
+        assert!(e.contains(bad) && e.contains("1 ≤ K ≤ N"), "{e}");
+    }
+}
