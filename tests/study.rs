@@ -498,7 +498,7 @@ fn a_cancelled_run_returns_cancelled_and_writes_no_results() {
         cancel: Some(Arc::new(AtomicBool::new(true))),
         ..RunArgs::default()
     });
-    let e = result.err().expect("a cancelled run is an error");
+    let e = result.expect_err("a cancelled run is an error");
     assert!(matches!(e, tcpcal::Error::Cancelled), "{e}");
     assert_eq!(
         e.to_string(),

@@ -114,7 +114,8 @@ fn method_index(r: &Reproduced<'_>, name: &str) -> Option<usize> {
     r.run.stats.methods.iter().position(|m| m == name)
 }
 
-/// The paper's Table 2 beside one simulated trial and the distribution over all trials.
+/// The paper's Table 2 beside one simulated trial (the 4 runs of each method, each run's
+/// distance from their mean) and the distribution over all trials.
 fn table2(out: &mut String, r: &Reproduced<'_>) {
     let truth = r.scenario.tool.styli[r.scenario.styli[0]].ball_center;
     let _ = writeln!(
@@ -185,6 +186,12 @@ fn table2(out: &mut String, r: &Reproduced<'_>) {
         out,
         "The paper: traditional mean error **0.179** mm, proposed **0.010** mm (ratio 17.9).\n"
     );
+    repeatability_over_trials(out, r);
+}
+
+/// Table 2's figures over all trials: the repeatability's distribution, the share of
+/// trials at or below the paper's figure, and the true error.
+fn repeatability_over_trials(out: &mut String, r: &Reproduced<'_>) {
     let _ = writeln!(
         out,
         "Over all {} trials (each of 4 runs on its own true robot):\n",

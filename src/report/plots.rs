@@ -3,8 +3,12 @@
 
 use crate::error::{Error, Result};
 use crate::study::StudyRun;
+use crate::study::summary::StudyStats;
 use plotters::prelude::*;
 use std::path::Path;
+
+/// A labelled line of a plot: `(label, [(x, y)])`.
+pub type Curve = (String, Vec<(f64, f64)>);
 
 /// Ten distinguishable line colours (a sweep over two parameters draws up to ten curves
 /// before one repeats).
@@ -46,11 +50,9 @@ fn plot_error<E: std::fmt::Display>(path: &Path) -> impl Fn(E) -> Error + '_ {
     }
 }
 
-/// The true-error distribution of the first stylus, one curve per method (share of
-/// calibrations per bin against the error in mm, log-spaced bins).
-pub fn error_distribution_svg(run: &StudyRun, path: &Path, title: &str) -> Result<String> {
-    let st = &run.stats;
-    let err = plot_error(path);
+/// The range of the true-error axis: from the smallest p0.1 to the largest max over the
+/// methods (first stylus), or a fixed decade range without spread (noise-free runs).
+fn error_range(st: &StudyStats) -> (f64, f64) {
     // Common log-spaced bins from the smallest p0.1 to the largest max.
     let lo = st
         .sets
@@ -66,11 +68,46 @@ pub fn error_distribution_svg(run: &StudyRun, path: &Path, title: &str) -> Resul
         .map(|s| s.true_error_mm.max())
         .fold(0.0, f64::max);
     // Without spread (noise-free runs) show a fixed decade range around the values.
-    let (lo, hi) = if lo.is_finite() && hi > lo {
+    if lo.is_finite() && hi > lo {
         (lo, hi)
     } else {
         (1e-12, 1e-6)
-    };
+    }
+}
+
+/// Per method (first stylus), the share of calibrations in each bin between `edges`,
+/// at the bins' geometric centres; and the largest share.
+fn distribution_curves(st: &StudyStats, edges: &[f64]) -> (Vec<Curve>, f64) {
+    let bins = edges.len() - 1;
+    let mut curves = Vec::new();
+    let mut ymax: f64 = 0.0;
+    for (mi, m) in st.methods.iter().enumerate() {
+        let Some(set) = st.sets[mi].first() else {
+            continue;
+        };
+        let total = set.true_error_mm.count().max(1) as f64;
+        let mut counts = vec![0u64; bins];
+        for (a, b, c) in set.true_error_mm.histogram().bins() {
+            let mid = 0.5 * (a + b);
+            if let Some(i) = edges.windows(2).position(|w| mid >= w[0] && mid < w[1]) {
+                counts[i] += c;
+            }
+        }
+        let pts: Vec<(f64, f64)> = (0..bins)
+            .map(|i| ((edges[i] * edges[i + 1]).sqrt(), counts[i] as f64 / total))
+            .collect();
+        ymax = ymax.max(pts.iter().map(|p| p.1).fold(0.0, f64::max));
+        curves.push((m.clone(), pts));
+    }
+    (curves, ymax)
+}
+
+/// The true-error distribution of the first stylus, one curve per method (share of
+/// calibrations per bin against the error in mm, log-spaced bins).
+pub fn error_distribution_svg(run: &StudyRun, path: &Path, title: &str) -> Result<String> {
+    let st = &run.stats;
+    let err = plot_error(path);
+    let (lo, hi) = error_range(st);
     let mut svg = String::new();
     {
         let root = SVGBackend::with_string(&mut svg, (800, 480)).into_drawing_area();
@@ -80,26 +117,7 @@ pub fn error_distribution_svg(run: &StudyRun, path: &Path, title: &str) -> Resul
         let edges: Vec<f64> = (0..=bins)
             .map(|i| 10f64.powf(l0 + (l1 - l0) * i as f64 / bins as f64))
             .collect();
-        let mut curves = Vec::new();
-        let mut ymax: f64 = 0.0;
-        for (mi, m) in st.methods.iter().enumerate() {
-            let Some(set) = st.sets[mi].first() else {
-                continue;
-            };
-            let total = set.true_error_mm.count().max(1) as f64;
-            let mut counts = vec![0u64; bins];
-            for (a, b, c) in set.true_error_mm.histogram().bins() {
-                let mid = 0.5 * (a + b);
-                if let Some(i) = edges.windows(2).position(|w| mid >= w[0] && mid < w[1]) {
-                    counts[i] += c;
-                }
-            }
-            let pts: Vec<(f64, f64)> = (0..bins)
-                .map(|i| ((edges[i] * edges[i + 1]).sqrt(), counts[i] as f64 / total))
-                .collect();
-            ymax = ymax.max(pts.iter().map(|p| p.1).fold(0.0, f64::max));
-            curves.push((m.clone(), pts));
-        }
+        let (curves, ymax) = distribution_curves(st, &edges);
         let mut chart = ChartBuilder::on(&root)
             .caption(title, ("sans-serif", 20))
             .margin(15)
@@ -195,7 +213,7 @@ pub fn sweep_svg(
     title: &str,
     x_label: &str,
     y_label: &str,
-    curves: &[(String, Vec<(f64, f64)>)],
+    curves: &[Curve],
 ) -> Result<String> {
     let err = plot_error(path);
     let xs = curves

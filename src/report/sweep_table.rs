@@ -2,15 +2,12 @@
 //! same table for people) and one line plot per figure, one curve per method (and stylus,
 //! when there are several), built point by point.
 
-use super::plots::sweep_svg;
+use super::plots::{Curve, sweep_svg};
 use crate::error::Result;
 use crate::io::write_atomic;
 use crate::scenario::SweepSpec;
 use crate::study::summary::StudyStats;
 use std::path::Path;
-
-/// A labelled line of a sweep plot: `(label, [(x, y)])`.
-type Curve = (String, Vec<(f64, f64)>);
 
 /// A parameter value as the tables show it.
 pub fn toml_text(v: &toml::Value) -> String {

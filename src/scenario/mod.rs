@@ -47,39 +47,40 @@ pub struct Scenario {
     pub file: PathBuf,
     /// What the file said, with every default filled in.
     pub raw: RawScenario,
-    /// Name (the file stem when the file gives none).
+    /// Name: results go to `results/<name>/` (the file stem when the file gives none).
     pub name: String,
-    /// Random seed.
+    /// Random seed of the run; trial `i` draws from the stream of `(seed, i)`.
     pub seed: u64,
-    /// The URDF file.
+    /// The URDF file, resolved (relative to the scenario, else to the tcpcal tree).
     pub urdf: PathBuf,
-    /// The tool file.
+    /// The tool file, resolved like the URDF.
     pub tool_file: PathBuf,
-    /// The nominal robot.
+    /// The nominal robot: what the controller believes (its kinematics compute the
+    /// recorded poses).
     pub robot: Robot,
-    /// The kinematic error model of the true robot.
+    /// The kinematic error model each trial's true robot is drawn from.
     pub kinematic_errors: KinematicErrorModel,
-    /// The tool.
+    /// The probe: body, stems and balls of every stylus.
     pub tool: Tool,
     /// Indices (into `tool.styli`) of the styli to calibrate.
     pub styli: Vec<usize>,
-    /// The scene.
+    /// The cell: sphere, its stem and the pin.
     pub scene: SceneConfig,
     /// Whether pin alignments (the manual method) are simulated.
     pub pin_enabled: bool,
-    /// Probe pretravel.
+    /// Probe pretravel and repeatability of every stylus without its own.
     pub pretravel: PretravelModel,
     /// Styli (indices into `tool.styli`) with their own pretravel.
     pub stylus_pretravel: Vec<(usize, PretravelModel)>,
-    /// Controller.
+    /// Controller timing and which pose it records.
     pub controller: ControllerModel,
-    /// Robot noise.
+    /// Pose repeatability of the true flange and encoder noise of the recorded joints.
     pub robot_noise: RobotNoise,
-    /// The manual operator.
+    /// The operator who aligns the styli on the pin (the four-point method).
     pub operator: OperatorModel,
-    /// Orientations and touch pattern.
+    /// The calibration's flange orientations and touch pattern.
     pub procedure: Procedure,
-    /// The Monte Carlo study.
+    /// The Monte Carlo study: trials, methods, verification, gates, outputs.
     pub study: StudySpec,
     /// The sweep, every point validated (default: none).
     pub sweep: Option<SweepSpec>,
@@ -93,7 +94,7 @@ pub enum Trials {
     /// JCGM 101 §7.9 adaptive: stop when the watched figures are stable to `digits`
     /// significant digits.
     Adaptive {
-        /// Significant digits.
+        /// Significant digits wanted, 1 to 6.
         digits: u32,
     },
 }
@@ -103,7 +104,7 @@ pub enum Trials {
 pub struct MethodSpec {
     /// The name as written (`virtual-reference:geometric`); the key in the results.
     pub name: String,
-    /// The method.
+    /// The `calibrate` method.
     pub method: Method,
     /// The sphere fit of a two-step method.
     pub sphere_fit: SphereFit,
@@ -111,7 +112,7 @@ pub struct MethodSpec {
     pub estimate_radius: bool,
 }
 
-/// A validated gate.
+/// A validated `[[gates]]` entry: a bound on one figure of one method and stylus.
 #[derive(Debug, Clone, PartialEq)]
 pub struct GateSpec {
     /// The figure (`true_error_mm.p95`), or its ratio between two methods
@@ -119,30 +120,31 @@ pub struct GateSpec {
     pub metric: GateMetric,
     /// The method's name.
     pub method: String,
-    /// The stylus.
+    /// The stylus, one of `tool.styli`.
     pub stylus: String,
     /// The denominator method of a ratio (given exactly when `metric.ratio`).
     pub over: Option<String>,
-    /// Lower bound.
+    /// Lower bound, inclusive (at least one of `min`, `max` is given).
     pub min: Option<f64>,
-    /// Upper bound.
+    /// Upper bound, inclusive.
     pub max: Option<f64>,
 }
 
 /// The validated study settings.
 #[derive(Debug, Clone, PartialEq)]
 pub struct StudySpec {
-    /// Trials.
+    /// How many trials: fixed, or adaptive (JCGM 101 §7.9).
     pub trials: Trials,
     /// The metric the adaptive procedure watches (first method, first stylus).
     pub adaptive_metric: Metric,
     /// Calibrations per trial on the same robot, M.
     pub repeats: usize,
-    /// Methods to compare.
+    /// Methods to compare, in file order (the order of every result table); every
+    /// method sees the same simulated touches in a trial.
     pub methods: Vec<MethodSpec>,
     /// Verification measurements per stylus, K.
     pub verification_measurements: usize,
-    /// Orientations of the verification measurements.
+    /// Orientations of the verification measurements (measurement k uses k mod len).
     pub verification_orientations: Vec<Mat3>,
     /// Styli (indices into the tool's styli) measured at their own orientations.
     pub stylus_verification_orientations: Vec<(usize, Vec<Mat3>)>,
@@ -151,11 +153,11 @@ pub struct StudySpec {
     /// The sphere centre of the verification station, when it is not the calibration
     /// sphere (metres).
     pub verification_station: Option<Vec3>,
-    /// Gates.
+    /// Bounds on summary figures; a missed one makes `tcpcal run` exit 1.
     pub gates: Vec<GateSpec>,
-    /// Write `trials.csv`.
+    /// Write `trials.csv`, one row per calibration.
     pub trials_csv: bool,
-    /// Write plots.
+    /// Write the SVG plots.
     pub plots: bool,
 }
 

@@ -12,7 +12,8 @@ use super::{RawScenario, Scenario};
 use crate::error::{Error, Result};
 use crate::study::metric::Figure;
 
-/// A validated sweep.
+/// A validated `[sweep]`: the swept keys, the figures tabulated, and every point with
+/// its validated scenario.
 #[derive(Debug, Clone)]
 pub struct SweepSpec {
     /// The swept keys, dotted (`robot_noise.repeatability_rp_mm`), one or two.

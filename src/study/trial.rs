@@ -52,6 +52,37 @@ pub struct MethodStylusTrial {
     pub verification_centers: Vec<Vec3>,
 }
 
+impl MethodStylusTrial {
+    /// Records a verification's measured `centers` and their `spread` against the
+    /// sphere's `true_center` and, when the verification measured the calibration
+    /// sphere, the calibration's `own_center`.
+    fn set_verification(
+        &mut self,
+        centers: Vec<Vec3>,
+        spread: f64,
+        true_center: Vec3,
+        own_center: Option<Vec3>,
+    ) {
+        let mean = centers.iter().sum::<Vec3>() / centers.len() as f64;
+        self.verification_centers = centers;
+        let offset = mean - true_center;
+        self.verification_offset = Some(offset);
+        self.verification_center_error = Some(offset.norm());
+        self.verification_vs_calibration = own_center.map(|c| (mean - c).norm());
+        self.verification_spread = Some(spread);
+    }
+
+    /// The repeatability of the repeats that succeeded, when at least two did.
+    fn set_repeatability(&mut self) {
+        let tcps: Vec<Vec3> = self.repeats.iter().flatten().map(|r| r.tcp).collect();
+        if tcps.len() >= 2 {
+            let mean = tcps.iter().sum::<Vec3>() / tcps.len() as f64;
+            self.repeatability =
+                Some(tcps.iter().map(|t| (t - mean).norm()).sum::<f64>() / tcps.len() as f64);
+        }
+    }
+}
+
 /// The outcome of one trial: `results[method][stylus]` in scenario order.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct TrialOutcome {
@@ -108,7 +139,8 @@ pub struct TrialContext<'a> {
     pub scenario: &'a Scenario,
     /// The seed of the run.
     pub seed: u64,
-    /// Probing models.
+    /// The scenario's probing error models (recorded joints not solved: see
+    /// [`ProbingModels::record_joints`]).
     pub models: ProbingModels,
     /// What to simulate.
     pub kinds: CalibrationKinds,
@@ -208,33 +240,22 @@ impl<'a> TrialContext<'a> {
                             let verified = self.verify(verify_world, k, &r.tcp, &mut rng);
                             slot.verification_failed = verified.is_none();
                             if let Some((centers, spread)) = verified {
-                                let mean = centers.iter().sum::<Vec3>() / centers.len() as f64;
-                                slot.verification_centers = centers;
-                                let offset = mean - verify_world.scene.sphere_center;
-                                slot.verification_offset = Some(offset);
-                                slot.verification_center_error = Some(offset.norm());
                                 // The calibration's own centre is at the calibration sphere.
-                                slot.verification_vs_calibration = worlds
-                                    .station
-                                    .is_none()
-                                    .then(|| (mean - r.reference).norm());
-                                slot.verification_spread = Some(spread);
+                                let own = worlds.station.is_none().then_some(r.reference);
+                                slot.set_verification(
+                                    centers,
+                                    spread,
+                                    verify_world.scene.sphere_center,
+                                    own,
+                                );
                             }
                         }
                     }
                 }
             }
         }
-        for per_method in &mut outcome.results {
-            for slot in per_method {
-                let tcps: Vec<Vec3> = slot.repeats.iter().flatten().map(|r| r.tcp).collect();
-                if tcps.len() >= 2 {
-                    let mean = tcps.iter().sum::<Vec3>() / tcps.len() as f64;
-                    slot.repeatability = Some(
-                        tcps.iter().map(|t| (t - mean).norm()).sum::<f64>() / tcps.len() as f64,
-                    );
-                }
-            }
+        for slot in outcome.results.iter_mut().flatten() {
+            slot.set_repeatability();
         }
         outcome
     }
