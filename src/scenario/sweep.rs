@@ -65,8 +65,8 @@ pub(super) fn validate(raw: &RawScenario, ctx: &Ctx<'_>) -> Result<Option<SweepS
     }))
 }
 
-/// An [`Error::Config`] naming `key` (without a line: the sweep's messages name the
-/// table's keys, whose lines the reader sees in `[sweep]`).
+/// An [`Error::Config`] naming `key`, without a line (a swept key is usually not written
+/// in the file outside `[sweep]`).
 fn bad(ctx: &Ctx<'_>, key: &str, message: String) -> Error {
     Error::Config {
         file: ctx.path.to_path_buf(),
