@@ -2,13 +2,12 @@
 //! (common random numbers: the same robot and the same simulated touches for every
 //! method), and optionally verify each calibration by measuring the sphere.
 
-use crate::calibration::{CalibrationOptions, calibrate, sphere_fit_algebraic::fit_algebraic};
+use crate::calibration::{calibrate, sphere_fit_algebraic::fit_algebraic};
 use crate::math::Vec3;
 use crate::probing::procedure::Procedure;
 use crate::probing::simulate::{CalibrationKinds, simulate_calibration};
 use crate::probing::touch::{ProbingModels, simulate_touch};
 use crate::probing::trial_rng;
-use crate::robot::Robot;
 use crate::scenario::Scenario;
 use crate::world::World;
 use rand::Rng;
@@ -49,6 +48,37 @@ pub struct MethodStylusTrial {
     pub verification_failed: bool,
     /// Verification: the K measured centres (metres).
     pub verification_centers: Vec<Vec3>,
+}
+
+impl MethodStylusTrial {
+    /// Records a verification's measured `centers` and their `spread` against the
+    /// sphere's `true_center` and, when the verification measured the calibration
+    /// sphere, the calibration's `own_center`.
+    fn set_verification(
+        &mut self,
+        centers: Vec<Vec3>,
+        spread: f64,
+        true_center: Vec3,
+        own_center: Option<Vec3>,
+    ) {
+        let mean = centers.iter().sum::<Vec3>() / centers.len() as f64;
+        self.verification_centers = centers;
+        let offset = mean - true_center;
+        self.verification_offset = Some(offset);
+        self.verification_center_error = Some(offset.norm());
+        self.verification_vs_calibration = own_center.map(|c| (mean - c).norm());
+        self.verification_spread = Some(spread);
+    }
+
+    /// The repeatability of the repeats that succeeded, when at least two did.
+    fn set_repeatability(&mut self) {
+        let tcps: Vec<Vec3> = self.repeats.iter().flatten().map(|r| r.tcp).collect();
+        if tcps.len() >= 2 {
+            let mean = tcps.iter().sum::<Vec3>() / tcps.len() as f64;
+            self.repeatability =
+                Some(tcps.iter().map(|t| (t - mean).norm()).sum::<f64>() / tcps.len() as f64);
+        }
+    }
 }
 
 /// The outcome of one trial: `results[method][stylus]` in scenario order.
@@ -107,7 +137,8 @@ pub struct TrialContext<'a> {
     pub scenario: &'a Scenario,
     /// The seed of the run.
     pub seed: u64,
-    /// Probing models.
+    /// The scenario's probing error models (recorded joints not solved: see
+    /// [`ProbingModels::record_joints`]).
     pub models: ProbingModels,
     /// What to simulate.
     pub kinds: CalibrationKinds,
@@ -138,16 +169,10 @@ impl<'a> TrialContext<'a> {
         TrialContext {
             scenario,
             seed,
-            models: ProbingModels {
-                pretravel: scenario.pretravel,
-                stylus_pretravel: scenario.stylus_pretravel.clone(),
-                controller: scenario.controller,
-                noise: scenario.robot_noise,
-                record_joints: false,
-            },
+            models: ProbingModels::from(scenario),
             kinds: CalibrationKinds {
-                sphere: methods.iter().any(|m| m.method.uses_sphere()),
-                pin: methods.iter().any(|m| !m.method.uses_sphere()),
+                sphere: methods.iter().any(|m| m.method().uses_sphere()),
+                pin: methods.iter().any(|m| !m.method().uses_sphere()),
             },
             verification,
             stylus_verification,
@@ -158,8 +183,7 @@ impl<'a> TrialContext<'a> {
     pub fn run(&self, worlds: &mut TrialWorlds, index: u64) -> TrialOutcome {
         let s = self.scenario;
         let mut rng = trial_rng(self.seed, index);
-        let errors = s.kinematic_errors.draw(&mut rng);
-        worlds.main.robot = Robot::with_errors(s.robot.model.clone(), errors);
+        worlds.main.robot = s.true_robot(&mut rng);
         if let Some(station) = worlds.station.as_mut() {
             station.robot = worlds.main.robot.clone();
         }
@@ -189,17 +213,7 @@ impl<'a> TrialContext<'a> {
             };
             outcome.faults += sim.faults.len() as u64;
             for (mi, m) in methods.iter().enumerate() {
-                let options = CalibrationOptions {
-                    method: m.method,
-                    sphere_fit: m.sphere_fit,
-                    radius: if m.estimate_radius {
-                        crate::calibration::RadiusMode::Free
-                    } else {
-                        crate::calibration::RadiusMode::Nominal
-                    },
-                    ..CalibrationOptions::default()
-                };
-                let calibration = calibrate(&sim.log, &options).ok();
+                let calibration = calibrate(&sim.log, &m.options).ok();
                 for (si, &k) in s.styli.iter().enumerate() {
                     let stylus = &world.tool.styli[k];
                     let result = calibration
@@ -218,33 +232,22 @@ impl<'a> TrialContext<'a> {
                             let verified = self.verify(verify_world, k, &r.tcp, &mut rng);
                             slot.verification_failed = verified.is_none();
                             if let Some((centers, spread)) = verified {
-                                let mean = centers.iter().sum::<Vec3>() / centers.len() as f64;
-                                slot.verification_centers = centers;
-                                let offset = mean - verify_world.scene.sphere_center;
-                                slot.verification_offset = Some(offset);
-                                slot.verification_center_error = Some(offset.norm());
                                 // The calibration's own centre is at the calibration sphere.
-                                slot.verification_vs_calibration = worlds
-                                    .station
-                                    .is_none()
-                                    .then(|| (mean - r.reference).norm());
-                                slot.verification_spread = Some(spread);
+                                let own = worlds.station.is_none().then_some(r.reference);
+                                slot.set_verification(
+                                    centers,
+                                    spread,
+                                    verify_world.scene.sphere_center,
+                                    own,
+                                );
                             }
                         }
                     }
                 }
             }
         }
-        for per_method in &mut outcome.results {
-            for slot in per_method {
-                let tcps: Vec<Vec3> = slot.repeats.iter().flatten().map(|r| r.tcp).collect();
-                if tcps.len() >= 2 {
-                    let mean = tcps.iter().sum::<Vec3>() / tcps.len() as f64;
-                    slot.repeatability = Some(
-                        tcps.iter().map(|t| (t - mean).norm()).sum::<f64>() / tcps.len() as f64,
-                    );
-                }
-            }
+        for slot in outcome.results.iter_mut().flatten() {
+            slot.set_repeatability();
         }
         outcome
     }
