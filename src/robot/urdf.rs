@@ -85,6 +85,24 @@ struct Attached {
     link_in_body: Pose,
 }
 
+/// The link tree of a URDF file, by link name.
+struct Tree {
+    /// Every declared link's index in `robot.links`.
+    link_index: HashMap<String, usize>,
+    /// Child link name -> index of the joint that carries it.
+    parent_joint: HashMap<String, usize>,
+    /// Parent link name -> indices of the joints that hang below it.
+    child_joints: HashMap<String, Vec<usize>>,
+}
+
+/// The six moving joints of a chain, as the URDF walk from base to flange collects them.
+struct Joints {
+    chain: Chain,
+    names: [String; JOINT_COUNT],
+    /// Every link on the chain with the body that carries it.
+    attached: Vec<Attached>,
+}
+
 impl Loader<'_> {
     fn error(&self, key: impl Into<String>, message: impl Into<String>) -> Error {
         Error::Config {
@@ -95,6 +113,16 @@ impl Loader<'_> {
     }
 
     fn load(&self, ends: &ChainEnds) -> Result<RobotModel> {
+        let tree = self.tree()?;
+        let base = self.base_link(&tree, ends.base_link.as_ref())?;
+        let flange = self.flange_link(&tree, &base, ends.flange_link.as_ref())?;
+        let path = self.joints_between(&tree, &base, &flange)?;
+        self.build(base, flange, &path)
+    }
+
+    /// Indexes the links and joints; fails on a duplicate link, a joint naming an
+    /// undeclared link, or a link carried by two joints.
+    fn tree(&self) -> Result<Tree> {
         let robot = self.robot;
         if robot.links.is_empty() {
             return Err(self.error("robot", "declares no <link>"));
@@ -105,7 +133,6 @@ impl Loader<'_> {
                 return Err(self.error(format!("link `{}`", l.name), "is declared twice"));
             }
         }
-        // Child link name -> index of the joint that carries it.
         let mut parent_joint: HashMap<String, usize> = HashMap::new();
         let mut child_joints: HashMap<String, Vec<usize>> = HashMap::new();
         for (j, joint) in robot.joints.iter().enumerate() {
@@ -128,84 +155,92 @@ impl Loader<'_> {
                 .or_default()
                 .push(j);
         }
-        let base = match &ends.base_link {
-            Some(name) => {
-                if !link_index.contains_key(name) {
+        Ok(Tree {
+            link_index,
+            parent_joint,
+            child_joints,
+        })
+    }
+
+    /// The named base link, or the one link without a parent.
+    fn base_link(&self, tree: &Tree, named: Option<&String>) -> Result<String> {
+        if let Some(name) = named {
+            return self.named_link(tree, name, "base");
+        }
+        let roots: Vec<&str> = self
+            .robot
+            .links
+            .iter()
+            .map(|l| l.name.as_str())
+            .filter(|n| !tree.parent_joint.contains_key(*n))
+            .collect();
+        match roots.as_slice() {
+            [one] => Ok((*one).to_string()),
+            [] => Err(self.error("robot", "every link has a parent: a loop")),
+            many => Err(self.error(
+                "robot",
+                format!(
+                    "{} links have no parent ({}); name the base link",
+                    many.len(),
+                    many.join(", ")
+                ),
+            )),
+        }
+    }
+
+    /// `name`, when the file declares it; `role` is "base" or "flange".
+    fn named_link(&self, tree: &Tree, name: &String, role: &str) -> Result<String> {
+        if !tree.link_index.contains_key(name) {
+            return Err(self.error(
+                format!("link `{name}`"),
+                format!("the {role} link named for the chain is not in the file"),
+            ));
+        }
+        Ok(name.clone())
+    }
+
+    /// The named flange link, or the leaf reached by walking down from `base` through
+    /// links with one child each.
+    fn flange_link(&self, tree: &Tree, base: &str, named: Option<&String>) -> Result<String> {
+        if let Some(name) = named {
+            return self.named_link(tree, name, "flange");
+        }
+        let robot = self.robot;
+        let mut link = base.to_string();
+        let mut steps = 0;
+        loop {
+            match tree.child_joints.get(&link).map(Vec::as_slice) {
+                None | Some([]) => return Ok(link),
+                Some([j]) => link = robot.joints[*j].child.link.clone(),
+                Some(many) => {
+                    let names: Vec<&str> = many
+                        .iter()
+                        .map(|j| robot.joints[*j].name.as_str())
+                        .collect();
                     return Err(self.error(
-                        format!("link `{name}`"),
-                        "the base link named for the chain is not in the file",
+                        format!("link `{link}`"),
+                        format!(
+                            "the chain branches here (joints {}); not a serial chain \
+                             unless the flange link is named",
+                            names.join(", ")
+                        ),
                     ));
                 }
-                name.clone()
             }
-            None => {
-                let roots: Vec<&str> = robot
-                    .links
-                    .iter()
-                    .map(|l| l.name.as_str())
-                    .filter(|n| !parent_joint.contains_key(*n))
-                    .collect();
-                match roots.as_slice() {
-                    [one] => (*one).to_string(),
-                    [] => return Err(self.error("robot", "every link has a parent: a loop")),
-                    many => {
-                        return Err(self.error(
-                            "robot",
-                            format!(
-                                "{} links have no parent ({}); name the base link",
-                                many.len(),
-                                many.join(", ")
-                            ),
-                        ));
-                    }
-                }
+            steps += 1;
+            if steps > robot.joints.len() {
+                return Err(self.error("robot", "the joints form a loop"));
             }
-        };
-        let flange = match &ends.flange_link {
-            Some(name) => {
-                if !link_index.contains_key(name) {
-                    return Err(self.error(
-                        format!("link `{name}`"),
-                        "the flange link named for the chain is not in the file",
-                    ));
-                }
-                name.clone()
-            }
-            None => {
-                // Walk down from the base; every link must have at most one child.
-                let mut link = base.clone();
-                let mut steps = 0;
-                loop {
-                    match child_joints.get(&link).map(Vec::as_slice) {
-                        None | Some([]) => break link,
-                        Some([j]) => link = robot.joints[*j].child.link.clone(),
-                        Some(many) => {
-                            let names: Vec<&str> = many
-                                .iter()
-                                .map(|j| robot.joints[*j].name.as_str())
-                                .collect();
-                            return Err(self.error(
-                                format!("link `{link}`"),
-                                format!(
-                                    "the chain branches here (joints {}); not a serial chain \
-                                     unless the flange link is named",
-                                    names.join(", ")
-                                ),
-                            ));
-                        }
-                    }
-                    steps += 1;
-                    if steps > robot.joints.len() {
-                        return Err(self.error("robot", "the joints form a loop"));
-                    }
-                }
-            }
-        };
-        // The joints from the flange back up to the base.
+        }
+    }
+
+    /// The indices of the joints from `base` down to `flange`, in that order.
+    fn joints_between(&self, tree: &Tree, base: &str, flange: &str) -> Result<Vec<usize>> {
+        let robot = self.robot;
         let mut path: Vec<usize> = Vec::new();
-        let mut link = flange.clone();
+        let mut link = flange.to_string();
         while link != base {
-            let Some(&j) = parent_joint.get(&link) else {
+            let Some(&j) = tree.parent_joint.get(&link) else {
                 return Err(self.error(
                     format!("link `{flange}`"),
                     format!("is not below the base link `{base}`"),
@@ -218,10 +253,26 @@ impl Loader<'_> {
             }
         }
         path.reverse();
-        self.build(base, flange, &path)
+        Ok(path)
     }
 
     fn build(&self, base: String, flange: String, path: &[usize]) -> Result<RobotModel> {
+        let joints = self.joints(&base, &flange, path)?;
+        let (colliders, ignored) = self.colliders(&joints.attached)?;
+        Ok(RobotModel {
+            name: self.robot.name.clone(),
+            chain: joints.chain,
+            joint_names: joints.names,
+            base_link: base,
+            flange_link: flange,
+            colliders,
+            ignored_geometry: ignored,
+        })
+    }
+
+    /// Walks the joints `path` from `base` to `flange`: folds fixed joints into the next
+    /// moving joint's origin and turns each moving frame so that its axis is `z`.
+    fn joints(&self, base: &str, flange: &str, path: &[usize]) -> Result<Joints> {
         let robot = self.robot;
         let identity = Pose::identity();
         let mut origins = [identity; JOINT_COUNT];
@@ -233,22 +284,14 @@ impl Loader<'_> {
         let mut fixed = identity; // link frame -> since the last moving joint's child link
         let mut moving = 0usize;
         let mut attached = vec![Attached {
-            link: base.clone(),
+            link: base.to_string(),
             body: 0,
             link_in_body: identity,
         }];
         for &j in path {
             let joint = &robot.joints[j];
             let key = format!("joint `{}`", joint.name);
-            let origin = Pose::from_xyz_rpy(joint.origin.xyz.0, joint.origin.rpy.0);
-            if !within_extent(&joint.origin.xyz.0)
-                || !joint.origin.rpy.0.iter().all(|v| v.is_finite())
-            {
-                return Err(self.error(
-                    key,
-                    format!("its <origin> must be finite and within ±{MAX_EXTENT_M} m"),
-                ));
-            }
+            let origin = self.joint_origin(joint, &key)?;
             match joint.joint_type {
                 urdf_rs::JointType::Fixed => {
                     fixed = fixed * origin;
@@ -268,37 +311,8 @@ impl Loader<'_> {
                             ),
                         ));
                     }
-                    let axis = Vec3::from(joint.axis.xyz.0);
-                    let norm = axis.norm();
-                    if !norm.is_finite() || norm < 1e-9 {
-                        return Err(self.error(key, "its <axis xyz> is zero or not finite"));
-                    }
-                    let align = alignment_to_z(&(axis / norm));
-                    let (lo, hi) = if joint.joint_type == urdf_rs::JointType::Continuous {
-                        (f64::NEG_INFINITY, f64::INFINITY)
-                    } else {
-                        let l = &joint.limit;
-                        if l.lower == 0.0 && l.upper == 0.0 {
-                            return Err(self.error(
-                                format!("{key}/limit"),
-                                "a revolute joint needs <limit lower=… upper=…> (radians); \
-                                 none given",
-                            ));
-                        }
-                        if !l.lower.is_finite() || !l.upper.is_finite() {
-                            return Err(self.error(
-                                format!("{key}/limit"),
-                                "a revolute joint needs finite lower and upper limits",
-                            ));
-                        }
-                        if l.lower >= l.upper {
-                            return Err(self.error(
-                                format!("{key}/limit"),
-                                format!("lower {} is not below upper {}", l.lower, l.upper),
-                            ));
-                        }
-                        (l.lower, l.upper)
-                    };
+                    let align = self.axis_alignment(joint, &key)?;
+                    let (lo, hi) = self.joint_limits(joint, &key)?;
                     let stored = Pose::from_rotation(align_prev.transpose())
                         * fixed
                         * origin
@@ -343,11 +357,72 @@ impl Loader<'_> {
             lower_rad: lower,
             upper_rad: upper,
         };
+        Ok(Joints {
+            chain,
+            names: joint_names,
+            attached,
+        })
+    }
+
+    /// A joint's `<origin>`, when finite and within [`MAX_EXTENT_M`].
+    fn joint_origin(&self, joint: &urdf_rs::Joint, key: &str) -> Result<Pose> {
+        let origin = Pose::from_xyz_rpy(joint.origin.xyz.0, joint.origin.rpy.0);
+        if !within_extent(&joint.origin.xyz.0) || !joint.origin.rpy.0.iter().all(|v| v.is_finite())
+        {
+            return Err(self.error(
+                key,
+                format!("its <origin> must be finite and within ±{MAX_EXTENT_M} m"),
+            ));
+        }
+        Ok(origin)
+    }
+
+    /// The rotation that turns a moving joint's frame so that its `<axis>` becomes `z`.
+    fn axis_alignment(&self, joint: &urdf_rs::Joint, key: &str) -> Result<Mat3> {
+        let axis = Vec3::from(joint.axis.xyz.0);
+        let norm = axis.norm();
+        if !norm.is_finite() || norm < 1e-9 {
+            return Err(self.error(key, "its <axis xyz> is zero or not finite"));
+        }
+        Ok(alignment_to_z(&(axis / norm)))
+    }
+
+    /// A moving joint's `(lower, upper)` limits in radians; unbounded for a continuous
+    /// joint.
+    fn joint_limits(&self, joint: &urdf_rs::Joint, key: &str) -> Result<(f64, f64)> {
+        if joint.joint_type == urdf_rs::JointType::Continuous {
+            return Ok((f64::NEG_INFINITY, f64::INFINITY));
+        }
+        let l = &joint.limit;
+        if l.lower == 0.0 && l.upper == 0.0 {
+            return Err(self.error(
+                format!("{key}/limit"),
+                "a revolute joint needs <limit lower=… upper=…> (radians); none given",
+            ));
+        }
+        if !l.lower.is_finite() || !l.upper.is_finite() {
+            return Err(self.error(
+                format!("{key}/limit"),
+                "a revolute joint needs finite lower and upper limits",
+            ));
+        }
+        if l.lower >= l.upper {
+            return Err(self.error(
+                format!("{key}/limit"),
+                format!("lower {} is not below upper {}", l.lower, l.upper),
+            ));
+        }
+        Ok((l.lower, l.upper))
+    }
+
+    /// The collision primitives of the links on the chain, each in its body's frame, and
+    /// a note for every collision element that is not used (meshes, links off the chain).
+    fn colliders(&self, attached: &[Attached]) -> Result<(Vec<LinkCollider>, Vec<String>)> {
         let mut colliders = Vec::new();
         let mut ignored = Vec::new();
         let on_chain: HashMap<&str, &Attached> =
             attached.iter().map(|a| (a.link.as_str(), a)).collect();
-        for link in &robot.links {
+        for link in &self.robot.links {
             let Some(a) = on_chain.get(link.name.as_str()) else {
                 if !link.collision.is_empty() {
                     ignored.push(format!("link `{}`: not on the chain", link.name));
@@ -356,20 +431,9 @@ impl Loader<'_> {
             };
             for (k, c) in link.collision.iter().enumerate() {
                 let key = format!("link `{}`/collision[{k}]", link.name);
-                let primitive = match &c.geometry {
-                    urdf_rs::Geometry::Box { size } => Primitive::Cuboid {
-                        half_extents: Vec3::from(size.0) * 0.5,
-                    },
-                    urdf_rs::Geometry::Cylinder { radius, length } => Primitive::Cylinder {
-                        radius: *radius,
-                        half_length: length * 0.5,
-                    },
-                    urdf_rs::Geometry::Capsule { radius, length } => Primitive::Capsule {
-                        radius: *radius,
-                        half_length: length * 0.5,
-                    },
-                    urdf_rs::Geometry::Sphere { radius } => Primitive::Sphere { radius: *radius },
-                    urdf_rs::Geometry::Mesh { filename, .. } => {
+                let primitive = match primitive(&c.geometry) {
+                    Ok(primitive) => primitive,
+                    Err(filename) => {
                         ignored.push(format!("{key}: mesh `{filename}` is not used"));
                         continue;
                     }
@@ -380,35 +444,39 @@ impl Loader<'_> {
                         format!("sizes must be finite, positive and at most {MAX_EXTENT_M} m"),
                     ));
                 }
-                if !c
-                    .origin
-                    .xyz
-                    .0
-                    .iter()
-                    .chain(c.origin.rpy.0.iter())
-                    .all(|v| v.is_finite())
-                {
+                let o = &c.origin;
+                if !o.xyz.0.iter().chain(o.rpy.0.iter()).all(|v| v.is_finite()) {
                     return Err(self.error(key, "its <origin> is not finite"));
                 }
                 colliders.push(LinkCollider {
                     body: a.body,
                     link_name: link.name.clone(),
-                    pose_in_body: a.link_in_body
-                        * Pose::from_xyz_rpy(c.origin.xyz.0, c.origin.rpy.0),
+                    pose_in_body: a.link_in_body * Pose::from_xyz_rpy(o.xyz.0, o.rpy.0),
                     primitive,
                 });
             }
         }
-        Ok(RobotModel {
-            name: robot.name.clone(),
-            chain,
-            joint_names,
-            base_link: base,
-            flange_link: flange,
-            colliders,
-            ignored_geometry: ignored,
-        })
+        Ok((colliders, ignored))
     }
+}
+
+/// A URDF collision geometry as a primitive; `Err` with the file name for a mesh.
+fn primitive(geometry: &urdf_rs::Geometry) -> std::result::Result<Primitive, &str> {
+    Ok(match geometry {
+        urdf_rs::Geometry::Box { size } => Primitive::Cuboid {
+            half_extents: Vec3::from(size.0) * 0.5,
+        },
+        urdf_rs::Geometry::Cylinder { radius, length } => Primitive::Cylinder {
+            radius: *radius,
+            half_length: length * 0.5,
+        },
+        urdf_rs::Geometry::Capsule { radius, length } => Primitive::Capsule {
+            radius: *radius,
+            half_length: length * 0.5,
+        },
+        urdf_rs::Geometry::Sphere { radius } => Primitive::Sphere { radius: *radius },
+        urdf_rs::Geometry::Mesh { filename, .. } => return Err(filename),
+    })
 }
 
 /// The largest coordinate or size a robot file may use, metres: beyond it, a typo.
