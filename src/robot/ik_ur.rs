@@ -119,123 +119,194 @@ impl UrGeometry {
         // Target of D-H frame 6 in the D-H base frame.
         let t06 =
             self.base.inverse() * *target * Pose::from_rotation(self.flange_rotation.transpose());
-        let r = &t06.rotation;
-        let p = t06.translation;
-        let z6 = r.column(2).into_owned();
-        let p5 = p - z6 * self.d6;
+        let z6 = t06.rotation.column(2).into_owned();
+        let p5 = t06.translation - z6 * self.d6;
+        let Some(shoulders) = self.shoulders(&p5) else {
+            return out;
+        };
+        for shoulder in shoulders {
+            self.push_wrists(&mut out, &shoulder, &t06, &z6, &p5, theta6_hint);
+        }
+        out
+    }
+
+    /// The two shoulder branches `θ1 = ψ + φ` and `θ1 = ψ + π − φ` for the wrist point
+    /// `p5`; `None` when `p5` is inside the cylinder of radius `|d4|` about the base axis.
+    #[inline]
+    fn shoulders(&self, p5: &Vec3) -> Option<[Shoulder; 2]> {
         let radial = (p5.x * p5.x + p5.y * p5.y).sqrt();
         if radial.is_nan() || radial < self.d4.abs() || radial == 0.0 {
-            return out;
+            return None;
         }
         let (sin_psi, cos_psi) = (p5.y / radial, p5.x / radial);
         let sin_phi = self.d4 / radial;
         let cos_phi = (1.0 - sin_phi * sin_phi).max(0.0).sqrt();
         let psi = p5.y.atan2(p5.x);
         let phi = sin_phi.asin();
-        // θ1 = ψ + φ and θ1 = ψ + π − φ, with their sines and cosines.
-        let shoulders = [
-            (
+        Some([
+            Shoulder::new(
                 psi + phi,
                 sin_psi * cos_phi + cos_psi * sin_phi,
                 cos_psi * cos_phi - sin_psi * sin_phi,
             ),
-            (
+            Shoulder::new(
                 psi + PI - phi,
                 -(sin_psi * cos_phi - cos_psi * sin_phi),
                 -(cos_psi * cos_phi + sin_psi * sin_phi),
             ),
-        ];
-        let (a2, a3, d5, d6) = (self.a2, self.a3, self.d5, self.d6);
-        for (theta1, s1, c1) in shoulders {
-            let z1 = Vec3::new(s1, -c1, 0.0);
-            let c5 = z6.dot(&z1);
-            if c5.abs() > 1.0 + 1e-12 {
-                continue;
-            }
-            let c5 = c5.clamp(-1.0, 1.0);
-            let w0 = r.column(0).dot(&z1);
-            let w1 = r.column(1).dot(&z1);
-            // z1ᵀR = (s5·c6, −s5·s6, c5): |sin θ5| from the first two, accurate near 0.
-            let s5_abs = (w0 * w0 + w1 * w1).sqrt();
-            let acos5 = s5_abs.atan2(c5);
-            // A = T01⁻¹·T06 with T01 = Rz(θ1)·Tz(d1)·Rx(π/2): R01 = [[c1, 0, s1], [s1, 0, −c1], [0, 1, 0]].
-            let r01 = Mat3::new(c1, 0.0, s1, s1, 0.0, -c1, 0.0, 1.0, 0.0);
-            let r10 = r01.transpose();
-            let a_rot = r10 * r;
-            let a_pos = r10 * (p - Vec3::new(0.0, 0.0, self.d1));
-            // The wrist flip (−θ5, θ6 + π) gives θ234 + π (R46' = Ry(π)·R46), so θ6 and
-            // θ234 need one atan2 each per shoulder.
-            let (theta6_up, s6_up, c6_up) = if s5_abs < 1e-12 {
-                let (s, c) = theta6_hint.sin_cos();
-                (theta6_hint, s, c)
-            } else {
-                let (y6, x6) = (-w1, w0);
-                let h = (y6 * y6 + x6 * x6).sqrt();
-                (y6.atan2(x6), y6 / h, x6 / h)
-            };
-            let mut theta234_up = f64::NAN;
-            let z1_cross_z6 = z1.cross(&z6);
-            for sign5 in [1.0, -1.0] {
-                let s5 = sign5 * s5_abs;
-                let theta5 = sign5 * acos5;
-                let flipped = sign5 < 0.0 && s5_abs >= 1e-12;
-                let (theta6, s6, c6) = if flipped {
-                    (theta6_up + PI, -s6_up, -c6_up)
-                } else {
-                    (theta6_up, s6_up, c6_up)
-                };
-                let (theta234, x, y) = if s5_abs > WRIST_DIRECT_MIN_SIN {
-                    // Away from the wrist singularity: z4 = (z1 × z6)/sin θ5 and x4 = z1 × z4
-                    // (y4 = z1), so the wrist position and θ234 need no θ6.
-                    let z4 = z1_cross_z6 / s5;
-                    let p4 = p5 - z4 * d5;
-                    let x4 = z1.cross(&z4);
-                    let theta234 = if flipped && theta234_up.is_finite() {
-                        theta234_up + PI
-                    } else {
-                        x4.z.atan2(x4.x * c1 + x4.y * s1)
-                    };
-                    (theta234, c1 * p4.x + s1 * p4.y, p4.z - self.d1)
-                } else {
-                    // T46 = T45·T56 = Rz(θ5)·Tz(d5)·Rx(−π/2)·Rz(θ6)·Tz(d6), with
-                    // Rz(θ5)·Rx(−π/2) = [[c5, 0, −s5], [s5, 0, c5], [0, −1, 0]]; T14 = A·T46⁻¹.
-                    // Consistent with the chosen θ6, so exact even at the singularity.
-                    let r45 = Mat3::new(c5, 0.0, -s5, s5, 0.0, c5, 0.0, -1.0, 0.0);
-                    let r56 = Mat3::new(c6, -s6, 0.0, s6, c6, 0.0, 0.0, 0.0, 1.0);
-                    let r46 = r45 * r56;
-                    let p46 = Vec3::new(0.0, 0.0, d5) + r45.column(2) * d6;
-                    let r14 = a_rot * r46.transpose();
-                    let p14 = a_pos - r14 * p46;
-                    (r14[(1, 0)].atan2(r14[(0, 0)]), p14.x, p14.y)
-                };
-                if !flipped {
-                    theta234_up = theta234;
-                }
-                let c3 = (x * x + y * y - a2 * a2 - a3 * a3) / (2.0 * a2 * a3);
-                // A stretched elbow computes |c3| a little above 1 by rounding (more so near
-                // the wrist singularity); 1e-9 in c3 is at most ~3e-10 m of reach.
-                if c3.abs() > 1.0 + ELBOW_COSINE_SLACK {
-                    continue;
-                }
-                let c3 = c3.clamp(-1.0, 1.0);
-                let s3_abs = (1.0 - c3 * c3).max(0.0).sqrt();
-                let acos3 = s3_abs.atan2(c3);
-                let alpha = y.atan2(x);
-                let beta = (a3 * s3_abs).atan2(a2 + a3 * c3);
-                for sign3 in [1.0, -1.0] {
-                    let theta3 = sign3 * acos3;
-                    let theta2 = alpha - sign3 * beta;
-                    let theta4 = theta234 - theta2 - theta3;
-                    let raw = [theta1, theta2, theta3, theta4, theta5, theta6];
-                    let q = &mut out.joints[out.count];
-                    for i in 0..JOINT_COUNT {
-                        q[i] = wrap_angle(raw[i] - self.zero_offsets_rad[i]);
-                    }
-                    out.count += 1;
-                }
-            }
+        ])
+    }
+
+    /// Pushes the solutions of one shoulder branch: wrist up and down (`±θ5`), each with
+    /// both elbows. `t06` is the target of D-H frame 6, `z6` its `z` axis, `p5` the
+    /// wrist point.
+    #[inline]
+    fn push_wrists(
+        &self,
+        out: &mut UrSolutions,
+        shoulder: &Shoulder,
+        t06: &Pose,
+        z6: &Vec3,
+        p5: &Vec3,
+        theta6_hint: f64,
+    ) {
+        let (s1, c1, z1) = (shoulder.sin, shoulder.cos, shoulder.z1);
+        let r = &t06.rotation;
+        let c5 = z6.dot(&z1);
+        if c5.abs() > 1.0 + 1e-12 {
+            return;
         }
-        out
+        let c5 = c5.clamp(-1.0, 1.0);
+        let w0 = r.column(0).dot(&z1);
+        let w1 = r.column(1).dot(&z1);
+        // z1ᵀR = (s5·c6, −s5·s6, c5): |sin θ5| from the first two, accurate near 0.
+        let s5_abs = (w0 * w0 + w1 * w1).sqrt();
+        let acos5 = s5_abs.atan2(c5);
+        // A = T01⁻¹·T06 with T01 = Rz(θ1)·Tz(d1)·Rx(π/2): R01 = [[c1, 0, s1], [s1, 0, −c1], [0, 1, 0]].
+        let r01 = Mat3::new(c1, 0.0, s1, s1, 0.0, -c1, 0.0, 1.0, 0.0);
+        let r10 = r01.transpose();
+        let a = Pose {
+            rotation: r10 * r,
+            translation: r10 * (t06.translation - Vec3::new(0.0, 0.0, self.d1)),
+        };
+        // The wrist flip (−θ5, θ6 + π) gives θ234 + π (R46' = Ry(π)·R46), so θ6 and
+        // θ234 need one atan2 each per shoulder.
+        let (theta6_up, s6_up, c6_up) = if s5_abs < 1e-12 {
+            let (s, c) = theta6_hint.sin_cos();
+            (theta6_hint, s, c)
+        } else {
+            let (y6, x6) = (-w1, w0);
+            let h = (y6 * y6 + x6 * x6).sqrt();
+            (y6.atan2(x6), y6 / h, x6 / h)
+        };
+        let mut theta234_up = f64::NAN;
+        let z1_cross_z6 = z1.cross(z6);
+        for sign5 in [1.0, -1.0] {
+            let s5 = sign5 * s5_abs;
+            let theta5 = sign5 * acos5;
+            let flipped = sign5 < 0.0 && s5_abs >= 1e-12;
+            let (theta6, s6, c6) = if flipped {
+                (theta6_up + PI, -s6_up, -c6_up)
+            } else {
+                (theta6_up, s6_up, c6_up)
+            };
+            let (theta234, x, y) = if s5_abs > WRIST_DIRECT_MIN_SIN {
+                // Away from the wrist singularity: z4 = (z1 × z6)/sin θ5 and x4 = z1 × z4
+                // (y4 = z1), so the wrist position and θ234 need no θ6.
+                let z4 = z1_cross_z6 / s5;
+                let p4 = p5 - z4 * self.d5;
+                let x4 = z1.cross(&z4);
+                let theta234 = if flipped && theta234_up.is_finite() {
+                    theta234_up + PI
+                } else {
+                    x4.z.atan2(x4.x * c1 + x4.y * s1)
+                };
+                (theta234, c1 * p4.x + s1 * p4.y, p4.z - self.d1)
+            } else {
+                self.wrist_through_transforms(&a, c5, s5, c6, s6)
+            };
+            if !flipped {
+                theta234_up = theta234;
+            }
+            let wrist = [shoulder.theta1, theta234, theta5, theta6];
+            self.push_elbows(out, wrist, x, y);
+        }
+    }
+
+    /// `(θ234, x, y)` near the wrist singularity from `A = T01⁻¹·T06`, the wrist
+    /// `cos θ5, sin θ5` and the chosen `cos θ6, sin θ6`: `(x, y)` is the wrist centre in
+    /// the plane of joints 2 and 3.
+    #[inline]
+    fn wrist_through_transforms(
+        &self,
+        a: &Pose,
+        c5: f64,
+        s5: f64,
+        c6: f64,
+        s6: f64,
+    ) -> (f64, f64, f64) {
+        // T46 = T45·T56 = Rz(θ5)·Tz(d5)·Rx(−π/2)·Rz(θ6)·Tz(d6), with
+        // Rz(θ5)·Rx(−π/2) = [[c5, 0, −s5], [s5, 0, c5], [0, −1, 0]]; T14 = A·T46⁻¹.
+        // Consistent with the chosen θ6, so exact even at the singularity.
+        let r45 = Mat3::new(c5, 0.0, -s5, s5, 0.0, c5, 0.0, -1.0, 0.0);
+        let r56 = Mat3::new(c6, -s6, 0.0, s6, c6, 0.0, 0.0, 0.0, 1.0);
+        let r46 = r45 * r56;
+        let p46 = Vec3::new(0.0, 0.0, self.d5) + r45.column(2) * self.d6;
+        let r14 = a.rotation * r46.transpose();
+        let p14 = a.translation - r14 * p46;
+        (r14[(1, 0)].atan2(r14[(0, 0)]), p14.x, p14.y)
+    }
+
+    /// Pushes both elbows (`±θ3`) of one wrist branch `[θ1, θ234, θ5, θ6]` whose wrist
+    /// centre is at `(x, y)` in the plane of joints 2 and 3; none when out of reach.
+    #[inline]
+    fn push_elbows(&self, out: &mut UrSolutions, wrist: [f64; 4], x: f64, y: f64) {
+        let [theta1, theta234, theta5, theta6] = wrist;
+        let (a2, a3) = (self.a2, self.a3);
+        let c3 = (x * x + y * y - a2 * a2 - a3 * a3) / (2.0 * a2 * a3);
+        // A stretched elbow computes |c3| a little above 1 by rounding (more so near
+        // the wrist singularity); 1e-9 in c3 is at most ~3e-10 m of reach.
+        if c3.abs() > 1.0 + ELBOW_COSINE_SLACK {
+            return;
+        }
+        let c3 = c3.clamp(-1.0, 1.0);
+        let s3_abs = (1.0 - c3 * c3).max(0.0).sqrt();
+        let acos3 = s3_abs.atan2(c3);
+        let alpha = y.atan2(x);
+        let beta = (a3 * s3_abs).atan2(a2 + a3 * c3);
+        for sign3 in [1.0, -1.0] {
+            let theta3 = sign3 * acos3;
+            let theta2 = alpha - sign3 * beta;
+            let theta4 = theta234 - theta2 - theta3;
+            let raw = [theta1, theta2, theta3, theta4, theta5, theta6];
+            let q = &mut out.joints[out.count];
+            for i in 0..JOINT_COUNT {
+                q[i] = wrap_angle(raw[i] - self.zero_offsets_rad[i]);
+            }
+            out.count += 1;
+        }
+    }
+}
+
+/// One shoulder branch: `θ1`, its sine and cosine, and the joint-2 axis
+/// `z1 = (sin θ1, −cos θ1, 0)`.
+#[derive(Clone, Copy)]
+struct Shoulder {
+    theta1: f64,
+    sin: f64,
+    cos: f64,
+    z1: Vec3,
+}
+
+impl Shoulder {
+    #[inline]
+    fn new(theta1: f64, sin: f64, cos: f64) -> Self {
+        Shoulder {
+            theta1,
+            sin,
+            cos,
+            z1: Vec3::new(sin, -cos, 0.0),
+        }
     }
 }
 
