@@ -16,8 +16,9 @@ use super::local_ik::LocalIk;
 use super::pretravel::{PretravelModel, StylusFrame};
 use super::procedure::TouchTarget;
 use super::robot_noise::RobotNoise;
-use crate::math::Vec3;
-use crate::robot::{Joints, Pose};
+use crate::math::{Mat3, Vec3};
+use crate::robot::{IkError, Joints, Pose};
+use crate::tool::Stylus;
 use crate::world::World;
 use rand::Rng;
 
@@ -126,21 +127,12 @@ pub fn simulate_touch<R: Rng + ?Sized>(
     seed: &mut Joints,
     rng: &mut R,
 ) -> Result<SimulatedTouch, TouchFault> {
-    let tool = &world.tool.styli[stylus];
-    let t = tool.ball_center;
-    let rho_nominal = world.scene.sphere_radius + tool.ball_radius;
-    let c = world.scene.sphere_center;
-    let r = target.rotation;
-    let d = target.direction;
+    let path = TouchPath::plan(world, stylus, target, standoff);
     let robot = &world.robot;
-    // The planned (nominal) contact and the move.
-    let p_contact = c + target.normal * rho_nominal - r * t;
-    let p_start = p_contact - d * standoff;
-    let travel = standoff + SEARCH_BEYOND;
+    let (r, d) = (path.rotation, path.direction);
     // The start pose: the general solver (closed form for UR arms), nearest the seed.
-    let unreachable = |e: crate::robot::IkError| TouchFault::Unreachable(e.to_string());
     let q_start = robot
-        .inverse_nominal(&Pose::new(r, p_start), seed)
+        .inverse_nominal(&Pose::new(r, path.start), seed)
         .map_err(unreachable)?;
     *seed = q_start;
     // The Jacobian at the start: the joint motion along the move, on the start's branch.
@@ -152,11 +144,82 @@ pub fn simulate_touch<R: Rng + ?Sized>(
     // The joint motion per metre along the move; the end of the move to first order
     // (it only bounds the contact search, which the refinement below makes exact).
     let dq = local.joint_motion(&d);
-    let q_end = q_start + dq * travel;
+    let q_end = q_start + dq * path.travel;
     let offset = models.noise.sample_offset(rng);
+    let distance = first_ball_contact(world, stylus, &q_start, &q_end)?;
+    let contact = refine_contact(world, &path, &local, &q_start, &dq, distance, &offset)?;
+    record(world, models, stylus, &path, &contact, rng)
+}
 
-    // The first contact of anything along the true move.
-    let Some(first) = world.first_contact(&q_start, &q_end) else {
+/// The planned move of one touch: a straight line of the flange at constant
+/// orientation, base frame, from the stand-off toward the nominal contact.
+struct TouchPath<'a> {
+    /// The stylus that should touch.
+    stylus: &'a Stylus,
+    /// The flange orientation along the whole move.
+    rotation: Mat3,
+    /// The unit direction of motion.
+    direction: Vec3,
+    /// The flange position at the start of the move, metres.
+    start: Vec3,
+    /// The length of the move (stand-off plus [`SEARCH_BEYOND`]), metres.
+    travel: f64,
+    /// The nominal sphere radius plus ball radius, metres.
+    rho_nominal: f64,
+}
+
+impl<'a> TouchPath<'a> {
+    fn plan(world: &'a World, stylus: usize, target: &TouchTarget, standoff: f64) -> Self {
+        let tool = &world.tool.styli[stylus];
+        let t = tool.ball_center;
+        let rho_nominal = world.scene.sphere_radius + tool.ball_radius;
+        let c = world.scene.sphere_center;
+        let r = target.rotation;
+        let d = target.direction;
+        // The planned (nominal) contact and the move.
+        let p_contact = c + target.normal * rho_nominal - r * t;
+        let p_start = p_contact - d * standoff;
+        TouchPath {
+            stylus: tool,
+            rotation: r,
+            direction: d,
+            start: p_start,
+            travel: standoff + SEARCH_BEYOND,
+            rho_nominal,
+        }
+    }
+}
+
+/// The refined contact of one touch: the path distance from the start, the exact nominal
+/// joints there, and the local inverse kinematics around it.
+struct RefinedContact<'a> {
+    /// The path distance from the start of the move to the true contact, metres.
+    distance: f64,
+    /// The nominal joints at that distance.
+    joints: Joints,
+    /// The factorised Jacobian near the contact.
+    ik: LocalIk<'a>,
+    /// The joint motion per metre along the move near the contact.
+    motion: Joints,
+}
+
+fn unreachable(e: IkError) -> TouchFault {
+    TouchFault::Unreachable(e.to_string())
+}
+
+/// The path distance (metres) of the first contact of anything along the true move from
+/// `q_start` to `q_end`.
+///
+/// # Errors
+/// [`TouchFault::Miss`] when nothing touches, [`TouchFault::Collision`] when something
+/// other than stylus `stylus`'s ball on the sphere touches first or already at the start.
+fn first_ball_contact(
+    world: &World,
+    stylus: usize,
+    q_start: &Joints,
+    q_end: &Joints,
+) -> Result<f64, TouchFault> {
+    let Some(first) = world.first_contact(q_start, q_end) else {
         return Err(TouchFault::Miss(format!(
             "nothing touched within {:.3} mm past the planned contact",
             SEARCH_BEYOND * 1e3
@@ -174,8 +237,29 @@ pub fn simulate_touch<R: Rng + ?Sized>(
             }
         )));
     }
+    Ok(first.distance_m)
+}
 
-    // Refine the contact through the exact kinematics.
+/// Refines the contact found by the cast at path distance `cast_distance` through the
+/// exact kinematics: the true ball (forward kinematics of the truth plus the move's
+/// repeatability `offset`) enters the true sphere (with its form error).
+///
+/// # Errors
+/// [`TouchFault::Miss`] when the true ball passes the sphere or the refinement does not
+/// converge, [`TouchFault::Unreachable`] when a pose of the refinement cannot be reached.
+fn refine_contact<'a>(
+    world: &'a World,
+    path: &TouchPath,
+    local: &LocalIk<'a>,
+    q_start: &Joints,
+    dq: &Joints,
+    cast_distance: f64,
+    offset: &Vec3,
+) -> Result<RefinedContact<'a>, TouchFault> {
+    let robot = &world.robot;
+    let (t, c) = (path.stylus.ball_center, world.scene.sphere_center);
+    let (r, d, p_start) = (path.rotation, path.direction, path.start);
+    let rho_nominal = path.rho_nominal;
     let rho_at = |b: &Vec3| match world.scene.sphere_form_error {
         Some(form) => rho_nominal + form.deviation(&(b - c).normalize()),
         None => rho_nominal,
@@ -184,7 +268,7 @@ pub fn simulate_touch<R: Rng + ?Sized>(
     // joints there. The refinement then moves by micrometres, where the first-order
     // joint motion `dq_contact` predicts the joints to ~1e-11 rad; it solves exactly only
     // once its steps are small, and converges on exact solutions only.
-    let mut s = first.distance_m;
+    let mut s = cast_distance;
     let guess = q_start + dq * s;
     let contact_ik = LocalIk::at(robot, &guess).unwrap_or_else(|| local.clone());
     let dq_contact = contact_ik.joint_motion(&d);
@@ -192,7 +276,6 @@ pub fn simulate_touch<R: Rng + ?Sized>(
         .solve(&Pose::new(r, p_start + d * s), &guess)
         .map_err(unreachable)?;
     let mut exact = true;
-    let mut converged = false;
     for _ in 0..30 {
         let b = robot.truth.forward(&q).transform_point(&t) + offset;
         let Some(step) = entry_distance(&b, &d, &c, rho_at(&b)) else {
@@ -204,8 +287,12 @@ pub fn simulate_touch<R: Rng + ?Sized>(
         // `FINAL_STEP` taken from exact joints the remaining error is below
         // CONTACT_TOLERANCE.
         if exact && step.abs() < FINAL_STEP {
-            converged = true;
-            break;
+            return Ok(RefinedContact {
+                distance: s,
+                joints: q,
+                ik: contact_ik,
+                motion: dq_contact,
+            });
         }
         q += dq_contact * step;
         exact = step.abs() < PREDICTION_STEP;
@@ -215,14 +302,28 @@ pub fn simulate_touch<R: Rng + ?Sized>(
                 .map_err(unreachable)?;
         }
     }
-    if !converged {
-        return Err(TouchFault::Miss(
-            "the contact refinement did not converge".into(),
-        ));
-    }
+    Err(TouchFault::Miss(
+        "the contact refinement did not converge".into(),
+    ))
+}
 
-    // Trigger, controller, recording.
-    let frame = StylusFrame::from_stem(&tool.stem_from, &t);
+/// Trigger, controller and recording after the true contact: samples the pretravel,
+/// the servo phase and (when the recorded joints are solved) the encoder noise, in that
+/// order.
+///
+/// # Errors
+/// [`TouchFault::Unreachable`] when the recorded pose cannot be reached.
+fn record<R: Rng + ?Sized>(
+    world: &World,
+    models: &ProbingModels,
+    stylus: usize,
+    path: &TouchPath,
+    contact: &RefinedContact,
+    rng: &mut R,
+) -> Result<SimulatedTouch, TouchFault> {
+    let (r, d, p_start) = (path.rotation, path.direction, path.start);
+    let s = contact.distance;
+    let frame = StylusFrame::from_stem(&path.stylus.stem_from, &path.stylus.ball_center);
     let pretravel = models
         .pretravel_of(stylus)
         .sample(&frame, &(r.transpose() * d), rng);
@@ -233,12 +334,13 @@ pub fn simulate_touch<R: Rng + ?Sized>(
         s_trigger + models.controller.tick_distance(phase) + models.controller.stopping_distance();
     let p_recorded = p_start + d * s_recorded;
     let (recorded, joints) = if models.record_joints || models.noise.joint_sigma > 0.0 {
-        let guess = q + dq_contact * (s_recorded - s);
-        let q_recorded = contact_ik
+        let guess = contact.joints + contact.motion * (s_recorded - s);
+        let q_recorded = contact
+            .ik
             .solve(&Pose::new(r, p_recorded), &guess)
             .map_err(unreachable)?
             + models.noise.sample_joint_noise(rng);
-        (robot.nominal.forward(&q_recorded), Some(q_recorded))
+        (world.robot.nominal.forward(&q_recorded), Some(q_recorded))
     } else {
         (Pose::new(r, p_recorded), None)
     };
