@@ -39,6 +39,47 @@ pub fn check(path: &Path) -> Result<String> {
         s.tool.name,
         s.tool_file.display()
     );
+    write_pose_design(&mut out, &s);
+    for &k in &s.styli {
+        let ok = check_touches(
+            &world,
+            &models,
+            &s.procedure,
+            k,
+            "",
+            &mut rng,
+            &mut problems,
+        );
+        let _ = writeln!(
+            out,
+            "stylus `{}`: {ok} of {} touches reachable and collision-free",
+            world.tool.styli[k].name,
+            s.procedure.orientations.len() * s.procedure.touches_per_group
+        );
+    }
+    if s.study.verification_measurements > 0 {
+        check_verification(&mut out, &s, &world, &models, &mut rng, &mut problems)?;
+    }
+    if s.pin_enabled {
+        check_pin_alignment(&s, &world, &mut problems);
+    }
+    if !problems.is_empty() {
+        return Err(Error::Pose {
+            pose: format!("{} ({} problems)", path.display(), problems.len()),
+            message: format!("\n  {}", problems.join("\n  ")),
+        });
+    }
+    let _ = writeln!(
+        out,
+        "\n# the fully resolved scenario\n{}",
+        s.resolved_toml()
+    );
+    Ok(out)
+}
+
+/// Writes the quality of the scenario's pose set: singular values, condition, and the
+/// orientations that repeat one another.
+fn write_pose_design(out: &mut String, s: &Scenario) {
     let design = PoseDesign::analyse(&s.procedure.orientations);
     let sv = design.singular_values;
     let _ = writeln!(
@@ -66,82 +107,68 @@ pub fn check(path: &Path) -> Result<String> {
             groups.join(", ")
         );
     }
+}
+
+/// Checks the verification measurements' patterns, as the trials run them, at their
+/// station (the calibration cell when there is none); writes a line per stylus.
+///
+/// # Errors
+/// When the trial worlds cannot be built.
+fn check_verification(
+    out: &mut String,
+    s: &Scenario,
+    world: &World,
+    models: &ProbingModels,
+    rng: &mut StdRng,
+    problems: &mut Vec<String>,
+) -> Result<()> {
+    let context = TrialContext::new(s, s.seed);
+    let worlds = TrialWorlds::new(s)?;
+    let station = worlds.station.as_ref().unwrap_or(world);
     for &k in &s.styli {
+        let procedure = context
+            .stylus_verification
+            .iter()
+            .find(|(j, _)| *j == k)
+            .map_or(&context.verification, |(_, p)| p);
         let ok = check_touches(
-            &world,
-            &models,
-            &s.procedure,
+            station,
+            models,
+            procedure,
             k,
-            "",
-            &mut rng,
-            &mut problems,
+            "verification, ",
+            rng,
+            problems,
         );
         let _ = writeln!(
             out,
-            "stylus `{}`: {ok} of {} touches reachable and collision-free",
+            "stylus `{}`: {ok} of {} verification touches reachable and collision-free",
             world.tool.styli[k].name,
-            s.procedure.orientations.len() * s.procedure.touches_per_group
+            procedure.orientations.len() * procedure.touches_per_group
         );
     }
-    if s.study.verification_measurements > 0 {
-        // The measurements' patterns, as the trials run them, at their station.
-        let context = TrialContext::new(&s, s.seed);
-        let worlds = TrialWorlds::new(&s)?;
-        let station = worlds.station.as_ref().unwrap_or(&world);
+    Ok(())
+}
+
+/// Adds a problem for every orientation at which a stylus tip cannot be put on the pin.
+fn check_pin_alignment(s: &Scenario, world: &World, problems: &mut Vec<String>) {
+    let mut seed = s.procedure.ik_seed;
+    for (g, r) in s.procedure.orientations.iter().enumerate() {
         for &k in &s.styli {
-            let procedure = context
-                .stylus_verification
-                .iter()
-                .find(|(j, _)| *j == k)
-                .map_or(&context.verification, |(_, p)| p);
-            let ok = check_touches(
-                station,
-                &models,
-                procedure,
-                k,
-                "verification, ",
-                &mut rng,
-                &mut problems,
-            );
-            let _ = writeln!(
-                out,
-                "stylus `{}`: {ok} of {} verification touches reachable and collision-free",
-                world.tool.styli[k].name,
-                procedure.orientations.len() * procedure.touches_per_group
-            );
-        }
-    }
-    if s.pin_enabled {
-        let mut seed = s.procedure.ik_seed;
-        for (g, r) in s.procedure.orientations.iter().enumerate() {
-            for &k in &s.styli {
-                let target = world.scene.pin_tip - r * world.tool.styli[k].ball_center;
-                if let Err(e) = world
-                    .robot
-                    .inverse_nominal(&Pose::new(*r, target), &seed)
-                    .map(|q| seed = q)
-                {
-                    problems.push(format!(
-                        "stylus `{}`, pin alignment at orientation {}: {e}",
-                        world.tool.styli[k].name,
-                        g + 1
-                    ));
-                }
+            let target = world.scene.pin_tip - r * world.tool.styli[k].ball_center;
+            if let Err(e) = world
+                .robot
+                .inverse_nominal(&Pose::new(*r, target), &seed)
+                .map(|q| seed = q)
+            {
+                problems.push(format!(
+                    "stylus `{}`, pin alignment at orientation {}: {e}",
+                    world.tool.styli[k].name,
+                    g + 1
+                ));
             }
         }
     }
-    if !problems.is_empty() {
-        return Err(Error::Pose {
-            pose: format!("{} ({} problems)", path.display(), problems.len()),
-            message: format!("\n  {}", problems.join("\n  ")),
-        });
-    }
-    let _ = writeln!(
-        out,
-        "\n# the fully resolved scenario\n{}",
-        s.resolved_toml()
-    );
-    Ok(out)
 }
 
 /// Simulates every touch of `procedure` by stylus `k` in `world` with ideal models;
