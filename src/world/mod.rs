@@ -112,98 +112,15 @@ impl World {
         let mut bodies = RigidBodySet::new();
         let mut colliders = ColliderSet::new();
         let mut broad_phase = BroadPhaseBvh::new();
-        let params = IntegrationParameters::default();
-        let mut scene_colliders = Vec::new();
-        let c = scene.sphere_center;
-        let base_top = scene.table_top_z + scene.base_height;
-        let stem_half = (c.z - base_top) * 0.5;
-        let x_to_z = crate::math::rot_x(std::f64::consts::FRAC_PI_2);
-        let pin_half = (scene.pin_tip.z - scene.table_top_z) * 0.5;
-        let table_half = Vec3::new(
-            scene.table_half_extents_xy[0],
-            scene.table_half_extents_xy[1],
-            scene.table_thickness * 0.5,
-        );
-        let items: [(SceneItem, SharedShape, Pose); 5] = [
-            (
-                SceneItem::Sphere,
-                SharedShape::new(Ball::new(scene.sphere_radius)),
-                Pose::from_translation(c),
-            ),
-            (
-                SceneItem::SphereStem,
-                SharedShape::new(Cylinder::new(stem_half, scene.stem_radius)),
-                Pose::new(x_to_z, Vec3::new(c.x, c.y, base_top + stem_half)),
-            ),
-            (
-                SceneItem::SphereBase,
-                SharedShape::new(Cylinder::new(scene.base_height * 0.5, scene.base_radius)),
-                Pose::new(
-                    x_to_z,
-                    Vec3::new(c.x, c.y, scene.table_top_z + scene.base_height * 0.5),
-                ),
-            ),
-            (
-                SceneItem::Pin,
-                SharedShape::new(Cylinder::new(pin_half, scene.pin_radius)),
-                Pose::new(
-                    x_to_z,
-                    Vec3::new(
-                        scene.pin_tip.x,
-                        scene.pin_tip.y,
-                        scene.table_top_z + pin_half,
-                    ),
-                ),
-            ),
-            (
-                SceneItem::Table,
-                SharedShape::new(Cuboid::new(to_parry_vector(&table_half))),
-                Pose::from_translation(Vec3::new(
-                    scene.table_center_xy[0],
-                    scene.table_center_xy[1],
-                    scene.table_top_z - table_half.z,
-                )),
-            ),
-        ];
-        for (index, (item, shape, pose)) in items.into_iter().enumerate() {
-            let collider = ColliderBuilder::new(shape.clone())
-                .position(to_parry_pose(&pose.rotation, &pose.translation))
-                .user_data(index as u128)
-                .build();
-            let aabb = collider.compute_aabb();
-            let handle = colliders.insert(collider);
-            broad_phase.set_aabb(&params, handle, aabb);
-            scene_colliders.push(SceneCollider {
-                item,
-                handle,
-                pose,
-                shape,
-                bounds: Bounds {
-                    min: from_parry_vector(aabb.mins),
-                    max: from_parry_vector(aabb.maxs),
-                },
-            });
-        }
+        let scene_colliders = insert_scene(&scene, &mut colliders, &mut broad_phase);
         let tool_colliders = parts::tool_colliders(&tool);
         let link_colliders = parts::link_colliders(&robot.model.colliders);
-        let mut link_bodies = [RigidBodyHandle::invalid(); 6];
-        for handle in link_bodies.iter_mut() {
-            *handle = bodies.insert(RigidBodyBuilder::kinematic_position_based());
-        }
-        let tool_body = bodies.insert(RigidBodyBuilder::kinematic_position_based());
-        for m in link_colliders.iter().chain(tool_colliders.iter()) {
-            let parent = match m.body {
-                Some(b) => link_bodies[b - 1],
-                None => tool_body,
-            };
-            let collider = ColliderBuilder::new(m.shape.clone())
-                .position(to_parry_pose(
-                    &m.shape_pose.rotation,
-                    &m.shape_pose.translation,
-                ))
-                .build();
-            colliders.insert_with_parent(collider, parent, &mut bodies);
-        }
+        let (link_bodies, tool_body) = insert_moving(
+            &link_colliders,
+            &tool_colliders,
+            &mut bodies,
+            &mut colliders,
+        );
         let mut world = World {
             robot,
             tool,
@@ -285,4 +202,122 @@ impl World {
             .map(|s| (s.item, s.handle))
             .collect()
     }
+}
+
+/// The fixed scene's shapes and poses, base frame: the calibration sphere on its stem and
+/// base, the pin, the table (in [`SceneItem`] index order).
+fn scene_shapes(scene: &SceneConfig) -> [(SceneItem, SharedShape, Pose); 5] {
+    let c = scene.sphere_center;
+    let base_top = scene.table_top_z + scene.base_height;
+    let stem_half = (c.z - base_top) * 0.5;
+    let x_to_z = crate::math::rot_x(std::f64::consts::FRAC_PI_2);
+    let pin_half = (scene.pin_tip.z - scene.table_top_z) * 0.5;
+    let table_half = Vec3::new(
+        scene.table_half_extents_xy[0],
+        scene.table_half_extents_xy[1],
+        scene.table_thickness * 0.5,
+    );
+    [
+        (
+            SceneItem::Sphere,
+            SharedShape::new(Ball::new(scene.sphere_radius)),
+            Pose::from_translation(c),
+        ),
+        (
+            SceneItem::SphereStem,
+            SharedShape::new(Cylinder::new(stem_half, scene.stem_radius)),
+            Pose::new(x_to_z, Vec3::new(c.x, c.y, base_top + stem_half)),
+        ),
+        (
+            SceneItem::SphereBase,
+            SharedShape::new(Cylinder::new(scene.base_height * 0.5, scene.base_radius)),
+            Pose::new(
+                x_to_z,
+                Vec3::new(c.x, c.y, scene.table_top_z + scene.base_height * 0.5),
+            ),
+        ),
+        (
+            SceneItem::Pin,
+            SharedShape::new(Cylinder::new(pin_half, scene.pin_radius)),
+            Pose::new(
+                x_to_z,
+                Vec3::new(
+                    scene.pin_tip.x,
+                    scene.pin_tip.y,
+                    scene.table_top_z + pin_half,
+                ),
+            ),
+        ),
+        (
+            SceneItem::Table,
+            SharedShape::new(Cuboid::new(to_parry_vector(&table_half))),
+            Pose::from_translation(Vec3::new(
+                scene.table_center_xy[0],
+                scene.table_center_xy[1],
+                scene.table_top_z - table_half.z,
+            )),
+        ),
+    ]
+}
+
+/// Inserts the fixed scene colliders into `colliders` and their boxes into the broad
+/// phase's BVH (user data: the index in [`scene_shapes`]); returns them cached for the
+/// narrow phase.
+fn insert_scene(
+    scene: &SceneConfig,
+    colliders: &mut ColliderSet,
+    broad_phase: &mut BroadPhaseBvh,
+) -> Vec<SceneCollider> {
+    let params = IntegrationParameters::default();
+    let mut scene_colliders = Vec::new();
+    for (index, (item, shape, pose)) in scene_shapes(scene).into_iter().enumerate() {
+        let collider = ColliderBuilder::new(shape.clone())
+            .position(to_parry_pose(&pose.rotation, &pose.translation))
+            .user_data(index as u128)
+            .build();
+        let aabb = collider.compute_aabb();
+        let handle = colliders.insert(collider);
+        broad_phase.set_aabb(&params, handle, aabb);
+        scene_colliders.push(SceneCollider {
+            item,
+            handle,
+            pose,
+            shape,
+            bounds: Bounds {
+                min: from_parry_vector(aabb.mins),
+                max: from_parry_vector(aabb.maxs),
+            },
+        });
+    }
+    scene_colliders
+}
+
+/// Inserts one kinematic body per moving link and one for the tool, and the link and
+/// tool colliders attached to them (not in the BVH); returns the link bodies and the
+/// tool body.
+fn insert_moving(
+    link_colliders: &[MovingCollider],
+    tool_colliders: &[MovingCollider],
+    bodies: &mut RigidBodySet,
+    colliders: &mut ColliderSet,
+) -> ([RigidBodyHandle; 6], RigidBodyHandle) {
+    let mut link_bodies = [RigidBodyHandle::invalid(); 6];
+    for handle in link_bodies.iter_mut() {
+        *handle = bodies.insert(RigidBodyBuilder::kinematic_position_based());
+    }
+    let tool_body = bodies.insert(RigidBodyBuilder::kinematic_position_based());
+    for m in link_colliders.iter().chain(tool_colliders.iter()) {
+        let parent = match m.body {
+            Some(b) => link_bodies[b - 1],
+            None => tool_body,
+        };
+        let collider = ColliderBuilder::new(m.shape.clone())
+            .position(to_parry_pose(
+                &m.shape_pose.rotation,
+                &m.shape_pose.translation,
+            ))
+            .build();
+        colliders.insert_with_parent(collider, parent, bodies);
+    }
+    (link_bodies, tool_body)
 }
