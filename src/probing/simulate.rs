@@ -6,6 +6,7 @@ use super::operator::OperatorModel;
 use super::procedure::Procedure;
 use super::touch::{ProbingModels, TouchFault, simulate_touch};
 use crate::error::{Error, Result};
+use crate::robot::Joints;
 use crate::touchlog::{TouchKind, TouchLog, TouchLogBuilder, TouchRow};
 use crate::world::World;
 use rand::Rng;
@@ -46,92 +47,31 @@ pub fn simulate_calibration<R: Rng + ?Sized>(
 ) -> Result<SimulatedCalibration> {
     let per_group =
         usize::from(kinds.sphere) * procedure.touches_per_group + usize::from(kinds.pin);
-    let mut builder =
-        TouchLogBuilder::with_capacity(styli.len() * procedure.orientations.len() * per_group);
-    let mut faults = Vec::new();
+    let mut recorder = Recorder {
+        world,
+        procedure,
+        models,
+        builder: TouchLogBuilder::with_capacity(
+            styli.len() * procedure.orientations.len() * per_group,
+        ),
+        faults: Vec::new(),
+    };
     let mut seed;
     for &k in styli {
-        let stylus = &world.tool.styli[k];
-        let axis = (stylus.ball_center - stylus.stem_from).normalize();
         for group in 0..procedure.orientations.len() {
             // Every group starts from the procedure's seed pose, so that one group's
             // wrist turns do not carry over into the next group's branch choice.
             seed = procedure.ik_seed;
-            let label = (group + 1).to_string();
             if kinds.sphere {
-                for target in procedure.group_targets(group, &axis) {
-                    match simulate_touch(
-                        world,
-                        models,
-                        k,
-                        &target,
-                        procedure.standoff,
-                        &mut seed,
-                        rng,
-                    ) {
-                        Ok(touch) => {
-                            let mut row =
-                                TouchRow::pose(touch.recorded.translation, touch.recorded.rotation);
-                            row.approach = Some(touch.direction);
-                            row.stop = Some(touch.stop_position);
-                            row.joints = touch.joints.map(Into::into);
-                            builder
-                                .push(&stylus.name, &label, TouchKind::Sphere, row)
-                                .map_err(|_| {
-                                    Error::degenerate(stylus.name.clone(), "inconsistent rows")
-                                })?;
-                        }
-                        Err(TouchFault::Unreachable(m)) => {
-                            return Err(Error::Pose {
-                                pose: format!(
-                                    "stylus `{}`, {}, touch {}",
-                                    stylus.name,
-                                    procedure.describe_orientation(group),
-                                    target.index + 1
-                                ),
-                                message: m,
-                            });
-                        }
-                        Err(fault) => faults.push(format!(
-                            "stylus `{}`, {}, touch {}: {fault}",
-                            stylus.name,
-                            procedure.describe_orientation(group),
-                            target.index + 1
-                        )),
-                    }
-                }
+                recorder.sphere_group(k, group, &mut seed, rng)?;
             }
             if kinds.pin {
-                let rotation = procedure.orientations[group];
-                match operator.align(world, &models.noise, k, &rotation, &mut seed, rng) {
-                    Ok((pose, joints)) => {
-                        let mut row = TouchRow::pose(pose.translation, pose.rotation);
-                        row.approach = Some(crate::math::Vec3::z() * -1.0);
-                        row.stop = Some(pose.translation);
-                        if models.record_joints || models.noise.joint_sigma > 0.0 {
-                            row.joints = Some(joints.into());
-                        }
-                        builder
-                            .push(&stylus.name, &format!("pin{label}"), TouchKind::Point, row)
-                            .map_err(|_| {
-                                Error::degenerate(stylus.name.clone(), "inconsistent rows")
-                            })?;
-                    }
-                    Err(fault) => {
-                        return Err(Error::Pose {
-                            pose: format!(
-                                "stylus `{}`, pin alignment at {}",
-                                stylus.name,
-                                procedure.describe_orientation(group)
-                            ),
-                            message: fault.to_string(),
-                        });
-                    }
-                }
+                recorder.pin_alignment(operator, k, group, &mut seed, rng)?;
             }
         }
     }
-    let mut log = builder
+    let mut log = recorder
+        .builder
         .finish()
         .map_err(|_| Error::degenerate("*", "inconsistent simulated rows"))?;
     log.sphere_radius = Some(world.scene.sphere_radius);
@@ -142,5 +82,118 @@ pub fn simulate_calibration<R: Rng + ?Sized>(
         }
     }
     log.truth.sphere_center = Some(world.scene.sphere_center);
-    Ok(SimulatedCalibration { log, faults })
+    Ok(SimulatedCalibration {
+        log,
+        faults: recorder.faults,
+    })
+}
+
+/// What one simulated calibration has recorded so far.
+struct Recorder<'a> {
+    world: &'a World,
+    procedure: &'a Procedure,
+    models: &'a ProbingModels,
+    builder: TouchLogBuilder,
+    faults: Vec<String>,
+}
+
+impl Recorder<'_> {
+    /// Simulates the sphere touches of stylus `k` in group `group` (0-based) and records
+    /// them; a collision or a miss is added to the faults.
+    ///
+    /// # Errors
+    /// [`Error::Pose`] when a touch is unreachable.
+    fn sphere_group<R: Rng + ?Sized>(
+        &mut self,
+        k: usize,
+        group: usize,
+        seed: &mut Joints,
+        rng: &mut R,
+    ) -> Result<()> {
+        let (world, procedure) = (self.world, self.procedure);
+        let stylus = &world.tool.styli[k];
+        let axis = (stylus.ball_center - stylus.stem_from).normalize();
+        let label = (group + 1).to_string();
+        for target in procedure.group_targets(group, &axis) {
+            match simulate_touch(
+                world,
+                self.models,
+                k,
+                &target,
+                procedure.standoff,
+                seed,
+                rng,
+            ) {
+                Ok(touch) => {
+                    let mut row =
+                        TouchRow::pose(touch.recorded.translation, touch.recorded.rotation);
+                    row.approach = Some(touch.direction);
+                    row.stop = Some(touch.stop_position);
+                    row.joints = touch.joints.map(Into::into);
+                    self.builder
+                        .push(&stylus.name, &label, TouchKind::Sphere, row)
+                        .map_err(|_| Error::degenerate(stylus.name.clone(), "inconsistent rows"))?;
+                }
+                Err(TouchFault::Unreachable(m)) => {
+                    return Err(Error::Pose {
+                        pose: format!(
+                            "stylus `{}`, {}, touch {}",
+                            stylus.name,
+                            procedure.describe_orientation(group),
+                            target.index + 1
+                        ),
+                        message: m,
+                    });
+                }
+                Err(fault) => self.faults.push(format!(
+                    "stylus `{}`, {}, touch {}: {fault}",
+                    stylus.name,
+                    procedure.describe_orientation(group),
+                    target.index + 1
+                )),
+            }
+        }
+        Ok(())
+    }
+
+    /// Simulates the operator's pin alignment of stylus `k` at group `group`'s
+    /// orientation and records it as group `pin{group + 1}`.
+    ///
+    /// # Errors
+    /// [`Error::Pose`] when the alignment pose is unreachable.
+    fn pin_alignment<R: Rng + ?Sized>(
+        &mut self,
+        operator: &OperatorModel,
+        k: usize,
+        group: usize,
+        seed: &mut Joints,
+        rng: &mut R,
+    ) -> Result<()> {
+        let (world, models) = (self.world, self.models);
+        let stylus = &world.tool.styli[k];
+        let label = (group + 1).to_string();
+        let rotation = self.procedure.orientations[group];
+        match operator.align(world, &models.noise, k, &rotation, seed, rng) {
+            Ok((pose, joints)) => {
+                let mut row = TouchRow::pose(pose.translation, pose.rotation);
+                row.approach = Some(crate::math::Vec3::z() * -1.0);
+                row.stop = Some(pose.translation);
+                if models.record_joints || models.noise.joint_sigma > 0.0 {
+                    row.joints = Some(joints.into());
+                }
+                self.builder
+                    .push(&stylus.name, &format!("pin{label}"), TouchKind::Point, row)
+                    .map_err(|_| Error::degenerate(stylus.name.clone(), "inconsistent rows"))?;
+                Ok(())
+            }
+            Err(fault) => Err(Error::Pose {
+                pose: format!(
+                    "stylus `{}`, pin alignment at {}",
+                    stylus.name,
+                    self.procedure.describe_orientation(group)
+                ),
+                message: fault.to_string(),
+            }),
+        }
+    }
 }
