@@ -1,5 +1,5 @@
 //! The `tcpcal` command line: parse, call the library, map errors to exit codes
-//! (0 success, 1 a gate failed, 2 bad input).
+//! (0 success, 1 a gate failed, 2 bad input, 130 cancelled by Ctrl-C).
 
 mod cli;
 
@@ -7,6 +7,8 @@ use clap::Parser;
 use cli::{Cli, Command, RobotCommand};
 use std::io::Write;
 use std::process::ExitCode;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
 use tcpcal::commands;
 
 /// Exit 1 when a gate failed.
@@ -14,80 +16,54 @@ fn gated(text: String, gates_pass: bool) -> (String, u8) {
     (text, if gates_pass { 0 } else { 1 })
 }
 
+/// A flag that the first Ctrl-C sets (a study then stops between trials and writes
+/// nothing); a second Ctrl-C ends the process at once. `None` when no handler could be
+/// installed (Ctrl-C then ends the process, as without one).
+fn cancel_on_ctrl_c() -> Option<Arc<AtomicBool>> {
+    let flag = Arc::new(AtomicBool::new(false));
+    let handler_flag = Arc::clone(&flag);
+    ctrlc::set_handler(move || {
+        if handler_flag.swap(true, Ordering::SeqCst) {
+            std::process::exit(130);
+        }
+        eprintln!("\ncancelling after the current trials (Ctrl-C again to quit now)");
+    })
+    .ok()?;
+    Some(flag)
+}
+
 /// What a command printed and the exit code it asks for.
 fn run(cli: Cli) -> tcpcal::Result<(String, u8)> {
     let text = |r: tcpcal::Result<String>| r.map(|t| (t, 0));
     match cli.command {
-        Command::Run {
-            scenario,
-            trials,
-            seed,
-            threads,
-            out,
-            quiet,
-            shard,
-        } => {
-            let report = commands::run::run(&commands::run::RunArgs {
-                scenario,
-                trials,
-                seed,
-                threads,
-                out,
-                quiet,
-                shard: shard.map(|s| s.parse()).transpose().map_err(|message| {
-                    tcpcal::Error::Usage {
-                        flag: "--shard".into(),
-                        message,
-                    }
-                })?,
-                cancel: None,
-            })?;
+        Command::Run(mut args) => {
+            args.cancel = cancel_on_ctrl_c();
+            let report = commands::run::run(&args)?;
             Ok(gated(report.text, report.gates_pass))
         }
-        Command::Paper {
-            trials,
-            out,
-            scenarios,
-            threads,
-            quiet,
-        } => {
-            let report = commands::paper::paper(&commands::paper::PaperArgs {
-                trials,
-                out,
-                scenarios,
-                threads,
-                quiet,
-                cancel: None,
-            })?;
+        Command::Paper(mut args) => {
+            args.cancel = cancel_on_ctrl_c();
+            let report = commands::paper::paper(&args)?;
             Ok(gated(report.text, report.gates_pass))
         }
-        Command::Merge { dirs, out } => {
-            let report = commands::run::merge(&dirs, &out)?;
+        Command::Merge(args) => {
+            let report = commands::run::merge(&args.dirs, &args.out)?;
             Ok(gated(report.text, report.gates_pass))
         }
         Command::Calibrate(args) => text(commands::calibrate::calibrate(&args)),
-        Command::Check { scenario } => text(commands::check::check(&scenario)),
-        Command::Simulate {
-            scenario,
-            export,
-            seed,
-        } => text(commands::simulate::simulate(&scenario, &export, seed)),
+        Command::Check(args) => text(commands::check::check(&args.scenario)),
+        Command::Simulate(args) => text(commands::simulate::simulate(
+            &args.scenario,
+            &args.export,
+            args.seed,
+        )),
         Command::Robot { command } => match command {
-            RobotCommand::Fk {
-                urdf,
-                joints_deg,
-                json,
-            } => text(commands::robot::fk(&urdf, &joints_deg, json)),
-            RobotCommand::Ik {
-                urdf,
-                pose_mm_deg,
-                seed_deg,
-                json,
-            } => text(commands::robot::ik(
-                &urdf,
-                &pose_mm_deg,
-                seed_deg.as_deref(),
-                json,
+            RobotCommand::Fk(a) => text(commands::robot::fk(&a.urdf, &a.joints_deg, a.json)),
+            RobotCommand::Ik(a) => text(commands::robot::ik(
+                &a.urdf,
+                &a.pose_mm_deg,
+                a.seed_deg.as_deref(),
+                a.json,
             )),
         },
     }
@@ -109,7 +85,11 @@ fn main() -> ExitCode {
         }
         Err(e) => {
             eprintln!("error: {e}");
-            ExitCode::from(2)
+            ExitCode::from(if matches!(e, tcpcal::Error::Cancelled) {
+                130
+            } else {
+                2
+            })
         }
     }
 }

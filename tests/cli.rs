@@ -364,3 +364,42 @@ fn check_reports_a_bad_sweep_key_naming_it() {
     assert_eq!(out.status.code(), Some(2), "{err}");
     assert!(err.contains("sweep.parameters"), "{err}");
 }
+
+/// Ctrl-C (SIGINT) stops a running study between trials: exit 130, a message, and no
+/// results file in the output directory, not even a partial one.
+#[cfg(unix)]
+#[test]
+fn ctrl_c_cancels_a_study_and_writes_nothing() {
+    let dir = temp_dir("ctrl-c");
+    let out = dir.join("out");
+    let scenario = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/paper_table2.toml");
+    let child = std::process::Command::new(env!("CARGO_BIN_EXE_tcpcal"))
+        .args([
+            "run",
+            scenario.to_str().unwrap(),
+            "--trials",
+            "100000000",
+            "--quiet",
+        ])
+        .arg("--out")
+        .arg(&out)
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("start tcpcal");
+    // Long enough for the handler to be installed and trials to be running; the run
+    // itself would take hours.
+    std::thread::sleep(std::time::Duration::from_millis(1500));
+    let killed = std::process::Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .expect("run kill");
+    assert!(killed.success());
+    let result = child.wait_with_output().expect("wait for tcpcal");
+    let err = String::from_utf8_lossy(&result.stderr);
+    assert_eq!(result.status.code(), Some(130), "{err}");
+    assert!(err.contains("cancelled by the user (Ctrl-C)"), "{err}");
+    let written: Vec<_> = std::fs::read_dir(&out)
+        .map(|d| d.filter_map(|e| e.ok()).map(|e| e.file_name()).collect())
+        .unwrap_or_default();
+    assert!(written.is_empty(), "{written:?}");
+}

@@ -15,6 +15,13 @@ use rand::rngs::StdRng;
 use std::fmt::Write as _;
 use std::path::Path;
 
+/// The arguments of `check`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct CheckArgs {
+    /// The scenario (TOML).
+    pub scenario: std::path::PathBuf,
+}
+
 /// Runs `check`; returns the report.
 ///
 /// # Errors

@@ -20,20 +20,27 @@ use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
 
 /// The arguments of `paper`.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone, Default, clap::Args)]
 pub struct PaperArgs {
     /// Trials per scenario (default: each scenario's, ≥ 10,000).
+    #[arg(long)]
     pub trials: Option<u64>,
-    /// Output directory (default: `results/paper`).
+    /// Output directory (default: results/paper).
+    #[arg(long)]
     pub out: Option<PathBuf>,
-    /// Where the paper scenarios are (default: the tcpcal tree's `scenarios/`).
+    /// Directory holding paper_table2.toml, paper_table3.toml, paper_table4.toml
+    /// (default: the tcpcal tree's scenarios/).
+    #[arg(long)]
     pub scenarios: Option<PathBuf>,
     /// Worker threads (default: all cores).
+    #[arg(long)]
     pub threads: Option<usize>,
-    /// No progress bar (default: false, a bar when stderr is a terminal).
+    /// No progress bar (default: a bar when stderr is a terminal).
+    #[arg(long)]
     pub quiet: bool,
     /// Set to stop between trials with [`crate::Error::Cancelled`], writing nothing
-    /// (default: none).
+    /// (default: none; the CLI sets it on Ctrl-C).
+    #[arg(skip)]
     pub cancel: Option<Arc<AtomicBool>>,
 }
 

@@ -42,6 +42,45 @@ fn json(value: serde_json::Value) -> String {
     serde_json::to_string_pretty(&value).unwrap_or_default() + "\n"
 }
 
+/// The arguments of `robot fk`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct FkArgs {
+    /// The robot's URDF (e.g. robots/ur10e.urdf).
+    pub urdf: std::path::PathBuf,
+    /// Six joint angles in degrees, comma-separated.
+    #[arg(
+        long,
+        value_delimiter = ',',
+        allow_negative_numbers = true,
+        required = true
+    )]
+    pub joints_deg: Vec<f64>,
+    /// Print JSON: {"position_mm": [x, y, z], "rotation": [[…], […], […]]}.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// The arguments of `robot ik`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct IkArgs {
+    /// The robot's URDF.
+    pub urdf: std::path::PathBuf,
+    /// x,y,z in mm and A,B,C in degrees (KUKA convention, R = Rz(A)·Ry(B)·Rx(C)).
+    #[arg(
+        long,
+        value_delimiter = ',',
+        allow_negative_numbers = true,
+        required = true
+    )]
+    pub pose_mm_deg: Vec<f64>,
+    /// Six joint angles in degrees to choose the nearest solution (and warm-start DLS).
+    #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
+    pub seed_deg: Option<Vec<f64>>,
+    /// Print JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
 /// Forward kinematics of the nominal model in `urdf` at `joints_deg` (degrees): the
 /// flange pose in the base frame, as text (position mm, A, B, C deg) or as JSON
 /// `{"position_mm": [x, y, z], "rotation": [[…], […], […]]}`.

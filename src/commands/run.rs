@@ -16,27 +16,46 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
 
-/// The arguments of `run`.
-#[derive(Debug, Clone, Default)]
+/// The arguments of `run` (its clap definition: `tcpcal run --help`).
+#[derive(Debug, Clone, Default, clap::Args)]
 pub struct RunArgs {
-    /// The scenario file.
+    /// The scenario (TOML).
     pub scenario: PathBuf,
-    /// Trials, overriding the scenario's `study.trials` (default: the scenario's).
+    /// Number of trials, overriding the scenario's `study.trials` (default: the
+    /// scenario's).
+    #[arg(long)]
     pub trials: Option<u64>,
-    /// Seed, overriding the scenario's `seed` (default: the scenario's).
+    /// Random seed, overriding the scenario's `seed` (default: the scenario's).
+    #[arg(long)]
     pub seed: Option<u64>,
     /// Worker threads (default: all cores).
+    #[arg(long)]
     pub threads: Option<usize>,
-    /// Output directory (default: `results/<name>/`).
+    /// Output directory (default: results/<scenario name>/).
+    #[arg(long)]
     pub out: Option<PathBuf>,
-    /// No progress bar (default: false, a bar when stderr is a terminal).
+    /// No progress bar (default: a bar when stderr is a terminal).
+    #[arg(long)]
     pub quiet: bool,
-    /// Run only this shard and write a mergeable `partial.json` (default: the whole
-    /// run).
+    /// Run only shard K of N of the trials and write a mergeable partial.json (default:
+    /// the whole run).
+    #[arg(long, value_name = "K/N")]
     pub shard: Option<Shard>,
     /// Set to stop the run between trials with [`Error::Cancelled`], writing nothing
-    /// (default: none).
+    /// (default: none; the CLI sets it on Ctrl-C).
+    #[arg(skip)]
     pub cancel: Option<Arc<AtomicBool>>,
+}
+
+/// The arguments of `merge`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct MergeArgs {
+    /// The shards' output directories.
+    #[arg(required = true)]
+    pub dirs: Vec<PathBuf>,
+    /// Where to write the merged result.
+    #[arg(long)]
+    pub out: PathBuf,
 }
 
 /// What `run` did: the text to print and whether every gate passed.

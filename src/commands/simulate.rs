@@ -9,6 +9,19 @@ use crate::scenario::Scenario;
 use crate::touchlog::write_touch_log;
 use std::path::Path;
 
+/// The arguments of `simulate`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct SimulateArgs {
+    /// The scenario (TOML).
+    pub scenario: std::path::PathBuf,
+    /// The touch log to write.
+    #[arg(long, value_name = "TOUCHES.csv")]
+    pub export: std::path::PathBuf,
+    /// The random seed (default: the scenario's).
+    #[arg(long)]
+    pub seed: Option<u64>,
+}
+
 /// Runs `simulate` and returns the message to print.
 ///
 /// # Errors
