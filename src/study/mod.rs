@@ -257,6 +257,23 @@ fn write_trial_rows(
 /// Runs a scenario's study. `csv` receives `trials.csv` rows (after its header) when
 /// given.
 ///
+/// ```
+/// use tcpcal::scenario::Scenario;
+/// use tcpcal::study::{RunOptions, run};
+/// use tcpcal::study::metric::{Figure, Metric, Stat};
+///
+/// // The paper's cell with every error source off: each method recovers the true TCP.
+/// let path = concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/exact.toml");
+/// let scenario = Scenario::load(path.as_ref())?;
+/// let options = RunOptions { trials: Some(2), threads: Some(1), ..RunOptions::default() };
+/// let study = run(&scenario, &options, None)?;
+/// let joint = study.stats.set("joint", "main").expect("joint is among the methods");
+/// assert_eq!(joint.calibrations, 2 * scenario.study.repeats as u64);
+/// let worst_mm = joint.figure(Figure::Stat(Metric::TrueError, Stat::Max));
+/// assert!(worst_mm < 1e-6, "{worst_mm} mm");
+/// # Ok::<(), tcpcal::Error>(())
+/// ```
+///
 /// # Errors
 /// When the world cannot be built, the thread pool cannot start, or `csv` fails;
 /// [`Error::Cancelled`] when `options.cancel` is set before the last trial.
