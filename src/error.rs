@@ -12,7 +12,7 @@ pub enum Error {
     /// A file could not be read or written. Check the path and permissions.
     #[error("{path}: {action}: {source}")]
     Io {
-        /// The file.
+        /// The file or directory concerned.
         path: PathBuf,
         /// What was being done ("cannot read", "cannot write", …).
         action: &'static str,
@@ -37,7 +37,7 @@ pub enum Error {
     /// A configuration file (scenario, tool, URDF) has a bad or unknown key or value.
     #[error("{}{}: {message}", file.display(), key.as_ref().map(|k| format!(": key `{k}`")).unwrap_or_default())]
     Config {
-        /// The file.
+        /// The configuration file (scenario, tool file or URDF).
         file: PathBuf,
         /// The key (dotted path) concerned, when there is one.
         key: Option<String>,
@@ -48,7 +48,7 @@ pub enum Error {
     /// A command-line value is invalid.
     #[error("{flag}: {message}")]
     Usage {
-        /// The flag or argument.
+        /// The flag (`--ball-radius-mm`) or argument as the user typed it.
         flag: String,
         /// What is wrong.
         message: String,
@@ -72,7 +72,7 @@ pub enum Error {
         what: String,
         /// The stylus and group it was solving (none for the whole log).
         at: DataContext,
-        /// Iterations spent.
+        /// Iterations spent before giving up.
         iterations: usize,
         /// The last change or residual, and a hint.
         message: String,

@@ -65,7 +65,7 @@ pub struct RunReport {
     pub text: String,
     /// Whether every gate passed.
     pub gates_pass: bool,
-    /// The output directory.
+    /// The directory the results were written to.
     pub out: PathBuf,
 }
 
@@ -74,15 +74,15 @@ pub struct RunReport {
 pub struct Partial {
     /// The scenario's name.
     pub scenario: String,
-    /// The scenario file.
+    /// The scenario file, as given to `run` (merge checks the shards agree on it).
     pub scenario_file: PathBuf,
-    /// The seed.
+    /// The seed of the run (every shard of a run has the same).
     pub seed: u64,
     /// The total number of trials of the whole run.
     pub total_trials: u64,
     /// This shard, `(k, n)`.
     pub shard: (u64, u64),
-    /// The statistics.
+    /// The shard's statistics, exact sums that merge order-independently.
     pub stats: StudyStats,
     /// Wall time of this shard, seconds.
     pub elapsed_s: f64,

@@ -8,7 +8,8 @@ use crate::robot::KinematicErrorModel;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
-/// The whole file.
+/// A scenario file as written: every table optional, every key with a default, unknown
+/// keys rejected (`docs/scenario.md` lists them all).
 #[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct RawScenario {
@@ -18,11 +19,11 @@ pub struct RawScenario {
     pub description: String,
     /// Random seed of the run (default: 1).
     pub seed: u64,
-    /// The robot.
+    /// `[robot]`: the URDF, the IK seed and the kinematic errors of the true robot.
     pub robot: RawRobot,
-    /// The probe.
+    /// `[tool]`: the probe's tool file and the styli to calibrate.
     pub tool: RawTool,
-    /// The calibration sphere.
+    /// `[sphere]`: centre, radius, form error and stem of the calibration sphere.
     pub sphere: RawSphere,
     /// The pin of the manual method.
     pub pin: RawPin,
@@ -30,7 +31,7 @@ pub struct RawScenario {
     pub probe: RawProbe,
     /// Controller timing and recording.
     pub controller: RawController,
-    /// Robot repeatability noise.
+    /// `[robot_noise]`: the robot's pose repeatability (ISO 9283 RP).
     pub robot_noise: RawRobotNoise,
     /// The manual operator (four-point method).
     pub operator: RawOperator,
@@ -40,9 +41,10 @@ pub struct RawScenario {
     pub study: RawStudy,
     /// Verification measurements after calibrating (the paper's Tables 3 and 4).
     pub verification: RawVerification,
-    /// Accuracy gates.
+    /// `[[gates]]`: bounds on summary figures that make `run` exit 1 when missed
+    /// (default: none).
     pub gates: Vec<RawGate>,
-    /// What to write.
+    /// `[outputs]`: whether to write `trials.csv` and the plots.
     pub outputs: RawOutputs,
     /// A sweep over one or two parameters (default: none).
     pub sweep: Option<RawSweep>,
@@ -539,9 +541,9 @@ pub struct RawSweep {
 #[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct RawRange {
-    /// First value.
+    /// The first value, in the unit of the swept key.
     pub from: f64,
-    /// Last value.
+    /// The last value (included), in the unit of the swept key.
     pub to: f64,
     /// Number of values (≥ 2).
     pub steps: usize,

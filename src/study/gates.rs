@@ -3,10 +3,10 @@
 use super::summary::StudyStats;
 use crate::scenario::GateSpec;
 
-/// A gate with its value.
+/// A gate evaluated on a study's statistics.
 #[derive(Debug, Clone, PartialEq)]
 pub struct GateResult {
-    /// The gate.
+    /// The gate as the scenario states it.
     pub gate: GateSpec,
     /// The figure's value (NaN when it could not be computed).
     pub value: f64,

@@ -96,12 +96,12 @@ impl std::fmt::Display for Shard {
     }
 }
 
-/// A finished study.
+/// A finished study (or shard): its statistics and what is needed to report them.
 #[derive(Debug, Clone)]
 pub struct StudyRun {
-    /// The statistics.
+    /// The statistics of every method and stylus, mergeable with other shards'.
     pub stats: StudyStats,
-    /// The seed used.
+    /// The seed the trials' streams were keyed by (the scenario's or the override).
     pub seed: u64,
     /// Wall time, seconds.
     pub elapsed_s: f64,

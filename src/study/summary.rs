@@ -13,9 +13,9 @@ pub struct MetricSet {
     pub true_error_mm: Statistic,
     /// Estimate − truth, x component.
     pub error_x_mm: Statistic,
-    /// y component.
+    /// Estimate − truth, y component.
     pub error_y_mm: Statistic,
-    /// z component.
+    /// Estimate − truth, z component.
     pub error_z_mm: Statistic,
     /// The paper's repeatability figure, one value per trial.
     pub repeatability_mm: Statistic,
@@ -27,17 +27,17 @@ pub struct MetricSet {
     pub verification_vs_calibration_mm: Statistic,
     /// Verification: mean measured centre − true centre, x component, per trial.
     pub verification_offset_x_mm: Statistic,
-    /// y component.
+    /// Verification: mean measured centre − true centre, y component, per trial.
     pub verification_offset_y_mm: Statistic,
-    /// z component.
+    /// Verification: mean measured centre − true centre, z component, per trial.
     pub verification_offset_z_mm: Statistic,
     /// Verification: this stylus's mean measured centre − that of the first verified
     /// stylus of the same trial and method, x component (multi-stylus agreement, the
     /// paper's Table 4).
     pub stylus_difference_x_mm: Statistic,
-    /// y component.
+    /// Verification: difference from the first verified stylus, y component.
     pub stylus_difference_y_mm: Statistic,
-    /// z component.
+    /// Verification: difference from the first verified stylus, z component.
     pub stylus_difference_z_mm: Statistic,
     /// Calibrations whose 95 % region covered the truth.
     pub covered: u64,
@@ -128,13 +128,13 @@ pub struct StudyStats {
     pub styli: Vec<String>,
     /// `sets[method][stylus]`.
     pub sets: Vec<Vec<MetricSet>>,
-    /// Trials run.
+    /// Trials that ran (including those that failed), summed over shards.
     pub trials: u64,
     /// Trials that could not run (an unreachable pose), with the first message.
     pub failed_trials: u64,
     /// The first failed trial's message.
     pub first_failure: Option<String>,
-    /// Touches that gave no pose.
+    /// Touches that gave no pose (a collision fault or a miss), over all trials.
     pub faults: u64,
 }
 

@@ -98,7 +98,7 @@ pub struct TrialOutcome {
 /// verification happens at another station, the cell with the sphere there (the same
 /// robot, tool and true kinematics).
 pub struct TrialWorlds {
-    /// The calibration cell.
+    /// The calibration cell: the sphere where the touches are made.
     pub main: World,
     /// The verification station, if it differs from the calibration sphere.
     pub station: Option<World>,
@@ -133,14 +133,15 @@ impl TrialWorlds {
 
 /// Everything a trial needs that does not change between trials.
 pub struct TrialContext<'a> {
-    /// The scenario.
+    /// The validated scenario the trials come from.
     pub scenario: &'a Scenario,
-    /// The seed of the run.
+    /// The seed of the run: trial `i` draws from `trial_rng(seed, i)`.
     pub seed: u64,
     /// The scenario's probing error models (recorded joints not solved: see
     /// [`ProbingModels::record_joints`]).
     pub models: ProbingModels,
-    /// What to simulate.
+    /// Which kinds of calibration data to simulate (sphere touches, pin alignments): only
+    /// those some method of the study uses.
     pub kinds: CalibrationKinds,
     /// The verification procedure (its orientations are the verification orientations).
     pub verification: Procedure,
