@@ -169,6 +169,7 @@ struct TouchPath<'a> {
 }
 
 impl<'a> TouchPath<'a> {
+    #[inline]
     fn plan(world: &'a World, stylus: usize, target: &TouchTarget, standoff: f64) -> Self {
         let tool = &world.tool.styli[stylus];
         let t = tool.ball_center;
@@ -203,6 +204,7 @@ struct RefinedContact<'a> {
     motion: Joints,
 }
 
+#[inline]
 fn unreachable(e: IkError) -> TouchFault {
     TouchFault::Unreachable(e.to_string())
 }
@@ -213,6 +215,7 @@ fn unreachable(e: IkError) -> TouchFault {
 /// # Errors
 /// [`TouchFault::Miss`] when nothing touches, [`TouchFault::Collision`] when something
 /// other than stylus `stylus`'s ball on the sphere touches first or already at the start.
+#[inline]
 fn first_ball_contact(
     world: &World,
     stylus: usize,
@@ -247,6 +250,7 @@ fn first_ball_contact(
 /// # Errors
 /// [`TouchFault::Miss`] when the true ball passes the sphere or the refinement does not
 /// converge, [`TouchFault::Unreachable`] when a pose of the refinement cannot be reached.
+#[inline]
 fn refine_contact<'a>(
     world: &'a World,
     path: &TouchPath,

@@ -60,7 +60,10 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
 
 /// `sin_cos` of six angles at once, without branches in the arithmetic so that the
 /// compiler can vectorise it. Same accuracy as [`sin_cos`].
-#[inline]
+// Always inlined: left to its heuristics, LLVM sometimes keeps it out of line in
+// `Chain::forward` (depending on how the crate splits into codegen units), which costs
+// about 1 % of a whole study.
+#[inline(always)]
 pub fn sin_cos6(x: &[f64; 6]) -> ([f64; 6], [f64; 6]) {
     let mut s = [0.0; 6];
     let mut c = [0.0; 6];

@@ -96,7 +96,7 @@ struct Tree {
 }
 
 /// The six moving joints of a chain, as the URDF walk from base to flange collects them.
-struct Joints {
+struct ChainJoints {
     chain: Chain,
     names: [String; JOINT_COUNT],
     /// Every link on the chain with the body that carries it.
@@ -272,37 +272,16 @@ impl Loader<'_> {
 
     /// Walks the joints `path` from `base` to `flange`: folds fixed joints into the next
     /// moving joint's origin and turns each moving frame so that its axis is `z`.
-    fn joints(&self, base: &str, flange: &str, path: &[usize]) -> Result<Joints> {
-        let robot = self.robot;
-        let identity = Pose::identity();
-        let mut origins = [identity; JOINT_COUNT];
-        let mut lower = [0.0; JOINT_COUNT];
-        let mut upper = [0.0; JOINT_COUNT];
-        let mut joint_names: [String; JOINT_COUNT] = Default::default();
-        // Alignment of the previous moving frame: URDF link frame = stored frame · alignᵀ.
-        let mut align_prev = Mat3::identity();
-        let mut fixed = identity; // link frame -> since the last moving joint's child link
-        let mut moving = 0usize;
-        let mut attached = vec![Attached {
-            link: base.to_string(),
-            body: 0,
-            link_in_body: identity,
-        }];
+    fn joints(&self, base: &str, flange: &str, path: &[usize]) -> Result<ChainJoints> {
+        let mut walk = Walk::new(base);
         for &j in path {
-            let joint = &robot.joints[j];
+            let joint = &self.robot.joints[j];
             let key = format!("joint `{}`", joint.name);
             let origin = self.joint_origin(joint, &key)?;
             match joint.joint_type {
-                urdf_rs::JointType::Fixed => {
-                    fixed = fixed * origin;
-                    attached.push(Attached {
-                        link: joint.child.link.clone(),
-                        body: moving,
-                        link_in_body: Pose::from_rotation(align_prev.transpose()) * fixed,
-                    });
-                }
+                urdf_rs::JointType::Fixed => walk.fixed_joint(joint, origin),
                 urdf_rs::JointType::Revolute | urdf_rs::JointType::Continuous => {
-                    if moving == JOINT_COUNT {
+                    if walk.moving == JOINT_COUNT {
                         return Err(self.error(
                             key,
                             format!(
@@ -312,23 +291,8 @@ impl Loader<'_> {
                         ));
                     }
                     let align = self.axis_alignment(joint, &key)?;
-                    let (lo, hi) = self.joint_limits(joint, &key)?;
-                    let stored = Pose::from_rotation(align_prev.transpose())
-                        * fixed
-                        * origin
-                        * Pose::from_rotation(align);
-                    origins[moving] = stored;
-                    lower[moving] = lo;
-                    upper[moving] = hi;
-                    joint_names[moving] = joint.name.clone();
-                    moving += 1;
-                    align_prev = align;
-                    fixed = identity;
-                    attached.push(Attached {
-                        link: joint.child.link.clone(),
-                        body: moving,
-                        link_in_body: Pose::from_rotation(align.transpose()),
-                    });
+                    let limits = self.joint_limits(joint, &key)?;
+                    walk.moving_joint(joint, origin, align, limits);
                 }
                 ref other => {
                     return Err(self.error(
@@ -341,6 +305,7 @@ impl Loader<'_> {
                 }
             }
         }
+        let moving = walk.moving;
         if moving != JOINT_COUNT {
             return Err(self.error(
                 format!("link `{flange}`"),
@@ -350,18 +315,7 @@ impl Loader<'_> {
                 ),
             ));
         }
-        let chain = Chain {
-            origins,
-            flange: Pose::from_rotation(align_prev.transpose()) * fixed,
-            zero_offsets_rad: [0.0; JOINT_COUNT],
-            lower_rad: lower,
-            upper_rad: upper,
-        };
-        Ok(Joints {
-            chain,
-            names: joint_names,
-            attached,
-        })
+        Ok(walk.finish())
     }
 
     /// A joint's `<origin>`, when finite and within [`MAX_EXTENT_M`].
@@ -457,6 +411,96 @@ impl Loader<'_> {
             }
         }
         Ok((colliders, ignored))
+    }
+}
+
+/// The walk down the chain from the base: the moving joints found so far and the fixed
+/// transform since the last one.
+struct Walk {
+    origins: [Pose; JOINT_COUNT],
+    lower: [f64; JOINT_COUNT],
+    upper: [f64; JOINT_COUNT],
+    names: [String; JOINT_COUNT],
+    /// Alignment of the previous moving frame: URDF link frame = stored frame · alignᵀ.
+    align_prev: Mat3,
+    /// Link frame -> since the last moving joint's child link.
+    fixed: Pose,
+    /// How many moving joints have been found.
+    moving: usize,
+    attached: Vec<Attached>,
+}
+
+impl Walk {
+    fn new(base: &str) -> Self {
+        let identity = Pose::identity();
+        Walk {
+            origins: [identity; JOINT_COUNT],
+            lower: [0.0; JOINT_COUNT],
+            upper: [0.0; JOINT_COUNT],
+            names: Default::default(),
+            align_prev: Mat3::identity(),
+            fixed: identity,
+            moving: 0,
+            attached: vec![Attached {
+                link: base.to_string(),
+                body: 0,
+                link_in_body: identity,
+            }],
+        }
+    }
+
+    /// A fixed joint at `origin`: its child link rides on the current body.
+    fn fixed_joint(&mut self, joint: &urdf_rs::Joint, origin: Pose) {
+        self.fixed = self.fixed * origin;
+        self.attached.push(Attached {
+            link: joint.child.link.clone(),
+            body: self.moving,
+            link_in_body: Pose::from_rotation(self.align_prev.transpose()) * self.fixed,
+        });
+    }
+
+    /// The next moving joint at `origin`, turned by `align` so that its axis is `z`, with
+    /// its `(lower, upper)` limits in radians. The caller checks there is room for it.
+    fn moving_joint(
+        &mut self,
+        joint: &urdf_rs::Joint,
+        origin: Pose,
+        align: Mat3,
+        (lo, hi): (f64, f64),
+    ) {
+        let stored = Pose::from_rotation(self.align_prev.transpose())
+            * self.fixed
+            * origin
+            * Pose::from_rotation(align);
+        let moving = self.moving;
+        self.origins[moving] = stored;
+        self.lower[moving] = lo;
+        self.upper[moving] = hi;
+        self.names[moving] = joint.name.clone();
+        self.moving += 1;
+        self.align_prev = align;
+        self.fixed = Pose::identity();
+        self.attached.push(Attached {
+            link: joint.child.link.clone(),
+            body: self.moving,
+            link_in_body: Pose::from_rotation(align.transpose()),
+        });
+    }
+
+    /// The chain (the flange is the fixed transform after the last moving joint).
+    fn finish(self) -> ChainJoints {
+        let chain = Chain {
+            origins: self.origins,
+            flange: Pose::from_rotation(self.align_prev.transpose()) * self.fixed,
+            zero_offsets_rad: [0.0; JOINT_COUNT],
+            lower_rad: self.lower,
+            upper_rad: self.upper,
+        };
+        ChainJoints {
+            chain,
+            names: self.names,
+            attached: self.attached,
+        }
     }
 }
 

@@ -114,16 +114,8 @@ impl World {
         s: &SceneCollider,
         limit: f64,
     ) -> Option<Contact> {
-        let make = |distance: f64, normal: Vec3, inside: bool| Contact {
-            distance_m: distance,
-            fraction: if length > 0.0 { distance / length } else { 0.0 },
-            moving: m.part,
-            scene: s.item,
-            normal,
-            penetrating_at_start: inside,
-        };
         let sphere = s.item == SceneItem::Sphere;
-        match (&m.geometry, sphere) {
+        let (distance, normal, inside) = match (&m.geometry, sphere) {
             (LocalGeometry::Ball { center, radius }, true) => {
                 let b0 = flange.transform_point(center);
                 let e = self.ball_on_sphere(&b0, direction, *radius)?;
@@ -131,67 +123,57 @@ impl World {
                     return None;
                 }
                 let n = (b0 + direction * e.distance - self.scene.sphere_center).normalize();
-                Some(make(e.distance, n, e.started_inside))
+                (e.distance, n, e.started_inside)
             }
             (LocalGeometry::Capsule { a, b, radius }, true) => {
-                let (wa, wb) = (flange.transform_point(a), flange.transform_point(b));
-                let c = self.scene.sphere_center;
-                let e = ray_capsule(
-                    &c,
-                    &(-direction),
-                    &wa,
-                    &wb,
-                    radius + self.scene.sphere_radius,
-                )?;
-                if e.distance > length || e.distance > limit {
-                    return None;
-                }
-                // Normal: from the sphere centre towards the nearest stem point at contact.
-                let shift = direction * e.distance;
-                let (ca, cb) = (wa + shift, wb + shift);
-                let ab = cb - ca;
-                let t = ((c - ca).dot(&ab) / ab.norm_squared()).clamp(0.0, 1.0);
-                let n = (ca + ab * t - c)
-                    .try_normalize(1e-300)
-                    .unwrap_or_else(Vec3::zeros);
-                Some(make(e.distance, n, e.started_inside))
+                self.cast_capsule_on_sphere(flange, (a, b), *radius, direction, length, limit)?
             }
-            _ => {
-                let part_pose = flange.compose(&m.shape_pose);
-                let pp = to_parry_pose(&part_pose.rotation, &part_pose.translation);
-                let sp = to_parry_pose(&s.pose.rotation, &s.pose.translation);
-                if length == 0.0 {
-                    let hit = intersection_test(&sp, s.shape.as_ref(), &pp, m.shape.as_ref())
-                        .is_ok_and(|i| i.intersecting);
-                    return hit.then(|| make(0.0, Vec3::zeros(), true));
-                }
-                let options = ShapeCastOptions {
-                    max_time_of_impact: 1.0,
-                    target_distance: 0.0,
-                    stop_at_penetration: true,
-                    compute_impact_geometry_on_penetration: true,
-                };
-                let hit = cast_shapes(
-                    &sp,
-                    to_parry_vector(&Vec3::zeros()),
-                    s.shape.as_ref(),
-                    &pp,
-                    to_parry_vector(&(direction * length)),
-                    m.shape.as_ref(),
-                    options,
-                )
-                .ok()??;
-                let distance = hit.time_of_impact * length;
-                if distance > limit {
-                    return None;
-                }
-                let normal = s.pose.rotation * from_parry_vector(hit.normal1);
-                let inside = hit.status
-                    == parry3d_f64::query::ShapeCastStatus::PenetratingOrWithinTargetDist
-                    && hit.time_of_impact == 0.0;
-                Some(make(distance, normal, inside))
-            }
+            _ => cast_general(m, flange, direction, length, s, limit)?,
+        };
+        Some(Contact {
+            distance_m: distance,
+            fraction: if length > 0.0 { distance / length } else { 0.0 },
+            moving: m.part,
+            scene: s.item,
+            normal,
+            penetrating_at_start: inside,
+        })
+    }
+
+    /// The analytic cast of a capsule (segment `a → b` in the flange frame, `radius`)
+    /// moving `length` along `direction` onto the calibration sphere: `(distance, normal,
+    /// started inside)`, `None` when it misses within `length` or beyond `limit`.
+    #[inline]
+    fn cast_capsule_on_sphere(
+        &self,
+        flange: &Pose,
+        (a, b): (&Vec3, &Vec3),
+        radius: f64,
+        direction: &Vec3,
+        length: f64,
+        limit: f64,
+    ) -> Option<(f64, Vec3, bool)> {
+        let (wa, wb) = (flange.transform_point(a), flange.transform_point(b));
+        let c = self.scene.sphere_center;
+        let e = ray_capsule(
+            &c,
+            &(-direction),
+            &wa,
+            &wb,
+            radius + self.scene.sphere_radius,
+        )?;
+        if e.distance > length || e.distance > limit {
+            return None;
         }
+        // Normal: from the sphere centre towards the nearest stem point at contact.
+        let shift = direction * e.distance;
+        let (ca, cb) = (wa + shift, wb + shift);
+        let ab = cb - ca;
+        let t = ((c - ca).dot(&ab) / ab.norm_squared()).clamp(0.0, 1.0);
+        let n = (ca + ab * t - c)
+            .try_normalize(1e-300)
+            .unwrap_or_else(Vec3::zeros);
+        Some((e.distance, n, e.started_inside))
     }
 
     /// The analytic ball–sphere cast, with the sphere's form error when it has one.
@@ -334,4 +316,51 @@ impl World {
             (t, l) => t.or(l),
         }
     }
+}
+
+/// Parry's cast of moving collider `m` (flange at `flange`) `length` along `direction`
+/// onto scene collider `s`, or its intersection test when `length` is zero: `(distance,
+/// normal of the scene surface, started inside)`, `None` when it misses or hits beyond
+/// `limit`.
+#[inline]
+fn cast_general(
+    m: &MovingCollider,
+    flange: &Pose,
+    direction: &Vec3,
+    length: f64,
+    s: &SceneCollider,
+    limit: f64,
+) -> Option<(f64, Vec3, bool)> {
+    let part_pose = flange.compose(&m.shape_pose);
+    let pp = to_parry_pose(&part_pose.rotation, &part_pose.translation);
+    let sp = to_parry_pose(&s.pose.rotation, &s.pose.translation);
+    if length == 0.0 {
+        let hit = intersection_test(&sp, s.shape.as_ref(), &pp, m.shape.as_ref())
+            .is_ok_and(|i| i.intersecting);
+        return hit.then(|| (0.0, Vec3::zeros(), true));
+    }
+    let options = ShapeCastOptions {
+        max_time_of_impact: 1.0,
+        target_distance: 0.0,
+        stop_at_penetration: true,
+        compute_impact_geometry_on_penetration: true,
+    };
+    let hit = cast_shapes(
+        &sp,
+        to_parry_vector(&Vec3::zeros()),
+        s.shape.as_ref(),
+        &pp,
+        to_parry_vector(&(direction * length)),
+        m.shape.as_ref(),
+        options,
+    )
+    .ok()??;
+    let distance = hit.time_of_impact * length;
+    if distance > limit {
+        return None;
+    }
+    let normal = s.pose.rotation * from_parry_vector(hit.normal1);
+    let inside = hit.status == parry3d_f64::query::ShapeCastStatus::PenetratingOrWithinTargetDist
+        && hit.time_of_impact == 0.0;
+    Some((distance, normal, inside))
 }

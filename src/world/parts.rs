@@ -3,8 +3,9 @@
 //! shape with a bounding sphere for pruning.
 
 use crate::math::Vec3;
+use crate::math::parry_convert::to_parry_vector;
 use crate::robot::{LinkCollider, Pose, Primitive};
-use crate::tool::{Tool, ToolShape};
+use crate::tool::{Stylus, Tool, ToolShape};
 use parry3d_f64::shape::{Ball, Capsule, Cuboid, Cylinder, SharedShape};
 use std::f64::consts::FRAC_PI_2;
 
@@ -61,10 +62,23 @@ fn y_onto(from: &Vec3, to: &Vec3) -> Pose {
     Pose::new(*r.matrix(), (from + to) * 0.5)
 }
 
+/// The tool's moving colliders: each stylus's ball and stem (in stylus order), then each
+/// body.
 pub(crate) fn tool_colliders(tool: &Tool) -> Vec<MovingCollider> {
     let mut out = Vec::new();
     for (k, s) in tool.styli.iter().enumerate() {
-        out.push(MovingCollider {
+        out.extend(stylus_colliders(k, s));
+    }
+    for (k, b) in tool.bodies.iter().enumerate() {
+        out.push(body_collider(k, &b.shape));
+    }
+    out
+}
+
+/// Stylus `k`'s ball (an analytic ball) and stem (an analytic capsule).
+fn stylus_colliders(k: usize, s: &Stylus) -> [MovingCollider; 2] {
+    [
+        MovingCollider {
             part: MovingPart::StylusBall(k),
             body: None,
             geometry: LocalGeometry::Ball {
@@ -73,8 +87,8 @@ pub(crate) fn tool_colliders(tool: &Tool) -> Vec<MovingCollider> {
             },
             shape: SharedShape::new(Ball::new(s.ball_radius)),
             shape_pose: Pose::from_translation(s.ball_center),
-        });
-        out.push(MovingCollider {
+        },
+        MovingCollider {
             part: MovingPart::StylusStem(k),
             body: None,
             geometry: LocalGeometry::Capsule {
@@ -83,74 +97,72 @@ pub(crate) fn tool_colliders(tool: &Tool) -> Vec<MovingCollider> {
                 radius: s.stem_radius,
             },
             shape: SharedShape::new(Capsule::new(
-                crate::math::parry_convert::to_parry_vector(&s.stem_from),
-                crate::math::parry_convert::to_parry_vector(&s.ball_center),
+                to_parry_vector(&s.stem_from),
+                to_parry_vector(&s.ball_center),
                 s.stem_radius,
             )),
             shape_pose: Pose::identity(),
-        });
+        },
+    ]
+}
+
+/// Tool body `k`: spheres and capsules analytic, cylinders and boxes parry shapes with a
+/// bounding sphere.
+fn body_collider(k: usize, shape: &ToolShape) -> MovingCollider {
+    let (shape, pose, bound_radius) = match *shape {
+        ToolShape::Cylinder { from, to, radius } => {
+            let half = (to - from).norm() * 0.5;
+            (
+                SharedShape::new(Cylinder::new(half, radius)),
+                y_onto(&from, &to),
+                half.hypot(radius),
+            )
+        }
+        ToolShape::Capsule { from, to, radius } => {
+            return MovingCollider {
+                part: MovingPart::ToolBody(k),
+                body: None,
+                geometry: LocalGeometry::Capsule {
+                    a: from,
+                    b: to,
+                    radius,
+                },
+                shape: SharedShape::new(Capsule::new(
+                    to_parry_vector(&from),
+                    to_parry_vector(&to),
+                    radius,
+                )),
+                shape_pose: Pose::identity(),
+            };
+        }
+        ToolShape::Cuboid {
+            center,
+            half_extents,
+        } => (
+            SharedShape::new(Cuboid::new(to_parry_vector(&half_extents))),
+            Pose::from_translation(center),
+            half_extents.norm(),
+        ),
+        ToolShape::Sphere { center, radius } => {
+            return MovingCollider {
+                part: MovingPart::ToolBody(k),
+                body: None,
+                geometry: LocalGeometry::Ball { center, radius },
+                shape: SharedShape::new(Ball::new(radius)),
+                shape_pose: Pose::from_translation(center),
+            };
+        }
+    };
+    MovingCollider {
+        part: MovingPart::ToolBody(k),
+        body: None,
+        geometry: LocalGeometry::General {
+            bound_center: pose.translation,
+            bound_radius,
+        },
+        shape,
+        shape_pose: pose,
     }
-    for (k, b) in tool.bodies.iter().enumerate() {
-        let (shape, pose, bound_radius) = match b.shape {
-            ToolShape::Cylinder { from, to, radius } => {
-                let half = (to - from).norm() * 0.5;
-                (
-                    SharedShape::new(Cylinder::new(half, radius)),
-                    y_onto(&from, &to),
-                    half.hypot(radius),
-                )
-            }
-            ToolShape::Capsule { from, to, radius } => {
-                out.push(MovingCollider {
-                    part: MovingPart::ToolBody(k),
-                    body: None,
-                    geometry: LocalGeometry::Capsule {
-                        a: from,
-                        b: to,
-                        radius,
-                    },
-                    shape: SharedShape::new(Capsule::new(
-                        crate::math::parry_convert::to_parry_vector(&from),
-                        crate::math::parry_convert::to_parry_vector(&to),
-                        radius,
-                    )),
-                    shape_pose: Pose::identity(),
-                });
-                continue;
-            }
-            ToolShape::Cuboid {
-                center,
-                half_extents,
-            } => (
-                SharedShape::new(Cuboid::new(crate::math::parry_convert::to_parry_vector(
-                    &half_extents,
-                ))),
-                Pose::from_translation(center),
-                half_extents.norm(),
-            ),
-            ToolShape::Sphere { center, radius } => {
-                out.push(MovingCollider {
-                    part: MovingPart::ToolBody(k),
-                    body: None,
-                    geometry: LocalGeometry::Ball { center, radius },
-                    shape: SharedShape::new(Ball::new(radius)),
-                    shape_pose: Pose::from_translation(center),
-                });
-                continue;
-            }
-        };
-        out.push(MovingCollider {
-            part: MovingPart::ToolBody(k),
-            body: None,
-            geometry: LocalGeometry::General {
-                bound_center: pose.translation,
-                bound_radius,
-            },
-            shape,
-            shape_pose: pose,
-        });
-    }
-    out
 }
 
 pub(crate) fn link_colliders(colliders: &[LinkCollider]) -> Vec<MovingCollider> {
@@ -164,9 +176,7 @@ pub(crate) fn link_colliders(colliders: &[LinkCollider]) -> Vec<MovingCollider> 
         let z_to_y = Pose::from_rotation(crate::math::rot_x(FRAC_PI_2));
         let (shape, shape_pose, bound_radius) = match c.primitive {
             Primitive::Cuboid { half_extents } => (
-                SharedShape::new(Cuboid::new(crate::math::parry_convert::to_parry_vector(
-                    &half_extents,
-                ))),
+                SharedShape::new(Cuboid::new(to_parry_vector(&half_extents))),
                 p,
                 half_extents.norm(),
             ),
