@@ -9,22 +9,22 @@ use nalgebra::{SMatrix, SVector};
 /// The normal equations of a least-squares problem at one point.
 #[derive(Debug, Clone, Copy)]
 pub struct Normal<const N: usize> {
-    /// `JᵀJ`.
+    /// `JᵀJ`, symmetric positive semi-definite (unknowns in metres).
     pub jtj: SMatrix<f64, N, N>,
-    /// `Jᵀr`.
+    /// `Jᵀr`: half the gradient of the cost.
     pub gradient: SVector<f64, N>,
-    /// `Σ r²`.
+    /// `Σ r²`, square metres for residuals in metres.
     pub cost: f64,
 }
 
 /// Where the solver stopped.
 #[derive(Debug, Clone, Copy)]
 pub struct Solution<const N: usize> {
-    /// The minimiser.
+    /// The minimiser (to rounding: see [`converged`] and [`at_rounding_floor`]).
     pub x: SVector<f64, N>,
-    /// The normal equations there.
+    /// The normal equations at `x`; `jtj` is positive definite.
     pub normal: Normal<N>,
-    /// Iterations used.
+    /// Iterations used, counting rejected steps (1 ..= the cap).
     pub iterations: usize,
 }
 
@@ -58,6 +58,59 @@ pub fn at_rounding_floor(step_max: f64, cost: f64, new_cost: f64) -> bool {
     step_max <= STEP_TOLERANCE_M || new_cost - cost <= RELATIVE_COST_TOLERANCE * cost
 }
 
+/// The Levenberg–Marquardt damping schedule (Marquardt's scaling): each diagonal entry
+/// `d` of `JᵀJ` gets `λ·max(d, 1e-30)` added; an accepted step divides `λ` by 10 (down to
+/// 1e-12), a rejected one multiplies it by 10, and above 1e12 no step will lower the
+/// cost. Shared by [`minimize`] and the joint solver, so both damp alike.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Damping {
+    /// The current damping factor `λ` (default: 1e-6).
+    pub lambda: f64,
+}
+
+impl Damping {
+    /// `λ` at the start.
+    pub const START: f64 = 1e-6;
+    /// The smallest `λ` an accepted step leaves.
+    pub const MIN: f64 = 1e-12;
+    /// Above this `λ` the iteration gives up lowering the cost.
+    pub const MAX: f64 = 1e12;
+
+    /// The schedule at its start, `λ` = [`Damping::START`].
+    #[inline]
+    pub fn new() -> Self {
+        Damping {
+            lambda: Self::START,
+        }
+    }
+
+    /// What to add to a diagonal entry `diagonal` of `JᵀJ`.
+    #[inline]
+    pub fn of(&self, diagonal: f64) -> f64 {
+        self.lambda * diagonal.max(1e-30)
+    }
+
+    /// After an accepted step: less damping.
+    #[inline]
+    pub fn accept(&mut self) {
+        self.lambda = (self.lambda * 0.1).max(Self::MIN);
+    }
+
+    /// After a rejected step: more damping; `true` when `λ` has passed
+    /// [`Damping::MAX`] (no step lowers the cost: the minimum to rounding).
+    #[inline]
+    pub fn reject(&mut self) -> bool {
+        self.lambda *= 10.0;
+        self.lambda > Self::MAX
+    }
+}
+
+impl Default for Damping {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
 /// Minimises from `x0` (unknowns in metres): stops when [`converged`], or when no
 /// damping makes a step that lowers the cost (the minimum to rounding).
 ///
@@ -70,11 +123,11 @@ pub fn minimize<const N: usize>(
 ) -> Result<Solution<N>, Failure> {
     let mut x = x0;
     let mut current = normal_at(&x);
-    let mut lambda = 1e-6;
+    let mut damping = Damping::new();
     for it in 1..=max_iterations {
         let mut damped = current.jtj;
         for i in 0..N {
-            damped[(i, i)] += lambda * current.jtj[(i, i)].max(1e-30);
+            damped[(i, i)] += damping.of(current.jtj[(i, i)]);
         }
         let step = damped
             .cholesky()
@@ -86,16 +139,13 @@ pub fn minimize<const N: usize>(
             let done = converged(step.amax(), current.cost, next.cost);
             x = candidate;
             current = next;
-            lambda = (lambda * 0.1).max(1e-12);
+            damping.accept();
             if done {
                 return finish(x, current, it);
             }
-        } else {
-            lambda *= 10.0;
-            if lambda > 1e12 || at_rounding_floor(step.amax(), current.cost, next.cost) {
-                // No step lowers the cost: at the minimum to rounding.
-                return finish(x, current, it);
-            }
+        } else if damping.reject() || at_rounding_floor(step.amax(), current.cost, next.cost) {
+            // No step lowers the cost: at the minimum to rounding.
+            return finish(x, current, it);
         }
     }
     Err(Failure::NotConverged)

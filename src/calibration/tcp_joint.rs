@@ -10,7 +10,7 @@
 //! for `c`: fixed-size arithmetic, no allocation per touch or per iteration once a
 //! [`JointSolver`] is built.
 
-use super::levenberg_marquardt::{at_rounding_floor, converged};
+use super::levenberg_marquardt::{Damping, at_rounding_floor, converged};
 use super::sphere_fit_algebraic::fit_algebraic;
 use super::tcp_stacked;
 use crate::math::{Mat3, Vec3};
@@ -226,12 +226,12 @@ impl JointSolver {
         touches: &[JointTouch],
         state: &mut JointState,
     ) -> Result<JointSolution, JointFailure> {
-        let mut lambda = 1e-6;
+        let mut damping = Damping::new();
         let (mut c_block, mut g_c, mut cost) = accumulate(&mut self.blocks, touches, state);
         let mut trial = std::mem::take(&mut self.trial);
         let mut outcome = Err(JointFailure::NotConverged);
         for it in 1..=self.max_iterations.max(1) {
-            let Some(dc) = self.step(&c_block, &g_c, lambda, state) else {
+            let Some(dc) = self.step(&c_block, &g_c, &damping, state) else {
                 outcome = Err(JointFailure::Singular);
                 break;
             };
@@ -253,12 +253,11 @@ impl JointSolver {
                 std::mem::swap(state, &mut trial);
                 std::mem::swap(&mut self.blocks, &mut self.spare);
                 (c_block, g_c, cost) = (trial_c, trial_g, trial_cost);
-                lambda = (lambda * 0.1).max(1e-12);
+                damping.accept();
                 done
             } else {
-                lambda *= 10.0;
                 // No step lowers the cost: at the minimum to rounding.
-                lambda > 1e12 || at_rounding_floor(step_max, cost, trial_cost)
+                damping.reject() || at_rounding_floor(step_max, cost, trial_cost)
             };
             if done {
                 outcome = self.finish(state, cost, it, &c_block);
@@ -277,17 +276,23 @@ impl JointSolver {
 
     /// One damped Gauss–Newton step by block elimination; leaves each stylus's step in
     /// its block and returns the centre's. `None` when singular.
-    fn step(&mut self, c_block: &Mat3, g_c: &Vec3, lambda: f64, s: &JointState) -> Option<Vec3> {
+    fn step(
+        &mut self,
+        c_block: &Mat3,
+        g_c: &Vec3,
+        damping: &Damping,
+        s: &JointState,
+    ) -> Option<Vec3> {
         let mut schur = *c_block;
         for i in 0..3 {
-            schur[(i, i)] += lambda * c_block[(i, i)].max(1e-30);
+            schur[(i, i)] += damping.of(c_block[(i, i)]);
         }
         let mut rhs = -*g_c;
         for (k, block) in self.blocks.iter_mut().enumerate() {
             let mut a = block.a;
             for i in 0..4 {
                 if i < 3 || s.rho_free[k] {
-                    a[(i, i)] += lambda * block.a[(i, i)].max(1e-30);
+                    a[(i, i)] += damping.of(block.a[(i, i)]);
                 }
             }
             block.a_inv = a.cholesky()?.inverse();
