@@ -3,6 +3,10 @@
 //! Everything inside tcpcal is SI (metres, radians) in `f64`. Files use millimetres and
 //! degrees; the conversion constants live here too.
 //!
+//! The crate has one precision and spells it `f64` (there is no `Real` alias to switch):
+//! the aliases below fix nalgebra's scalar to it, and every other file takes its vector
+//! and matrix types from here rather than from nalgebra.
+//!
 //! Rotation conventions (see `shared/design.md`):
 //! - KUKA `A, B, C`: `R = Rz(A)·Ry(B)·Rx(C)` (the paper's eq. 22), the default;
 //! - fixed-axis roll–pitch–yaw: `R = Rz(yaw)·Ry(pitch)·Rx(roll)` (the same matrix with
@@ -10,14 +14,36 @@
 //! - unit quaternion, scalar first (ABB's q1..q4);
 //! - rotation vector (UR's rx, ry, rz): angle `|r|`, axis `r/|r|`.
 
-use nalgebra::{Matrix3, Quaternion, Rotation3, UnitQuaternion, Vector3};
+use nalgebra::{
+    Const, LU, Matrix3, Matrix4, Matrix4x3, Matrix6, Quaternion, Rotation3, SMatrix, SVector, Unit,
+    UnitQuaternion, Vector3, Vector4, Vector6,
+};
 
-/// The scalar type of the whole crate.
-pub type Real = f64;
 /// A 3-vector (a point or a direction), metres when it is a position.
 pub type Vec3 = Vector3<f64>;
+/// A unit 3-vector (an axis).
+pub type UnitVec3 = Unit<Vector3<f64>>;
 /// A 3×3 matrix; as a rotation it is orthonormal with determinant +1.
 pub type Mat3 = Matrix3<f64>;
+/// A rotation as nalgebra's `Rotation3`, for its constructors (axis–angle, between two
+/// vectors); the crate stores rotations as [`Mat3`].
+pub type Rot3 = Rotation3<f64>;
+/// A 4-vector (a sphere's centre and radius, one stylus block's unknowns).
+pub type Vec4 = Vector4<f64>;
+/// A 4×4 matrix (normal equations of four unknowns).
+pub type Mat4 = Matrix4<f64>;
+/// A 4×3 matrix (the coupling of four unknowns with a 3-vector).
+pub type Mat4x3 = Matrix4x3<f64>;
+/// A 6-vector: joint angles in radians, or a twist (translation, rotation vector).
+pub type Vec6 = Vector6<f64>;
+/// A 6×6 matrix (a six-joint Jacobian or its normal matrix).
+pub type Mat6 = Matrix6<f64>;
+/// The LU factorisation of a [`Mat6`].
+pub type Lu6 = LU<f64, Const<6>, Const<6>>;
+/// An `N`-vector (the unknowns of a fixed-size least-squares problem).
+pub type VecN<const N: usize> = SVector<f64, N>;
+/// An `N`×`N` matrix.
+pub type MatN<const N: usize> = SMatrix<f64, N, N>;
 
 /// Metres per millimetre.
 pub const M_PER_MM: f64 = 1e-3;

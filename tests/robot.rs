@@ -1,10 +1,10 @@
 //! Robots: URDF loading, forward kinematics against the D-H formula, Jacobian, inverse
 //! kinematics round trips (closed form and damped least squares), the error model.
 
-use nalgebra::Vector6;
 use proptest::prelude::*;
 use std::f64::consts::{FRAC_PI_2, PI};
 use std::path::{Path, PathBuf};
+use tcpcal::math::Vec6;
 use tcpcal::math::{Mat3, Vec3, abc_to_matrix, deg, mm, rot_x, rot_z, rotation_angle_between};
 use tcpcal::robot::{
     ChainEnds, DlsOptions, IkError, Joints, KinematicErrorModel, KinematicErrors, Pose, Robot,
@@ -133,7 +133,7 @@ proptest! {
                 let (p, m) = (chain.forward(&qp), chain.forward(&qm));
                 let v = (p.translation - m.translation) / (2.0 * h);
                 let w = tcpcal::robot::pose::rotation_log(&(p.rotation * m.rotation.transpose())) / (2.0 * h);
-                let numeric = Vector6::new(v.x, v.y, v.z, w.x, w.y, w.z);
+                let numeric = Vec6::new(v.x, v.y, v.z, w.x, w.y, w.z);
                 prop_assert!((jac.column(i) - numeric).amax() < 1e-7, "{file} column {i}");
             }
             prop_assert!((pose.translation - chain.forward(&q).translation).norm() < 1e-15);

@@ -4,15 +4,15 @@
 //! passes a function that returns the normal equations `JᵀJ`, the gradient `Jᵀr` and the
 //! cost `Σ r²` at a point.
 
-use nalgebra::{SMatrix, SVector};
+use crate::math::{MatN, VecN};
 
 /// The normal equations of a least-squares problem at one point.
 #[derive(Debug, Clone, Copy)]
 pub struct Normal<const N: usize> {
     /// `JᵀJ`, symmetric positive semi-definite (unknowns in metres).
-    pub jtj: SMatrix<f64, N, N>,
+    pub jtj: MatN<N>,
     /// `Jᵀr`: half the gradient of the cost.
-    pub gradient: SVector<f64, N>,
+    pub gradient: VecN<N>,
     /// `Σ r²`, square metres for residuals in metres.
     pub cost: f64,
 }
@@ -21,7 +21,7 @@ pub struct Normal<const N: usize> {
 #[derive(Debug, Clone, Copy)]
 pub struct Solution<const N: usize> {
     /// The minimiser (to rounding: see [`converged`] and [`at_rounding_floor`]).
-    pub x: SVector<f64, N>,
+    pub x: VecN<N>,
     /// The normal equations at `x`; `jtj` is positive definite.
     pub normal: Normal<N>,
     /// Iterations used, counting rejected steps (1 ..= the cap).
@@ -117,9 +117,9 @@ impl Default for Damping {
 /// # Errors
 /// [`Failure::Singular`] or [`Failure::NotConverged`].
 pub fn minimize<const N: usize>(
-    x0: SVector<f64, N>,
+    x0: VecN<N>,
     max_iterations: usize,
-    mut normal_at: impl FnMut(&SVector<f64, N>) -> Normal<N>,
+    mut normal_at: impl FnMut(&VecN<N>) -> Normal<N>,
 ) -> Result<Solution<N>, Failure> {
     let mut x = x0;
     let mut current = normal_at(&x);
@@ -152,7 +152,7 @@ pub fn minimize<const N: usize>(
 }
 
 fn finish<const N: usize>(
-    x: SVector<f64, N>,
+    x: VecN<N>,
     normal: Normal<N>,
     iterations: usize,
 ) -> Result<Solution<N>, Failure> {

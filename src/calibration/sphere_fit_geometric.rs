@@ -7,8 +7,7 @@
 use super::levenberg_marquardt::{Failure, Normal, condition, minimize};
 use super::sphere_fit_algebraic::{Sphere, fit_algebraic};
 use crate::error::{Error, Result};
-use crate::math::Vec3;
-use nalgebra::{Matrix3, Matrix4, Vector4};
+use crate::math::{Mat3, Mat4, Vec3, Vec4};
 
 const MAX_ITERATIONS: usize = 100;
 
@@ -52,18 +51,18 @@ fn direction(p: &Vec3, c: &Vec3) -> (Vec3, f64) {
 /// when the iteration does not settle.
 pub fn fit_geometric(points: &[Vec3]) -> Result<GeometricFit> {
     let start = fit_algebraic(points)?;
-    let x0 = Vector4::new(start.center.x, start.center.y, start.center.z, start.radius);
+    let x0 = Vec4::new(start.center.x, start.center.y, start.center.z, start.radius);
     let solution = minimize(x0, MAX_ITERATIONS, |x| {
         let c = Vec3::new(x[0], x[1], x[2]);
         let mut n = Normal {
-            jtj: Matrix4::zeros(),
-            gradient: Vector4::zeros(),
+            jtj: Mat4::zeros(),
+            gradient: Vec4::zeros(),
             cost: 0.0,
         };
         for p in points {
             let (u, dist) = direction(p, &c);
             let r = dist - x[3];
-            let j = Vector4::new(-u.x, -u.y, -u.z, -1.0);
+            let j = Vec4::new(-u.x, -u.y, -u.z, -1.0);
             n.jtj += j * j.transpose();
             n.gradient += j * r;
             n.cost += r * r;
@@ -91,7 +90,7 @@ pub fn fit_known_radius(points: &[Vec3], radius: f64) -> Result<GeometricFit> {
     let start = fit_algebraic(points)?;
     let solution = minimize(start.center, MAX_ITERATIONS, |c| {
         let mut n = Normal {
-            jtj: Matrix3::zeros(),
+            jtj: Mat3::zeros(),
             gradient: Vec3::zeros(),
             cost: 0.0,
         };

@@ -8,9 +8,8 @@
 //! substitution. Both fall back to the robot's general solver when the shortcut does not
 //! converge or leaves the joint limits, so the answer never depends on the shortcut.
 
-use crate::math::Vec3;
+use crate::math::{Lu6, Vec3, Vec6};
 use crate::robot::{IkError, Joints, Pose, Robot};
-use nalgebra::{Const, LU, Vector6};
 
 /// Newton iterations before falling back to the general solver.
 const MAX_STEPS: usize = 6;
@@ -31,15 +30,15 @@ const MAX_STEP: f64 = 0.2;
 /// The pose error of `pose` against `target` as a twist (position, rotation vector),
 /// base frame.
 #[inline]
-fn pose_error(target: &Pose, pose: &Pose) -> Vector6<f64> {
+fn pose_error(target: &Pose, pose: &Pose) -> Vec6 {
     let dp = target.translation - pose.translation;
     let dr = crate::robot::pose::rotation_log(&(target.rotation * pose.rotation.transpose()));
-    Vector6::new(dp.x, dp.y, dp.z, dr.x, dr.y, dr.z)
+    Vec6::new(dp.x, dp.y, dp.z, dr.x, dr.y, dr.z)
 }
 
 /// Whether a pose error is within the tolerances.
 #[inline]
-fn converged(e: &Vector6<f64>) -> bool {
+fn converged(e: &Vec6) -> bool {
     e.fixed_rows::<3>(0).amax() < POSITION_TOLERANCE
         && e.fixed_rows::<3>(3).amax() < ROTATION_TOLERANCE
 }
@@ -81,7 +80,7 @@ pub fn inverse_near(robot: &Robot, target: &Pose, near: &Joints) -> Result<Joint
 #[derive(Clone)]
 pub struct LocalIk<'a> {
     robot: &'a Robot,
-    lu: LU<f64, Const<6>, Const<6>>,
+    lu: Lu6,
 }
 
 impl<'a> LocalIk<'a> {
@@ -96,7 +95,7 @@ impl<'a> LocalIk<'a> {
     /// metres) at constant orientation, at the factorised configuration; for a unit
     /// direction, the joint motion per metre of travel.
     pub fn joint_motion(&self, translation: &Vec3) -> Joints {
-        let twist = Vector6::new(translation.x, translation.y, translation.z, 0.0, 0.0, 0.0);
+        let twist = Vec6::new(translation.x, translation.y, translation.z, 0.0, 0.0, 0.0);
         self.lu.solve(&twist).unwrap_or_else(Joints::zeros)
     }
 

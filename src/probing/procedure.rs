@@ -9,7 +9,7 @@
 //! centre at contact; its *direction* is the motion: toward the centre (`radial`) or
 //! along the stylus axis for every touch (`axial`).
 
-use crate::math::{Mat3, Vec3};
+use crate::math::{Mat3, Rot3, UnitVec3, Vec3};
 use crate::robot::Joints;
 use rand::RngExt;
 use rand::SeedableRng;
@@ -143,9 +143,8 @@ pub fn random_orientations(count: usize, cone: f64, seed: u64) -> Vec<Mat3> {
             let axis_angle = rng.random_range(0.0..std::f64::consts::TAU);
             // Uniform over the cone's solid angle.
             let tilt = (1.0 - rng.random::<f64>() * (1.0 - cone.cos())).acos();
-            let axis =
-                nalgebra::Unit::new_normalize(Vec3::new(axis_angle.cos(), axis_angle.sin(), 0.0));
-            let tilt_m = *nalgebra::Rotation3::from_axis_angle(&axis, tilt).matrix();
+            let axis = UnitVec3::new_normalize(Vec3::new(axis_angle.cos(), axis_angle.sin(), 0.0));
+            let tilt_m = *Rot3::from_axis_angle(&axis, tilt).matrix();
             tilt_m * crate::math::rot_z(turn)
         })
         .collect()

@@ -6,15 +6,14 @@
 //! on fixed-size matrices, without allocation.
 
 use super::pose::Pose;
-use crate::math::{Mat3, Vec3};
-use nalgebra::{Matrix6, SVector};
+use crate::math::{Mat3, Mat6, Vec3, Vec6};
 
 /// The six joint angles of an arm, radians.
-pub type Joints = SVector<f64, 6>;
+pub type Joints = Vec6;
 
 /// The 6×6 geometric Jacobian: rows `[v; ω]` (linear velocity of the flange origin, then
 /// angular velocity, both in the base frame) per unit joint rate.
-pub type Jacobian = Matrix6<f64>;
+pub type Jacobian = Mat6;
 
 /// Number of joints of every chain tcpcal handles.
 pub const JOINT_COUNT: usize = 6;

@@ -4,7 +4,7 @@
 use super::chain::{Chain, JOINT_COUNT, Joints};
 use super::ik_error::IkError;
 use super::pose::{Pose, rotation_log};
-use nalgebra::{Matrix6, Vector6};
+use crate::math::{Mat6, Vec6};
 
 /// Settings of the damped-least-squares solver. Every field has a default.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -40,14 +40,14 @@ impl Default for DlsOptions {
 
 /// Error twist `[Δp; Δθ]` from the current pose to the target, base frame.
 #[inline]
-fn pose_error(current: &Pose, target: &Pose) -> Vector6<f64> {
+fn pose_error(current: &Pose, target: &Pose) -> Vec6 {
     let dp = target.translation - current.translation;
     let dr = rotation_log(&(target.rotation * current.rotation.transpose()));
-    Vector6::new(dp.x, dp.y, dp.z, dr.x, dr.y, dr.z)
+    Vec6::new(dp.x, dp.y, dp.z, dr.x, dr.y, dr.z)
 }
 
 #[inline]
-fn split_norms(e: &Vector6<f64>) -> (f64, f64) {
+fn split_norms(e: &Vec6) -> (f64, f64) {
     (e.fixed_rows::<3>(0).norm(), e.fixed_rows::<3>(3).norm())
 }
 
@@ -76,7 +76,7 @@ pub fn solve_dls(
             return Ok(q);
         }
         let jt = jac.transpose();
-        let mut normal: Matrix6<f64> = jt * jac;
+        let mut normal: Mat6 = jt * jac;
         for i in 0..JOINT_COUNT {
             normal[(i, i)] += lambda * lambda;
         }

@@ -13,8 +13,7 @@ use super::chain::{Chain, JOINT_COUNT};
 use super::model::{LinkCollider, Primitive, RobotModel};
 use super::pose::Pose;
 use crate::error::{Error, Result};
-use crate::math::{Mat3, Vec3};
-use nalgebra::Rotation3;
+use crate::math::{Mat3, Rot3, Vec3};
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
@@ -553,8 +552,8 @@ fn alignment_to_z(axis: &Vec3) -> Mat3 {
         return Mat3::identity();
     }
     if (axis + z).norm() < 1e-12 {
-        return *Rotation3::from_axis_angle(&Vec3::x_axis(), std::f64::consts::PI).matrix();
+        return *Rot3::from_axis_angle(&Vec3::x_axis(), std::f64::consts::PI).matrix();
     }
-    let rotation = Rotation3::rotation_between(&z, axis).unwrap_or_else(Rotation3::identity);
+    let rotation = Rot3::rotation_between(&z, axis).unwrap_or_else(Rot3::identity);
     *rotation.matrix()
 }

@@ -2,8 +2,8 @@
 //! stylus balls and stems as analytic balls and capsules, everything else as a parry
 //! shape with a bounding sphere for pruning.
 
-use crate::math::Vec3;
 use crate::math::parry_convert::to_parry_vector;
+use crate::math::{Rot3, Vec3};
 use crate::robot::{LinkCollider, Pose, Primitive};
 use crate::tool::{Stylus, Tool, ToolShape};
 use parry3d_f64::shape::{Ball, Capsule, Cuboid, Cylinder, SharedShape};
@@ -56,9 +56,8 @@ pub(crate) struct MovingCollider {
 /// `Rotation` taking parry's cylinder axis (y) onto the segment `from → to`.
 fn y_onto(from: &Vec3, to: &Vec3) -> Pose {
     let axis = (to - from).normalize();
-    let r = nalgebra::Rotation3::rotation_between(&Vec3::y(), &axis).unwrap_or_else(|| {
-        nalgebra::Rotation3::from_axis_angle(&Vec3::x_axis(), std::f64::consts::PI)
-    });
+    let r = Rot3::rotation_between(&Vec3::y(), &axis)
+        .unwrap_or_else(|| Rot3::from_axis_angle(&Vec3::x_axis(), std::f64::consts::PI));
     Pose::new(*r.matrix(), (from + to) * 0.5)
 }
 
