@@ -270,11 +270,65 @@ fn same_seed_gives_a_bit_identical_log() {
     assert_ne!(a, c);
 }
 
+/// The two-sided `p`-quantiles `(lower, upper)` of χ² with `k` degrees of freedom for
+/// `z` = the standard normal's upper quantile (Wilson–Hilferty, within 0.5 % at k ≥ 100).
+fn chi_square_bounds(k: f64, z: f64) -> (f64, f64) {
+    let h = 2.0 / (9.0 * k);
+    let q = |z: f64| k * (1.0 - h + z * h.sqrt()).powi(3);
+    (q(-z), q(z))
+}
+
 #[test]
 fn manual_alignment_with_operator_noise_scatters_like_its_model() {
-    // The operator's error is the only error: the four-point TCP moves by an amount of
-    // the order of the alignment error, and the sphere method stays exact.
-    let s = scenario("[operator]\nlateral_sigma_mm = 0.1\ndepth_sigma_mm = 0.2\n");
+    // The operator model promises a true-tip error of σ_lateral along the two axes
+    // across the line of sight (+y: base z and x), σ_depth along it (base y), plus the
+    // pin's wobble σ_wobble on base x and y, with zero mean. Every other error is off,
+    // so over N seeded alignments the per-axis sample variance must pass a two-sided
+    // χ²(N − 1) test at 0.1 % and the mean a 3.29 σ/√N test.
+    let s = scenario(
+        "[operator]\nlateral_sigma_mm = 0.1\ndepth_sigma_mm = 0.2\npin_wobble_sigma_mm = 0.05\n",
+    );
+    let (lateral, depth, wobble) = (0.1_f64, 0.2_f64, 0.05_f64);
+    let sigma_mm = Vec3::new(lateral.hypot(wobble), depth.hypot(wobble), lateral);
+    let world = trial_world(&s, &mut trial_rng(3, 0)).unwrap();
+    let models = probing_models(&s);
+    let t = world.tool.styli[0].ball_center;
+    const N: usize = 400;
+    let errors: Vec<Vec3> = (0..N)
+        .map(|i| {
+            let mut rng = trial_rng(11, i as u64);
+            let rotation = s.procedure.orientations[i % s.procedure.orientations.len()];
+            let mut seed = s.procedure.ik_seed;
+            let (_, q) = s
+                .operator
+                .align(&world, &models.noise, 0, &rotation, &mut seed, &mut rng)
+                .unwrap_or_else(|e| panic!("alignment {i}: {e}"));
+            let tip = world.robot.truth.forward(&q).transform_point(&t);
+            (tip - world.scene.pin_tip) * 1e3
+        })
+        .collect();
+    let n = N as f64;
+    let mean = errors.iter().sum::<Vec3>() / n;
+    let (lo, hi) = chi_square_bounds(n - 1.0, 3.2905);
+    for axis in 0..3 {
+        let sigma = sigma_mm[axis];
+        let ss: f64 = errors.iter().map(|e| (e[axis] - mean[axis]).powi(2)).sum();
+        let statistic = ss / (sigma * sigma);
+        assert!(
+            (lo..=hi).contains(&statistic),
+            "axis {axis}: sample σ {:.4} mm against the model's {sigma:.4} mm \
+             (χ² {statistic:.1} outside [{lo:.1}, {hi:.1}])",
+            (ss / (n - 1.0)).sqrt()
+        );
+        assert!(
+            mean[axis].abs() < 3.2905 * sigma / n.sqrt(),
+            "axis {axis}: mean {:.4} mm",
+            mean[axis]
+        );
+    }
+
+    // In a calibration the four-point TCP moves by about the alignment error; the
+    // sphere method does not see the operator and stays exact.
     let sim = simulate(&s, 3, 0);
     let fp = tcp_error_mm(&sim.log, Method::FourPoint, SphereFit::Algebraic);
     assert!(
