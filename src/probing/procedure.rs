@@ -45,9 +45,9 @@ pub struct Procedure {
     pub touches_per_group: usize,
     /// Polar angle of the ring, radians.
     pub ring_polar: f64,
-    /// Approach of the touches.
+    /// The direction each touch moves in: radial (toward the centre) or axial.
     pub approach: Approach,
-    /// Where the pattern is centred.
+    /// Where each group's pattern (pole touch and ring) is centred on the sphere.
     pub pole: Pole,
     /// Stand-off before the touch, metres.
     pub standoff: f64,
@@ -60,11 +60,11 @@ pub struct Procedure {
 /// One planned touch.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TouchTarget {
-    /// Group (orientation) index.
+    /// Group index, 0-based: the index into [`Procedure::orientations`].
     pub group: usize,
-    /// Touch index within the group.
+    /// Touch index within the group, 0-based (0 is the pole touch).
     pub index: usize,
-    /// Flange orientation.
+    /// Flange orientation of the group, base frame (constant along the move).
     pub rotation: Mat3,
     /// Unit vector from the sphere centre to the ball centre at the planned contact.
     pub normal: Vec3,

@@ -20,14 +20,14 @@ pub enum Distribution {
     Fixed(f64),
     /// Gaussian.
     Normal {
-        /// Mean.
+        /// Mean, in the unit of the quantity it draws.
         mean: f64,
         /// Standard deviation (≥ 0).
         std: f64,
     },
     /// Uniform on `[low, high]`.
     Uniform {
-        /// Lower end.
+        /// Lower end, in the unit of the quantity it draws.
         low: f64,
         /// Upper end (≥ `low`).
         high: f64,

@@ -43,7 +43,7 @@ pub struct UrGeometry {
 pub struct UrSolutions {
     /// The solutions; only the first `count` are valid.
     pub joints: [Joints; 8],
-    /// How many are valid.
+    /// How many of `joints` are valid (0 when the pose is out of reach, at most 8).
     pub count: usize,
 }
 

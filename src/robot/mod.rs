@@ -41,7 +41,8 @@ pub struct Robot {
     pub truth: Chain,
     /// The closed-form solver of the nominal chain, when it is a UR-type arm.
     pub ur: Option<UrGeometry>,
-    /// The applied kinematic errors.
+    /// The kinematic errors that make `truth` differ from `nominal` (all zero for
+    /// [`Robot::new`]).
     pub errors: KinematicErrors,
 }
 

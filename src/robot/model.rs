@@ -45,7 +45,7 @@ pub struct LinkCollider {
     /// Pose of the primitive in the body's frame (for a moving body, the frame of its
     /// joint after rotation, see [`Chain::joint_frames`]).
     pub pose_in_body: Pose,
-    /// The shape.
+    /// The primitive's shape and size, metres, about its pose's origin.
     pub primitive: Primitive,
 }
 
@@ -58,9 +58,10 @@ pub struct RobotModel {
     pub chain: Chain,
     /// The names of the six revolute joints, base to flange.
     pub joint_names: [String; JOINT_COUNT],
-    /// The base link's name.
+    /// The URDF link the chain starts from (named in the scenario, or the tree's root).
     pub base_link: String,
-    /// The flange link's name.
+    /// The URDF link the chain ends at, whose frame is the flange (named, or the
+    /// unbranched tree's leaf).
     pub flange_link: String,
     /// Collision primitives of the base and the moving links.
     pub colliders: Vec<LinkCollider>,

@@ -12,11 +12,13 @@ use crate::math::{Vec3, mm};
 /// Radii read from comment lines, in metres.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct CommentRadii {
-    /// `sphere_radius_mm`.
+    /// The sphere radius from `sphere_radius_mm`, metres; `None` when no line states it.
     pub sphere: Option<f64>,
-    /// `ball_radius_mm` (every stylus).
+    /// The ball radius of every stylus from `ball_radius_mm`, metres; `None` when no
+    /// line states it.
     pub ball_all: Option<f64>,
-    /// `ball_radius_mm.NAME`.
+    /// Ball radii of single styli from `ball_radius_mm.NAME`, metres, in file order
+    /// (these override `ball_all`).
     pub ball_named: Vec<(String, f64)>,
 }
 

@@ -1,8 +1,8 @@
 //! Touches: the pipeline stage where simulated and real data meet.
 //!
 //! A [`TouchLog`] holds every recorded flange pose of a calibration, grouped by
-//! `(stylus, group)` in order of first appearance, in SI units. [`read`] parses the
-//! touch-log CSV of `shared/design.md`; [`write`] writes the same format; a simulator
+//! `(stylus, group)` in order of first appearance, in SI units. [`read_touch_log`] parses the
+//! touch-log CSV of `shared/design.md`; [`write_touch_log`] writes the same format; a simulator
 //! builds a log with [`TouchLogBuilder`].
 
 mod comments;
@@ -73,7 +73,7 @@ impl OrientationFormat {
 /// One stylus of the probe as the log knows it.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Stylus {
-    /// The stylus's name (the `stylus` column).
+    /// The stylus's name as written in the `stylus` column (non-empty).
     pub name: String,
     /// Its ruby ball radius in metres, when the log or the user states it.
     pub ball_radius: Option<f64>,
@@ -84,13 +84,13 @@ pub struct Stylus {
 pub struct Group {
     /// Index into [`TouchLog::styli`].
     pub stylus: usize,
-    /// The value of the `group` column.
+    /// The group's label as written in the `group` column (non-empty; unique per stylus).
     pub label: String,
     /// Sphere touches or point alignments.
     pub kind: TouchKind,
     /// First touch index (into the touch arrays).
     pub start: usize,
-    /// One past the last touch index.
+    /// One past the last touch index (`end > start`).
     pub end: usize,
     /// The group's orientation: the rotation nearest to the mean of its rows' rotations.
     pub rotation: Mat3,
@@ -133,7 +133,7 @@ pub struct TouchLog {
     pub groups: Vec<Group>,
     /// Flange centre positions in the base frame, metres.
     pub positions: Vec<Vec3>,
-    /// Flange orientations in the base frame.
+    /// Flange orientations in the base frame, one per touch like `positions`.
     pub rotations: Vec<Mat3>,
     /// The 1-based line of each touch in its file (0 when not read from a file).
     pub lines: Vec<u64>,
@@ -147,7 +147,7 @@ pub struct TouchLog {
     pub sphere_radius: Option<f64>,
     /// The orientation columns the log was read with (and is written with).
     pub orientation_format: OrientationFormat,
-    /// Truth statements of a simulated log.
+    /// Truth statements of a simulated log (empty for a measured one).
     pub truth: Truth,
     /// Other comment lines, without the leading `#`, kept for writing back.
     pub comments: Vec<String>,
@@ -190,13 +190,13 @@ impl TouchLog {
 pub struct TouchRow {
     /// Flange position in the base frame, metres.
     pub position: Vec3,
-    /// Flange orientation.
+    /// Flange orientation in the base frame.
     pub rotation: Mat3,
     /// Source line (0 if none).
     pub line: u64,
-    /// Approach direction, if recorded.
+    /// Unit approach direction in the base frame, if recorded.
     pub approach: Option<Vec3>,
-    /// Position after the stop, if recorded.
+    /// Flange position after the stop, base frame, metres, if recorded.
     pub stop: Option<Vec3>,
     /// Joint angles (radians), if recorded.
     pub joints: Option<[f64; 6]>,

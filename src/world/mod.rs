@@ -79,9 +79,11 @@ struct SceneCollider {
 pub struct World {
     /// The robot (nominal and true kinematics).
     pub robot: Robot,
-    /// The tool on the flange.
+    /// The tool on the flange; its shapes are the tool colliders, posed by the true
+    /// flange.
     pub tool: Tool,
-    /// The scene's geometry.
+    /// The fixed scene's sizes and positions, base frame; its shapes are the scene
+    /// colliders.
     pub scene: SceneConfig,
     /// Rigid bodies: one kinematic body per moving link, one for the tool.
     pub bodies: RigidBodySet,

@@ -10,7 +10,7 @@ use crate::robot::{Joints, Pose};
 /// What to check: one stylus, its orientations and touch directions.
 #[derive(Debug, Clone)]
 pub struct TouchPlan<'a> {
-    /// The stylus's name.
+    /// The name of the stylus that touches (one of the tool's; an error otherwise).
     pub stylus: &'a str,
     /// Flange orientations (rotation matrices in the base frame), one group each.
     pub orientations: &'a [Mat3],
@@ -34,11 +34,12 @@ pub struct PlannedTouch {
     pub direction: usize,
     /// Nominal flange pose where the ball would touch the nominal sphere.
     pub flange_contact: Pose,
-    /// Joints at the start pose.
+    /// Nominal joints at the start pose (stand-off back from the contact), radians.
     pub start: Joints,
-    /// Joints at the contact pose.
+    /// Nominal joints at the contact pose, solved from `start`, radians.
     pub contact: Joints,
-    /// Joints at the retract pose.
+    /// Nominal joints at the retract pose, solved from `contact`; the seed of the next
+    /// touch, radians.
     pub retract: Joints,
 }
 
