@@ -9,7 +9,7 @@
 //! centre at contact; its *direction* is the motion: toward the centre (`radial`) or
 //! along the stylus axis for every touch (`axial`).
 
-use crate::math::{Mat3, Vec3};
+use crate::math::{Mat3, Rot3, UnitVec3, Vec3};
 use crate::robot::Joints;
 use rand::RngExt;
 use rand::SeedableRng;
@@ -45,9 +45,9 @@ pub struct Procedure {
     pub touches_per_group: usize,
     /// Polar angle of the ring, radians.
     pub ring_polar: f64,
-    /// Approach of the touches.
+    /// The direction each touch moves in: radial (toward the centre) or axial.
     pub approach: Approach,
-    /// Where the pattern is centred.
+    /// Where each group's pattern (pole touch and ring) is centred on the sphere.
     pub pole: Pole,
     /// Stand-off before the touch, metres.
     pub standoff: f64,
@@ -60,11 +60,11 @@ pub struct Procedure {
 /// One planned touch.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TouchTarget {
-    /// Group (orientation) index.
+    /// Group index, 0-based: the index into [`Procedure::orientations`].
     pub group: usize,
-    /// Touch index within the group.
+    /// Touch index within the group, 0-based (0 is the pole touch).
     pub index: usize,
-    /// Flange orientation.
+    /// Flange orientation of the group, base frame (constant along the move).
     pub rotation: Mat3,
     /// Unit vector from the sphere centre to the ball centre at the planned contact.
     pub normal: Vec3,
@@ -143,9 +143,8 @@ pub fn random_orientations(count: usize, cone: f64, seed: u64) -> Vec<Mat3> {
             let axis_angle = rng.random_range(0.0..std::f64::consts::TAU);
             // Uniform over the cone's solid angle.
             let tilt = (1.0 - rng.random::<f64>() * (1.0 - cone.cos())).acos();
-            let axis =
-                nalgebra::Unit::new_normalize(Vec3::new(axis_angle.cos(), axis_angle.sin(), 0.0));
-            let tilt_m = *nalgebra::Rotation3::from_axis_angle(&axis, tilt).matrix();
+            let axis = UnitVec3::new_normalize(Vec3::new(axis_angle.cos(), axis_angle.sin(), 0.0));
+            let tilt_m = *Rot3::from_axis_angle(&axis, tilt).matrix();
             tilt_m * crate::math::rot_z(turn)
         })
         .collect()
