@@ -127,6 +127,14 @@ pub fn read_to_string(path: &Path, action: &'static str) -> Result<String> {
     std::fs::read_to_string(path).map_err(io_error(path, action))
 }
 
+/// Reads a whole file as bytes; `action` says what for ("cannot read touch log").
+///
+/// # Errors
+/// [`Error::Io`] naming the file and `action`.
+pub fn read(path: &Path, action: &'static str) -> Result<Vec<u8>> {
+    std::fs::read(path).map_err(io_error(path, action))
+}
+
 /// Creates an output directory and its parents.
 ///
 /// # Errors

@@ -13,9 +13,8 @@
 use super::levenberg_marquardt::{Damping, at_rounding_floor, converged};
 use super::sphere_fit_algebraic::fit_algebraic;
 use super::tcp_stacked;
-use crate::math::{Mat3, Vec3};
+use crate::math::{Mat3, Mat4, Mat4x3, Vec3, Vec4};
 use crate::touchlog::{Group, TouchLog};
-use nalgebra::{Matrix4, Matrix4x3, Vector4};
 
 /// The joint method's start for one stylus: the stacked solution (TCP, sphere centre)
 /// from the algebraic sphere fits of its groups `groups` of `log`, without allocating;
@@ -119,22 +118,22 @@ pub fn residual_and_gradient(
 
 #[derive(Debug, Clone, Copy)]
 struct Block {
-    a: Matrix4<f64>,
-    b: Matrix4x3<f64>,
-    g: Vector4<f64>,
-    a_inv: Matrix4<f64>,
-    delta: Vector4<f64>,
+    a: Mat4,
+    b: Mat4x3,
+    g: Vec4,
+    a_inv: Mat4,
+    delta: Vec4,
     tcp_information_inverse: Mat3,
 }
 
 impl Block {
     fn zero() -> Self {
         Block {
-            a: Matrix4::zeros(),
-            b: Matrix4x3::zeros(),
-            g: Vector4::zeros(),
-            a_inv: Matrix4::zeros(),
-            delta: Vector4::zeros(),
+            a: Mat4::zeros(),
+            b: Mat4x3::zeros(),
+            g: Vec4::zeros(),
+            a_inv: Mat4::zeros(),
+            delta: Vec4::zeros(),
             tcp_information_inverse: Mat3::zeros(),
         }
     }
@@ -155,7 +154,7 @@ fn accumulate(
     for touch in touches {
         let k = touch.stylus;
         let (e, dt, dc) = residual_and_gradient(touch, &s.tcp[k], &s.center, s.rho[k]);
-        let jk = Vector4::new(dt.x, dt.y, dt.z, if s.rho_free[k] { -1.0 } else { 0.0 });
+        let jk = Vec4::new(dt.x, dt.y, dt.z, if s.rho_free[k] { -1.0 } else { 0.0 });
         let block = &mut blocks[k];
         block.a += jk * jk.transpose();
         block.b += jk * dc.transpose();

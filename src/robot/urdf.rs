@@ -33,11 +33,7 @@ pub struct ChainEnds {
 /// [`Error::Io`] when the file cannot be read; [`Error::Config`] naming the file and the
 /// joint or link for invalid XML or a chain that is not six revolute joints with limits.
 pub fn load_urdf_file(path: &Path, ends: &ChainEnds) -> Result<RobotModel> {
-    let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
-        path: path.to_path_buf(),
-        action: "cannot read the URDF file",
-        source,
-    })?;
+    let text = crate::io::read_to_string(path, "cannot read the URDF file")?;
     load_urdf_str(&text, path, ends)
 }
 

@@ -110,11 +110,7 @@ impl Tool {
     /// [`Error::Io`] when it cannot be read, [`Error::Config`] naming the file and key
     /// when a value is missing, unknown, or out of range.
     pub fn load(path: &Path) -> Result<Tool> {
-        let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
-            path: path.to_path_buf(),
-            action: "cannot read the tool file",
-            source,
-        })?;
+        let text = crate::io::read_to_string(path, "cannot read the tool file")?;
         Self::from_toml_str(&text, path)
     }
 

@@ -19,11 +19,7 @@ const JOINTS: [&str; 6] = ["j1_deg", "j2_deg", "j3_deg", "j4_deg", "j5_deg", "j6
 /// # Errors
 /// [`Error::Io`] when the file cannot be read; [`Error::Table`] for any format problem.
 pub fn read_touch_log(path: &Path) -> Result<TouchLog> {
-    let bytes = std::fs::read(path).map_err(|source| Error::Io {
-        path: path.to_path_buf(),
-        action: "cannot read touch log",
-        source,
-    })?;
+    let bytes = crate::io::read(path, "cannot read touch log")?;
     parse_touch_log(&bytes, path)
 }
 

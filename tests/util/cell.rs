@@ -79,7 +79,8 @@ fn random_unit(rng: &mut StdRng) -> Vec3 {
 pub fn random_tilt(rng: &mut StdRng, max_rad: f64) -> Mat3 {
     let axis = random_unit(rng);
     let angle = rng.random_range(0.0..=max_rad);
-    *nalgebra::Rotation3::from_axis_angle(&nalgebra::Unit::new_normalize(axis), angle).matrix()
+    *tcpcal::math::Rot3::from_axis_angle(&tcpcal::math::UnitVec3::new_normalize(axis), angle)
+        .matrix()
 }
 
 pub use tcpcal::probing::procedure::around;
