@@ -97,52 +97,7 @@ impl PoseDesign {
         let sv = order.map(|i| eigen.eigenvalues[i].max(0.0).sqrt());
         let weakest = eigen.eigenvectors.column(order[2]).into_owned();
 
-        // Exact duplicates: a direct search among the distinct orientations so far for a
-        // small design, a hash grid over quaternions (both signs looked up) for a large one.
-        let small = rotations.len() <= SMALL_DESIGN;
-        let mut grid: HashMap<[i64; 4], Vec<usize>> = HashMap::new();
-        let mut sets: Vec<Vec<usize>> = Vec::new();
-        let mut representatives: Vec<usize> = Vec::new();
-        for (i, r) in rotations.iter().enumerate() {
-            if small {
-                match representatives
-                    .iter()
-                    .position(|&j| rotation_angle_between(r, &rotations[j]) < DUPLICATE_ANGLE)
-                {
-                    Some(s) => sets[s].push(i),
-                    None => {
-                        sets.push(vec![i]);
-                        representatives.push(i);
-                    }
-                }
-                continue;
-            }
-            let (w, x, y, z) = matrix_to_quaternion(r);
-            let mut found = None;
-            'search: for q in [[w, x, y, z], [-w, -x, -y, -z]] {
-                for key in neighbour_cells(q) {
-                    let Some(list) = grid.get(&key) else { continue };
-                    for &s in list {
-                        if rotation_angle_between(r, &rotations[representatives[s]])
-                            < DUPLICATE_ANGLE
-                        {
-                            found = Some(s);
-                            break 'search;
-                        }
-                    }
-                }
-            }
-            match found {
-                Some(s) => sets[s].push(i),
-                None => {
-                    grid.entry(cell_of([w, x, y, z]))
-                        .or_default()
-                        .push(sets.len());
-                    sets.push(vec![i]);
-                    representatives.push(i);
-                }
-            }
-        }
+        let (sets, representatives) = duplicate_sets(rotations);
         let mut near_duplicates = Vec::new();
         let limit = representatives.len().min(NEAR_DUPLICATE_SEARCH_LIMIT);
         for a in 0..limit {
@@ -172,4 +127,54 @@ impl PoseDesign {
     pub fn is_observable(&self) -> bool {
         self.singular_values[2] >= UNOBSERVABLE_SINGULAR_VALUE
     }
+}
+
+/// The sets of exactly equal orientations (within [`DUPLICATE_ANGLE`]), in order of first
+/// appearance, and the first member of each: a direct search among the distinct
+/// orientations so far for a small design, a hash grid over quaternions (both signs looked
+/// up) for a large one.
+fn duplicate_sets(rotations: &[Mat3]) -> (Vec<Vec<usize>>, Vec<usize>) {
+    let small = rotations.len() <= SMALL_DESIGN;
+    let mut grid: HashMap<[i64; 4], Vec<usize>> = HashMap::new();
+    let mut sets: Vec<Vec<usize>> = Vec::new();
+    let mut representatives: Vec<usize> = Vec::new();
+    for (i, r) in rotations.iter().enumerate() {
+        if small {
+            match representatives
+                .iter()
+                .position(|&j| rotation_angle_between(r, &rotations[j]) < DUPLICATE_ANGLE)
+            {
+                Some(s) => sets[s].push(i),
+                None => {
+                    sets.push(vec![i]);
+                    representatives.push(i);
+                }
+            }
+            continue;
+        }
+        let (w, x, y, z) = matrix_to_quaternion(r);
+        let mut found = None;
+        'search: for q in [[w, x, y, z], [-w, -x, -y, -z]] {
+            for key in neighbour_cells(q) {
+                let Some(list) = grid.get(&key) else { continue };
+                for &s in list {
+                    if rotation_angle_between(r, &rotations[representatives[s]]) < DUPLICATE_ANGLE {
+                        found = Some(s);
+                        break 'search;
+                    }
+                }
+            }
+        }
+        match found {
+            Some(s) => sets[s].push(i),
+            None => {
+                grid.entry(cell_of([w, x, y, z]))
+                    .or_default()
+                    .push(sets.len());
+                sets.push(vec![i]);
+                representatives.push(i);
+            }
+        }
+    }
+    (sets, representatives)
 }

@@ -50,14 +50,11 @@ pub fn simulate(scenario_file: &Path, export: &Path, seed: Option<u64>) -> Resul
     )?;
     let mut log = sim.log;
     if log.is_empty() {
-        return Err(Error::degenerate(
-            "*",
-            format!(
-                "{}: no touch gave a pose: {}",
-                scenario_file.display(),
-                sim.faults.join("; ")
-            ),
-        ));
+        return Err(Error::degenerate_data(format!(
+            "{}: no touch gave a pose: {}",
+            scenario_file.display(),
+            sim.faults.join("; ")
+        )));
     }
     log.comments.push(format!(
         " simulated by tcpcal {} from scenario `{}` ({}), seed {seed}, trial 0",

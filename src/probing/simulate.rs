@@ -73,7 +73,7 @@ pub fn simulate_calibration<R: Rng + ?Sized>(
     let mut log = recorder
         .builder
         .finish()
-        .map_err(|_| Error::degenerate("*", "inconsistent simulated rows"))?;
+        .map_err(|_| Error::degenerate_data("inconsistent simulated rows"))?;
     log.sphere_radius = Some(world.scene.sphere_radius);
     for s in &mut log.styli {
         if let Some((_, t)) = world.tool.stylus(&s.name) {

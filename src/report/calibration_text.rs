@@ -1,7 +1,7 @@
 //! The readable report of `tcpcal calibrate`: per stylus the TCP with its standard
 //! deviations, the residuals, the per-group fits, the pose design, and the warnings.
 
-use crate::calibration::Calibration;
+use crate::calibration::{Calibration, StylusCalibration};
 use crate::math::{Vec3, to_mm};
 use crate::touchlog::TouchLog;
 use std::fmt::Write as _;
@@ -42,66 +42,8 @@ pub fn calibration_text(log: &TouchLog, c: &Calibration) -> String {
         let _ = writeln!(out, "shared sphere centre (mm): {}", v3(center, 4));
     }
     for s in &c.styli {
-        let _ = writeln!(out);
-        let _ = writeln!(out, "stylus `{}`", s.name);
-        let _ = writeln!(out, "  TCP (mm)        {}", v3(&s.tcp, 4));
-        let _ = writeln!(
-            out,
-            "  std (mm)        {}   ({} residual degrees of freedom)",
-            v3(&s.std(), 4),
-            s.dof
-        );
-        if let Some((_, truth)) = log.truth.tcp.iter().find(|(n, _)| *n == s.name) {
-            let _ = writeln!(
-                out,
-                "  truth (mm)      {}   error {:.6} mm",
-                v3(truth, 4),
-                to_mm((s.tcp - truth).norm())
-            );
-        }
-        let what = if c.method.uses_sphere() {
-            "sphere centre"
-        } else {
-            "pin point   "
-        };
-        let _ = writeln!(out, "  {what} (mm) {}", v3(&s.reference_point, 4));
-        if let Some(rho) = s.rho {
-            let _ = writeln!(out, "  ρ = sphere + ball radius (mm) {:.4}", to_mm(rho));
-        }
-        let _ = writeln!(out, "  rms residual    {:.4} mm", to_mm(s.rms_residual));
-        let sv = s.design.singular_values;
-        let _ = writeln!(
-            out,
-            "  pose design     {} distinct orientations, singular values {:.3} {:.3} {:.3}, condition {:.2}",
-            s.design.distinct_orientations, sv[0], sv[1], sv[2], s.design.condition
-        );
-        let _ = writeln!(
-            out,
-            "  {:>8} {:>5} {:>7} {:>34} {:>10} {:>9} {:>8} {:>10}",
-            "group",
-            "line",
-            "touches",
-            "centre P_i (mm)",
-            "radius mm",
-            "rms mm",
-            "cap deg",
-            "closure mm"
-        );
-        for g in s.groups.iter().take(MAX_GROUP_ROWS) {
-            let _ = writeln!(
-                out,
-                "  {:>8} {:>5} {:>7} {:>34} {:>10} {:>9.4} {:>8} {:>10}",
-                g.label,
-                g.line,
-                g.touches,
-                g.center.as_ref().map_or("-".into(), |p| v3(p, 3)),
-                g.radius.map_or("-".into(), |r| format!("{:.4}", to_mm(r))),
-                to_mm(g.rms_residual),
-                g.cap_half_angle
-                    .map_or("-".into(), |a| format!("{:.1}", a.to_degrees())),
-                g.closure.map_or("-".into(), |c| format!("{:.4}", to_mm(c)))
-            );
-        }
+        write_stylus(&mut out, log, c, s);
+        write_groups(&mut out, s);
     }
     if c.styli.iter().any(|s| s.groups.len() > MAX_GROUP_ROWS) {
         let _ = writeln!(
@@ -117,4 +59,74 @@ pub fn calibration_text(log: &TouchLog, c: &Calibration) -> String {
         }
     }
     out
+}
+
+/// A stylus's TCP, std, truth (simulated logs), reference point, ρ, residual and pose
+/// design.
+fn write_stylus(out: &mut String, log: &TouchLog, c: &Calibration, s: &StylusCalibration) {
+    let _ = writeln!(out);
+    let _ = writeln!(out, "stylus `{}`", s.name);
+    let _ = writeln!(out, "  TCP (mm)        {}", v3(&s.tcp, 4));
+    let _ = writeln!(
+        out,
+        "  std (mm)        {}   ({} residual degrees of freedom)",
+        v3(&s.std(), 4),
+        s.dof
+    );
+    if let Some((_, truth)) = log.truth.tcp.iter().find(|(n, _)| *n == s.name) {
+        let _ = writeln!(
+            out,
+            "  truth (mm)      {}   error {:.6} mm",
+            v3(truth, 4),
+            to_mm((s.tcp - truth).norm())
+        );
+    }
+    let what = if c.method.uses_sphere() {
+        "sphere centre"
+    } else {
+        "pin point   "
+    };
+    let _ = writeln!(out, "  {what} (mm) {}", v3(&s.reference_point, 4));
+    if let Some(rho) = s.rho {
+        let _ = writeln!(out, "  ρ = sphere + ball radius (mm) {:.4}", to_mm(rho));
+    }
+    let _ = writeln!(out, "  rms residual    {:.4} mm", to_mm(s.rms_residual));
+    let sv = s.design.singular_values;
+    let _ = writeln!(
+        out,
+        "  pose design     {} distinct orientations, singular values {:.3} {:.3} {:.3}, condition {:.2}",
+        s.design.distinct_orientations, sv[0], sv[1], sv[2], s.design.condition
+    );
+}
+
+/// The table of a stylus's first [`MAX_GROUP_ROWS`] groups; `-` where a group has no
+/// value of its own.
+fn write_groups(out: &mut String, s: &StylusCalibration) {
+    let _ = writeln!(
+        out,
+        "  {:>8} {:>5} {:>7} {:>34} {:>10} {:>9} {:>8} {:>10}",
+        "group",
+        "line",
+        "touches",
+        "centre P_i (mm)",
+        "radius mm",
+        "rms mm",
+        "cap deg",
+        "closure mm"
+    );
+    for g in s.groups.iter().take(MAX_GROUP_ROWS) {
+        let _ = writeln!(
+            out,
+            "  {:>8} {:>5} {:>7} {:>34} {:>10} {:>9.4} {:>8} {:>10}",
+            g.label,
+            g.line,
+            g.touches,
+            g.center.as_ref().map_or("-".into(), |p| v3(p, 3)),
+            g.radius.map_or("-".into(), |r| format!("{:.4}", to_mm(r))),
+            to_mm(g.rms_residual),
+            g.cap_half_angle
+                .map_or("-".into(), |a| format!("{:.1}", a.to_degrees())),
+            g.closure.map_or("-".into(), |c| format!("{:.4}", to_mm(c)))
+        );
+    }
 }

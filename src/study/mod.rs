@@ -329,14 +329,11 @@ pub fn run(
         )?,
     };
     if stats.trials > 0 && stats.failed_trials == stats.trials {
-        return Err(Error::degenerate(
-            "*",
-            format!(
-                "{}: no trial could run; {}",
-                scenario.file.display(),
-                stats.first_failure.clone().unwrap_or_default()
-            ),
-        ));
+        return Err(Error::degenerate_data(format!(
+            "{}: no trial could run; {}",
+            scenario.file.display(),
+            stats.first_failure.clone().unwrap_or_default()
+        )));
     }
     if let Some(w) = sink.csv {
         w.flush().map_err(csv_error)?;
