@@ -102,7 +102,7 @@ impl StylusInput<'_> {
 /// What a method gets: the log, the options and every stylus it is to calibrate.
 #[derive(Debug)]
 pub struct MethodInput<'a> {
-    /// The touch log.
+    /// The touch log being calibrated (SI units, grouped).
     pub log: &'a TouchLog,
     /// The user's options.
     pub options: &'a CalibrationOptions,

@@ -66,7 +66,8 @@ pub struct StylusCalibration {
     pub rho: Option<f64>,
     /// Per-group results, in order of first appearance.
     pub groups: Vec<GroupReport>,
-    /// Per-touch residuals.
+    /// Per-touch residuals, in log order within each group (what the outlier warnings
+    /// read).
     pub residuals: Vec<TouchResidual>,
     /// The quality of the orientation set.
     pub design: PoseDesign,

@@ -37,7 +37,7 @@ pub fn stacked_start<'a>(
 pub struct JointTouch {
     /// Index of the stylus (into the solver's styli).
     pub stylus: usize,
-    /// Flange orientation.
+    /// Flange orientation in the base frame at the trigger.
     pub rotation: Mat3,
     /// Flange position, metres.
     pub position: Vec3,
@@ -176,11 +176,12 @@ fn accumulate(
 pub struct JointSolution {
     /// `Σ e²` at the estimate.
     pub cost: f64,
-    /// Iterations used.
+    /// Levenberg–Marquardt iterations used (accepted and rejected steps).
     pub iterations: usize,
     /// `(JᵀJ)⁻¹` block of `c` (multiply by `s²` for the covariance).
     pub center_information_inverse: Mat3,
-    /// The number of unknowns.
+    /// The number of unknowns estimated: 3 per TCP, 3 for the centre, 1 per free `ρ_k`
+    /// (the residual dof is touches − unknowns).
     pub unknowns: usize,
 }
 

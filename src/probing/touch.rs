@@ -25,13 +25,14 @@ use rand::Rng;
 /// The error models of one probing run.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct ProbingModels {
-    /// Probe pretravel.
+    /// The probe's pretravel (and lobing) for every stylus without its own (default: none).
     pub pretravel: PretravelModel,
     /// Styli (indices into the world's tool) with their own pretravel.
     pub stylus_pretravel: Vec<(usize, PretravelModel)>,
-    /// Controller timing.
+    /// Servo cycle, latency, approach speed and what the controller records at the
+    /// trigger (default: [`ControllerModel::default`]).
     pub controller: ControllerModel,
-    /// Robot noise.
+    /// The robot's pose repeatability and encoder noise (default: none).
     pub noise: RobotNoise,
     /// Solve the recorded joint angles even without encoder noise (for exported logs);
     /// without it and without encoder noise the recorded pose is the commanded one,

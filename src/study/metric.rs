@@ -233,7 +233,7 @@ fn not_a_figure(s: &str) -> String {
 /// method over the same figure of another method.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub struct GateMetric {
-    /// The figure.
+    /// The figure bounded (of the gate's method, or the numerator of a ratio).
     pub figure: Figure,
     /// Whether the gate bounds the ratio of the figure between two methods.
     pub ratio: bool,
