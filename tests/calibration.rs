@@ -385,3 +385,24 @@ fn small_cap_is_warned_with_numbers() {
         r.warnings
     );
 }
+
+/// The method registry is what every front end reads: names are unique, parse back,
+/// appear in `calibrate --help` with their summary, and make a study method.
+#[test]
+fn every_registered_method_is_reachable_by_name() {
+    let names: Vec<&str> = Method::all().map(Method::name).collect();
+    let mut unique = names.clone();
+    unique.sort_unstable();
+    unique.dedup();
+    assert_eq!(unique.len(), names.len(), "{names:?}");
+    let help = crate::util::text(&crate::util::tcpcal(&["calibrate", "--help"])).0;
+    for m in Method::all() {
+        assert_eq!(m.name().parse::<Method>(), Ok(m));
+        assert!(help.contains(&format!("- {}:", m.name())), "{help}");
+        assert!(help.contains(m.get().summary()), "{help}");
+        let spec = CalibrationOptions::from_spec(m.name()).expect("a study method");
+        assert_eq!(spec.method, m);
+    }
+    let err = "nope".parse::<Method>().unwrap_err();
+    assert!(err.contains(&names.join(", ")), "{err}");
+}
