@@ -74,6 +74,58 @@ fn beta_continued_fraction(x: f64, a: f64, b: f64) -> f64 {
     h
 }
 
+/// The regularised lower incomplete gamma function `P(a, x)` (series below `a + 1`,
+/// Lentz continued fraction above; relative accuracy ≈ 1e-14).
+pub fn incomplete_gamma(a: f64, x: f64) -> f64 {
+    if x <= 0.0 {
+        return 0.0;
+    }
+    let ln_front = a * x.ln() - x - ln_gamma(a);
+    if x < a + 1.0 {
+        let (mut term, mut sum, mut ap) = (1.0 / a, 1.0 / a, a);
+        for _ in 0..1000 {
+            ap += 1.0;
+            term *= x / ap;
+            sum += term;
+            if term.abs() < sum.abs() * 1e-15 {
+                break;
+            }
+        }
+        (sum.ln() + ln_front).exp().min(1.0)
+    } else {
+        let tiny = 1e-300;
+        let mut b = x + 1.0 - a;
+        let mut c = 1.0 / tiny;
+        let mut d = 1.0 / b;
+        let mut h = d;
+        for i in 1..1000 {
+            let an = -(i as f64) * (i as f64 - a);
+            b += 2.0;
+            d = an * d + b;
+            if d.abs() < tiny {
+                d = tiny;
+            }
+            c = b + an / c;
+            if c.abs() < tiny {
+                c = tiny;
+            }
+            d = 1.0 / d;
+            let delta = d * c;
+            h *= delta;
+            if (delta - 1.0).abs() < 1e-15 {
+                break;
+            }
+        }
+        (1.0 - (ln_front.exp() * h)).max(0.0)
+    }
+}
+
+/// The cumulative distribution function of the χ² distribution with `k` degrees of
+/// freedom.
+pub fn chi_square_cdf(x: f64, k: f64) -> f64 {
+    incomplete_gamma(k / 2.0, x / 2.0)
+}
+
 /// The cumulative distribution function of the F distribution with `d1`, `d2` degrees
 /// of freedom.
 pub fn f_cdf(x: f64, d1: f64, d2: f64) -> f64 {
@@ -145,5 +197,14 @@ mod unit_tests {
         assert!((f_quantile(0.95, 3.0, 10.0) - 3.708).abs() < 1e-3);
         assert!((f_quantile(0.95, 3.0, 30.0) - 2.922).abs() < 1e-3);
         assert!((coverage_radius_squared(0.95, 3, 10_000_000) - 7.815).abs() < 1e-3);
+    }
+
+    #[test]
+    fn chi_square_cdf_matches_tables() {
+        // χ²(3) 95 % = 7.815, χ²(6) 99.9 % = 22.458, χ²(1) 50 % = 0.4549.
+        assert!((chi_square_cdf(7.815, 3.0) - 0.95).abs() < 1e-4);
+        assert!((chi_square_cdf(22.458, 6.0) - 0.999).abs() < 1e-5);
+        assert!((chi_square_cdf(0.4549, 1.0) - 0.5).abs() < 1e-4);
+        assert_eq!(chi_square_cdf(0.0, 4.0), 0.0);
     }
 }

@@ -2,12 +2,16 @@
 //! checks the data, fits every sphere group once, analyses each stylus's pose design,
 //! runs the method, and flags outliers.
 
+use super::consistency::{Consistency, ConsistencyTest};
 use super::diagnostics::{check_design, check_groups, outlier_warnings, small_cap_warning};
 use super::group_fit::{cap_half_angle, center_information_inverse, fit_group};
 use super::warnings::Warnings;
-use super::{Calibration, CalibrationOptions, FittedGroup, MethodInput, SphereFit, StylusInput};
+use super::{
+    Calibration, CalibrationOptions, FittedGroup, MethodInput, SphereFit, StylusCalibration,
+    StylusInput,
+};
 use crate::error::{Error, Result};
-use crate::math::Mat3;
+use crate::math::{Mat3, Vec3};
 use crate::touchlog::{Group, TouchKind, TouchLog};
 
 /// Calibrates every stylus of the log that has rows of the kind the method uses.
@@ -39,8 +43,9 @@ pub fn calibrate(log: &TouchLog, options: &CalibrationOptions) -> Result<Calibra
         options,
         styli,
     };
-    let output = method.get().solve(&input, &mut warnings)?;
-    for r in &output.styli {
+    let mut output = method.get().solve(&input, &mut warnings)?;
+    for r in &mut output.styli {
+        include_misfit(r, &mut warnings);
         outlier_warnings(r, &mut warnings);
     }
     Ok(Calibration {
@@ -50,6 +55,67 @@ pub fn calibrate(log: &TouchLog, options: &CalibrationOptions) -> Result<Calibra
         sphere_center: output.shared_sphere_center,
         warnings: warnings.finish(),
     })
+}
+
+/// When the consistency test rejects the model, the misfit enters the uncertainty: the
+/// random-effects term `τ²·Σ K_i·K_iᵀ` is added to the scatter's covariance and the
+/// region takes the misfit's degrees of freedom (`3n − 6`); where no `τ²` can be
+/// estimated, the covariance is scaled by the test's `F` (the Birge ratio squared). A
+/// warning names the likely causes and the groups that disagree most.
+fn include_misfit(r: &mut StylusCalibration, warnings: &mut Warnings) {
+    let Some(test) = r.consistency.filter(|c| c.rejects()) else {
+        return;
+    };
+    match r.misfit.filter(|m| m.sigma > 0.0 && m.dof > 0) {
+        Some(m) => {
+            r.covariance = r.covariance_from_scatter + m.covariance;
+            r.dof = m.dof;
+        }
+        None => {
+            r.covariance = r.covariance_from_scatter * test.statistic.max(1.0);
+            r.dof = test.dof;
+        }
+    }
+    r.misfit_included = true;
+    let mut worst: Vec<(&str, f64)> = r
+        .groups
+        .iter()
+        .filter_map(|g| Some((g.label.as_str(), g.closure?)))
+        .collect();
+    worst.sort_by(|a, b| b.1.total_cmp(&a.1));
+    let worst: Vec<String> = worst
+        .iter()
+        .take(3)
+        .map(|(label, c)| format!("{label} ({:.4} mm)", c * 1e3))
+        .collect();
+    let tau = r.misfit.map_or(String::new(), |m| {
+        format!(" (between-group σ {:.4} mm per axis)", m.sigma * 1e3)
+    });
+    let mm = |v: Vec3| format!("({:.4}, {:.4}, {:.4})", v.x * 1e3, v.y * 1e3, v.z * 1e3);
+    warnings.push(
+        "inconsistent",
+        format!(
+            "stylus `{}`: the groups disagree more than the touches' scatter allows ({}, p = {:.1e}, Birge ratio {:.1}): the uncertainty now includes the misfit{tau}, std {} mm, from the scatter alone {} mm. Likely causes, most likely first: a kinematic error of the robot or a sphere that moved; a wrong orientation convention or position unit; a wrong sphere or ball radius. Groups that disagree most (closure): {}",
+            r.name,
+            describe_test(&test),
+            test.p_value,
+            test.birge_ratio,
+            mm(r.std()),
+            mm(r.std_from_scatter()),
+            if worst.is_empty() { "-".to_string() } else { worst.join(", ") }
+        ),
+    );
+}
+
+/// A test as people read it: `F = 3.2 on 6 and 4 degrees of freedom` or `χ² = 12.0 on 6 degrees of freedom`.
+pub fn describe_test(c: &Consistency) -> String {
+    match (c.test, c.dof_noise) {
+        (ConsistencyTest::F, Some(noise)) => format!(
+            "F = {:.3} on {} and {noise} degrees of freedom",
+            c.statistic, c.dof
+        ),
+        _ => format!("χ² = {:.3} on {} degrees of freedom", c.statistic, c.dof),
+    }
 }
 
 /// The styli with rows of the method's kind (the others get a warning).

@@ -39,6 +39,7 @@
 //! ```
 
 mod calibrate;
+pub mod consistency;
 mod diagnostics;
 pub mod group_fit;
 pub mod levenberg_marquardt;
@@ -54,7 +55,7 @@ pub mod tcp_virtual_reference;
 mod two_step;
 pub mod warnings;
 
-pub use calibrate::calibrate;
+pub use calibrate::{calibrate, describe_test};
 pub use method::{CalibrationMethod, FittedGroup, Method, MethodInput, MethodOutput, StylusInput};
 pub use pose_design::PoseDesign;
 pub use result::{Calibration, GroupReport, StylusCalibration, TouchResidual};
@@ -144,6 +145,10 @@ pub struct CalibrationOptions {
     /// Whether `ρ` is held or estimated by the methods that can do either (`joint`)
     /// (default: [`RadiusMode::Nominal`]).
     pub radius: RadiusMode,
+    /// `four-point`: the standard deviation of one alignment's tip position per axis,
+    /// metres, when the user knows it; it allows a χ² consistency test, which the
+    /// alignments alone cannot give (default: none).
+    pub point_sigma: Option<f64>,
 }
 
 impl CalibrationOptions {

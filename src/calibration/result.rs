@@ -2,6 +2,7 @@
 //! per-touch residuals and the pose design; for the whole log the warnings.
 
 use super::SphereFit;
+use super::consistency::{BetweenGroupMisfit, Consistency};
 use super::method::Method;
 use super::pose_design::PoseDesign;
 use crate::math::{Mat3, Vec3};
@@ -53,10 +54,26 @@ pub struct StylusCalibration {
     pub name: String,
     /// The TCP in the flange frame, metres.
     pub tcp: Vec3,
-    /// Its covariance, m².
+    /// Its covariance, m²: from the touches' scatter, plus the between-group misfit when
+    /// the consistency test rejects the model ([`StylusCalibration::misfit_included`]).
+    /// Not finite when nothing is left to estimate the noise.
     pub covariance: Mat3,
-    /// Degrees of freedom of the residual variance behind the covariance.
+    /// Degrees of freedom of the variance that scaled [`StylusCalibration::covariance`]
+    /// (the scatter's, or the misfit's `3n − 6` once it is included); the 95 % region
+    /// uses `F(3, dof)`.
     pub dof: usize,
+    /// The covariance from the touches' scatter alone, m².
+    pub covariance_from_scatter: Mat3,
+    /// Degrees of freedom of the scatter's variance.
+    pub dof_from_scatter: usize,
+    /// Whether the groups agree as well as their scatter says (`None` where the data
+    /// allow no test).
+    pub consistency: Option<Consistency>,
+    /// The random-effects model of the groups' disagreement (`None` where it cannot be
+    /// estimated).
+    pub misfit: Option<BetweenGroupMisfit>,
+    /// Whether [`StylusCalibration::covariance`] includes the misfit (the test rejected).
+    pub misfit_included: bool,
     /// Root mean square of the touch residuals, metres.
     pub rms_residual: f64,
     /// The reference point in the base frame: the sphere centre (sphere methods) or the
@@ -74,9 +91,22 @@ pub struct StylusCalibration {
 }
 
 impl StylusCalibration {
-    /// Standard deviations of the TCP components, metres.
+    /// Standard deviations of the TCP components, metres (not finite when unknown).
     pub fn std(&self) -> Vec3 {
         self.covariance.diagonal().map(|v| v.max(0.0).sqrt())
+    }
+
+    /// Standard deviations from the touches' scatter alone, metres.
+    pub fn std_from_scatter(&self) -> Vec3 {
+        self.covariance_from_scatter
+            .diagonal()
+            .map(|v| v.max(0.0).sqrt())
+    }
+
+    /// Whether the uncertainty is known (finite and estimated from at least one degree of
+    /// freedom).
+    pub fn uncertainty_known(&self) -> bool {
+        self.dof > 0 && self.covariance.iter().all(|v| v.is_finite())
     }
 
     /// Whether `point` lies in the 95 % coverage region of the estimate (an ellipsoid

@@ -2,6 +2,7 @@
 //! and a method's solve of `t` from the pairs `(R_i, P_i)` (step 2), the TCP with its
 //! covariance propagated through both steps, the per-group closures and residuals.
 
+use super::consistency::{between_group_misfit, closure_test};
 use super::result::{GroupReport, StylusCalibration, TouchResidual, rms};
 use super::warnings::Warnings;
 use super::{FittedGroup, MethodInput, MethodOutput, StylusInput};
@@ -62,10 +63,10 @@ fn two_step_stylus(
         .solve(&pairs)
         .ok_or_else(|| degenerate_design(&name))?;
     let covariance = propagated_covariance(&name, fits, &coefficients, warnings);
-    let dof = fits
-        .iter()
-        .map(|f| f.group.len() - f.fit.parameters())
-        .sum();
+    let (ssr, dof) = within_group_scatter(fits);
+    let variance = if dof > 0 { ssr / dof as f64 } else { f64::NAN };
+    let consistency = closure_test(fits, ssr, dof);
+    let misfit = between_group_misfit(fits, variance, &coefficients);
     let mut groups = Vec::with_capacity(fits.len());
     let mut residuals = Vec::with_capacity(log.len());
     for (gi, f) in fits.iter().enumerate() {
@@ -94,7 +95,23 @@ fn two_step_stylus(
         groups,
         residuals,
         design: stylus.design.clone(),
+        covariance_from_scatter: covariance,
+        dof_from_scatter: dof,
+        consistency,
+        misfit,
+        misfit_included: false,
     })
+}
+
+/// The groups' pooled sum of squared touch residuals about their own spheres and its
+/// degrees of freedom `Σ(n_g − p_g)`.
+pub fn within_group_scatter(fits: &[FittedGroup<'_>]) -> (f64, usize) {
+    let ssr = fits.iter().map(|f| f.ssr).sum();
+    let dof = fits
+        .iter()
+        .map(|f| f.group.len() - f.fit.parameters())
+        .sum();
+    (ssr, dof)
 }
 
 /// `Cov(t) = s²·Σ K_i·(J_iᵀJ_i)⁻¹·K_iᵀ` with `s²` pooled over the groups' fits; unknown
@@ -105,11 +122,7 @@ fn propagated_covariance(
     coefficients: &[Mat3],
     warnings: &mut Warnings,
 ) -> Mat3 {
-    let ssr: f64 = fits.iter().map(|f| f.ssr).sum();
-    let dof: usize = fits
-        .iter()
-        .map(|f| f.group.len() - f.fit.parameters())
-        .sum();
+    let (ssr, dof) = within_group_scatter(fits);
     let variance = if dof > 0 { ssr / dof as f64 } else { f64::NAN };
     if dof == 0 {
         warnings.push("no redundancy", format!(

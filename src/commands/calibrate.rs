@@ -34,6 +34,10 @@ pub struct CalibrateArgs {
     /// (pretravel and overtravel shrink the effective radius).
     #[arg(long)]
     pub free_radius: bool,
+    /// four-point: the standard deviation of one alignment's tip position per axis, in mm,
+    /// when known (from the operator's repeatability): enables a χ² consistency test.
+    #[arg(long, value_name = "SIGMA")]
+    pub point_sigma_mm: Option<f64>,
 }
 
 /// Applies `--sphere-radius-mm` and `--ball-radius-mm` to a log (flags win over the
@@ -116,6 +120,18 @@ pub fn calibrate(args: &CalibrateArgs) -> Result<String> {
             crate::calibration::RadiusMode::Nominal
         },
         ..CalibrationOptions::default()
+    };
+    if let Some(sigma) = args.point_sigma_mm {
+        if !(sigma.is_finite() && sigma > 0.0) {
+            return Err(Error::Usage {
+                flag: "--point-sigma-mm".into(),
+                message: format!("{sigma} must be a positive length"),
+            });
+        }
+    }
+    let options = CalibrationOptions {
+        point_sigma: args.point_sigma_mm.map(mm),
+        ..options
     };
     let result = run_calibration(&log, &options)?;
     let format = if args.json {

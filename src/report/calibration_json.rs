@@ -1,11 +1,14 @@
 //! The `calibrate --json` object (a contract other tools read; see `shared/design.md`).
 //!
 //! `{"method", "sphere_fit", "source", "warnings": [...], "sphere_center_mm"?,
-//!   "styli": [{"name", "tcp_mm", "std_mm", "covariance_mm2", "dof", "rms_residual_mm",
+//!   "styli": [{"name", "tcp_mm", "std_mm", "covariance_mm2", "dof", "std_from_scatter_mm",
+//!   "dof_from_scatter", "misfit_included", "between_group_sigma_mm", "consistency",
+//!   "rms_residual_mm",
 //!   "sphere_center_mm" | "reference_point_mm", "rho_mm", "design", "groups", ...}]}`.
 //! Lengths in millimetres, angles in degrees; a value that cannot be estimated is `null`.
 
 use crate::calibration::Calibration;
+use crate::calibration::consistency::{Consistency, ConsistencyTest};
 use crate::math::{Mat3, Vec3, to_mm};
 use crate::touchlog::TouchLog;
 use serde_json::{Value, json};
@@ -19,6 +22,25 @@ fn mm2(m: &Mat3) -> Value {
     json!([row(0), row(1), row(2)])
 }
 
+fn finite(m: &Mat3) -> bool {
+    m.iter().all(|v| v.is_finite())
+}
+
+/// `{"test": "F" | "chi_square", "statistic", "dof", "dof_noise", "p_value", "birge_ratio"}`.
+fn consistency_json(c: &Consistency) -> Value {
+    json!({
+        "test": match c.test {
+            ConsistencyTest::F => "F",
+            ConsistencyTest::ChiSquare => "chi_square",
+        },
+        "statistic": c.statistic,
+        "dof": c.dof,
+        "dof_noise": c.dof_noise,
+        "p_value": c.p_value,
+        "birge_ratio": c.birge_ratio,
+    })
+}
+
 /// Builds the JSON object of a calibration of `log`.
 pub fn calibration_json(log: &TouchLog, calibration: &Calibration) -> Value {
     let sphere = calibration.method.uses_sphere();
@@ -26,6 +48,7 @@ pub fn calibration_json(log: &TouchLog, calibration: &Calibration) -> Value {
         .styli
         .iter()
         .map(|s| {
+            let known = s.uncertainty_known();
             let groups: Vec<Value> = s
                 .groups
                 .iter()
@@ -47,9 +70,14 @@ pub fn calibration_json(log: &TouchLog, calibration: &Calibration) -> Value {
             let mut o = json!({
                 "name": s.name,
                 "tcp_mm": mm3(&s.tcp),
-                "std_mm": mm3(&s.std()),
-                "covariance_mm2": mm2(&s.covariance),
+                "std_mm": known.then(|| mm3(&s.std())),
+                "covariance_mm2": known.then(|| mm2(&s.covariance)),
                 "dof": s.dof,
+                "std_from_scatter_mm": finite(&s.covariance_from_scatter).then(|| mm3(&s.std_from_scatter())),
+                "dof_from_scatter": s.dof_from_scatter,
+                "misfit_included": s.misfit_included,
+                "between_group_sigma_mm": s.misfit.map(|m| to_mm(m.sigma)),
+                "consistency": s.consistency.as_ref().map(consistency_json),
                 "rms_residual_mm": to_mm(s.rms_residual),
                 "rho_mm": s.rho.map(to_mm),
                 "design": {

@@ -1,7 +1,7 @@
 //! The readable report of `tcpcal calibrate`: per stylus the TCP with its standard
 //! deviations, the residuals, the per-group fits, the pose design, and the warnings.
 
-use crate::calibration::{Calibration, StylusCalibration};
+use crate::calibration::{Calibration, StylusCalibration, describe_test};
 use crate::math::{Vec3, to_mm};
 use crate::touchlog::TouchLog;
 use std::fmt::Write as _;
@@ -67,12 +67,33 @@ fn write_stylus(out: &mut String, log: &TouchLog, c: &Calibration, s: &StylusCal
     let _ = writeln!(out);
     let _ = writeln!(out, "stylus `{}`", s.name);
     let _ = writeln!(out, "  TCP (mm)        {}", v3(&s.tcp, 4));
-    let _ = writeln!(
-        out,
-        "  std (mm)        {}   ({} residual degrees of freedom)",
-        v3(&s.std(), 4),
-        s.dof
-    );
+    if !s.uncertainty_known() {
+        let _ = writeln!(
+            out,
+            "  std (mm)        unknown   (no residual degrees of freedom: add touches)"
+        );
+    } else if s.misfit_included {
+        let _ = writeln!(
+            out,
+            "  std (mm)        {}   (includes the between-group misfit; {} degrees of freedom)",
+            v3(&s.std(), 4),
+            s.dof
+        );
+        let _ = writeln!(
+            out,
+            "  from scatter    {}   ({} degrees of freedom; the touches' scatter alone)",
+            v3(&s.std_from_scatter(), 4),
+            s.dof_from_scatter
+        );
+    } else {
+        let _ = writeln!(
+            out,
+            "  std (mm)        {}   ({} residual degrees of freedom)",
+            v3(&s.std(), 4),
+            s.dof
+        );
+    }
+    let _ = writeln!(out, "  consistency     {}", consistency_line(s));
     if let Some((_, truth)) = log.truth.tcp.iter().find(|(n, _)| *n == s.name) {
         let _ = writeln!(
             out,
@@ -97,6 +118,24 @@ fn write_stylus(out: &mut String, log: &TouchLog, c: &Calibration, s: &StylusCal
         "  pose design     {} distinct orientations, singular values {:.3} {:.3} {:.3}, condition {:.2}",
         s.design.distinct_orientations, sv[0], sv[1], sv[2], s.design.condition
     );
+}
+
+/// The consistency test in one line, or why there is none.
+fn consistency_line(s: &StylusCalibration) -> String {
+    match &s.consistency {
+        Some(c) => format!(
+            "{}, p = {:.3}, Birge ratio {:.2}{}",
+            describe_test(c),
+            c.p_value,
+            c.birge_ratio,
+            if c.rejects() {
+                ": the groups disagree (see the warnings)"
+            } else {
+                ""
+            }
+        ),
+        None => "no test possible (it needs at least 3 groups and redundant touches; four-point needs --point-sigma-mm)".into(),
+    }
 }
 
 /// The table of a stylus's first [`MAX_GROUP_ROWS`] groups; `-` where a group has no

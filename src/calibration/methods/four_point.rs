@@ -3,6 +3,7 @@
 //! together by least squares, as robot controllers do it.
 
 use crate::calibration::result::{GroupReport, StylusCalibration, TouchResidual, rms};
+use crate::calibration::consistency::Consistency;
 use crate::calibration::two_step::degenerate_design;
 use crate::calibration::warnings::Warnings;
 use crate::calibration::{CalibrationMethod, MethodInput, MethodOutput, StylusInput, tcp_stacked};
@@ -31,7 +32,7 @@ impl CalibrationMethod for FourPoint {
         let styli = input
             .styli
             .iter()
-            .map(|s| four_point_stylus(input.log, s))
+            .map(|s| four_point_stylus(input.log, s, input.options.point_sigma))
             .collect::<Result<Vec<_>>>()?;
         Ok(MethodOutput {
             styli,
@@ -40,7 +41,11 @@ impl CalibrationMethod for FourPoint {
     }
 }
 
-fn four_point_stylus(log: &TouchLog, stylus: &StylusInput<'_>) -> Result<StylusCalibration> {
+fn four_point_stylus(
+    log: &TouchLog,
+    stylus: &StylusInput<'_>,
+    point_sigma: Option<f64>,
+) -> Result<StylusCalibration> {
     let name = log.styli[stylus.index].name.clone();
     let groups = &stylus.groups;
     let rows = || groups.iter().flat_map(|g| g.start..g.end);
@@ -98,5 +103,10 @@ fn four_point_stylus(log: &TouchLog, stylus: &StylusInput<'_>) -> Result<StylusC
         groups: reports,
         residuals,
         design: stylus.design.clone(),
+        covariance_from_scatter: m_inv * variance,
+        dof_from_scatter: dof,
+        consistency: point_sigma.and_then(|sigma| Consistency::chi_square_test(ssr, dof, sigma)),
+        misfit: None,
+        misfit_included: false,
     })
 }

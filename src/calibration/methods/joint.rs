@@ -7,7 +7,8 @@ use crate::calibration::result::{GroupReport, StylusCalibration, TouchResidual, 
 use crate::calibration::tcp_joint::{
     JointFailure, JointSolution, JointSolver, JointState, push_sphere_touches,
 };
-use crate::calibration::two_step::degenerate_design;
+use crate::calibration::consistency::{BetweenGroupMisfit, Consistency, between_group_misfit};
+use crate::calibration::two_step::{degenerate_design, within_group_scatter};
 use crate::calibration::warnings::Warnings;
 use crate::calibration::{
     CalibrationMethod, CalibrationOptions, MethodInput, MethodOutput, RadiusMode, SphereFit,
@@ -66,6 +67,7 @@ impl CalibrationMethod for Joint {
         } else {
             f64::NAN
         };
+        let consistency = pooled_test(input, solution.cost, dof);
         let styli = input
             .styli
             .iter()
@@ -73,7 +75,21 @@ impl CalibrationMethod for Joint {
             .map(|(k, s)| {
                 let mut result = stylus_result(log, s, k, &state, &solution);
                 result.covariance = solver.tcp_information_inverse(k) * variance;
+                result.covariance_from_scatter = result.covariance;
                 result.dof = dof;
+                result.dof_from_scatter = dof;
+                if consistency.is_some_and(|c| c.rejects()) {
+                    // The pooled residual then holds the misfit too: the scatter is the
+                    // groups' own, and the driver adds the misfit once.
+                    let (ss, within_dof) = within_group_scatter(&s.fits);
+                    if within_dof > 0 {
+                        result.covariance_from_scatter =
+                            solver.tcp_information_inverse(k) * (ss / within_dof as f64);
+                        result.dof_from_scatter = within_dof;
+                    }
+                }
+                result.consistency = consistency;
+                result.misfit = stylus_misfit(s);
                 result
             })
             .collect();
@@ -82,6 +98,37 @@ impl CalibrationMethod for Joint {
             shared_sphere_center: Some(state.center),
         })
     }
+}
+
+/// The nested-model F test: the joint residual sum of squares (one TCP per stylus, one
+/// centre, shared or nominal radii) against the groups' own free sphere fits (a centre and
+/// a radius each), whose scatter estimates the noise with `Σ(n_g − 4)` degrees of freedom.
+/// The extra sum of squares `SSR_joint − SSR_groups` on `dof_joint − dof_groups` degrees
+/// of freedom is the misfit: it grows with a robot error, a moved sphere, a wrong
+/// convention, and a wrong nominal radius. One test for the whole log (the centre is
+/// shared), reported for every stylus.
+fn pooled_test(input: &MethodInput<'_>, joint_ss: f64, joint_dof: usize) -> Option<Consistency> {
+    let (mut ss, mut dof) = (0.0, 0);
+    for s in &input.styli {
+        let (a, b) = within_group_scatter(&s.fits);
+        ss += a;
+        dof += b;
+    }
+    Consistency::f_test(joint_ss - ss, joint_dof.checked_sub(dof)?, ss, dof)
+}
+
+/// The between-group misfit of a stylus's groups, propagated to its TCP as the stacked
+/// solve of the same groups would (the joint estimate moves with a group's offset as
+/// the stacked one does, to first order).
+fn stylus_misfit(s: &StylusInput<'_>) -> Option<BetweenGroupMisfit> {
+    let (ss, dof) = within_group_scatter(&s.fits);
+    let variance = if dof > 0 { ss / dof as f64 } else { f64::NAN };
+    let rotations: Vec<_> = s.fits.iter().map(|f| f.group.rotation).collect();
+    let k: Vec<_> = tcp_stacked::coefficients(&rotations)?
+        .into_iter()
+        .map(|(k, _)| k)
+        .collect();
+    between_group_misfit(&s.fits, variance, &k)
 }
 
 /// The start (each stylus's stacked solution, the mean of their centres) and the touches.
@@ -186,5 +233,10 @@ fn stylus_result(
         groups,
         residuals,
         design: s.design.clone(),
+        covariance_from_scatter: crate::math::Mat3::zeros(),
+        dof_from_scatter: 0,
+        consistency: None,
+        misfit: None,
+        misfit_included: false,
     }
 }

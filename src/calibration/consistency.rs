@@ -1,0 +1,218 @@
+//! Do the groups agree with each other as well as their own scatter says they should?
+//!
+//! A sphere method has two independent measures of the noise: the scatter of the touches
+//! about each group's own sphere (within-group, `ν = Σ(n_g − p_g)` degrees of freedom)
+//! and the disagreement between the groups' virtual reference points once one TCP and
+//! one reference point are fitted (`3n − 6` redundant equations for `n` groups). Under
+//! the model (the robot's nominal kinematics exact, the sphere fixed, the right
+//! conventions and radii) both estimate the same noise variance and their ratio follows
+//! an F distribution; a misfit that the scatter cannot explain — a kinematic error, a
+//! moved sphere, a wrong orientation convention or unit, a wrong radius — makes it large.
+//! Because the noise variance is itself estimated (from as few as 4 degrees of freedom in
+//! the paper's case), the test is an F test, not χ².
+//!
+//! When the test rejects, the reported uncertainty must include the misfit
+//! ([`BetweenGroupMisfit`]): a random-effects model gives every group's reference point,
+//! besides its own noise `s²·V_i`, an isotropic between-group scatter `τ²·I`, estimated
+//! by the method of moments from the stacked closures (DerSimonian–Laird). It is chosen
+//! over a Birge-ratio scaling because a systematic robot error moves the reference points
+//! in every direction, while the scatter's `V_i` is elongated along each group's pole
+//! axis: scaling `V_i` would inflate the wrong directions. `τ²` has `3n − 6` degrees of
+//! freedom, so the 95 % region then uses `F(3, 3n − 6)`.
+
+use super::FittedGroup;
+use crate::math::{Mat3, Mat6, Vec3, Vec6};
+use crate::stats::{chi_square_cdf, f_cdf};
+
+/// Below this p-value the data are declared inconsistent with the model (a warning, and
+/// the misfit enters the uncertainty): one false alarm in 1,000 correct logs.
+pub const REJECT_P: f64 = 1e-3;
+
+/// Residuals below this (metres, 1 nm) are rounding, not noise: the noise variance of a
+/// test is at least its square, so that noise-free data never look inconsistent.
+pub const ROUNDING_FLOOR_M: f64 = 1e-9;
+
+/// Which distribution the statistic follows under the model.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ConsistencyTest {
+    /// Misfit mean square over an estimated noise variance: `F(dof, dof_noise)`.
+    F,
+    /// Misfit sum of squares over a stated noise variance: `χ²(dof)`.
+    ChiSquare,
+}
+
+/// The outcome of a consistency test.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Consistency {
+    /// The test.
+    pub test: ConsistencyTest,
+    /// The statistic: `F` (misfit mean square / noise variance) or `χ²`.
+    pub statistic: f64,
+    /// Degrees of freedom of the misfit.
+    pub dof: usize,
+    /// Degrees of freedom of the estimated noise variance (`None` when it was stated).
+    pub dof_noise: Option<usize>,
+    /// The probability of a statistic at least this large under the model.
+    pub p_value: f64,
+    /// `√(misfit mean square / noise variance)`: about 1 when the model holds.
+    pub birge_ratio: f64,
+}
+
+impl Consistency {
+    /// The F test of a misfit sum of squares (`misfit_dof` degrees of freedom) against a
+    /// noise sum of squares (`noise_dof`). `None` when either has no degrees of freedom.
+    pub fn f_test(
+        misfit_ss: f64,
+        misfit_dof: usize,
+        noise_ss: f64,
+        noise_dof: usize,
+    ) -> Option<Self> {
+        if misfit_dof == 0 || noise_dof == 0 || !misfit_ss.is_finite() || !noise_ss.is_finite() {
+            return None;
+        }
+        let noise = (noise_ss / noise_dof as f64).max(ROUNDING_FLOOR_M * ROUNDING_FLOOR_M);
+        let f = misfit_ss.max(0.0) / misfit_dof as f64 / noise;
+        Some(Consistency {
+            test: ConsistencyTest::F,
+            statistic: f,
+            dof: misfit_dof,
+            dof_noise: Some(noise_dof),
+            p_value: (1.0 - f_cdf(f, misfit_dof as f64, noise_dof as f64)).clamp(0.0, 1.0),
+            birge_ratio: f.sqrt(),
+        })
+    }
+
+    /// The χ² test of a misfit sum of squares against a stated noise standard deviation
+    /// `sigma` (metres). `None` without degrees of freedom or a positive `sigma`.
+    pub fn chi_square_test(misfit_ss: f64, dof: usize, sigma: f64) -> Option<Self> {
+        if dof == 0 || sigma.is_nan() || sigma <= 0.0 || !misfit_ss.is_finite() {
+            return None;
+        }
+        let chi2 = misfit_ss.max(0.0) / (sigma * sigma);
+        Some(Consistency {
+            test: ConsistencyTest::ChiSquare,
+            statistic: chi2,
+            dof,
+            dof_noise: None,
+            p_value: (1.0 - chi_square_cdf(chi2, dof as f64)).clamp(0.0, 1.0),
+            birge_ratio: (chi2 / dof as f64).sqrt(),
+        })
+    }
+
+    /// Whether the data disagree with the model (`p < REJECT_P`).
+    pub fn rejects(&self) -> bool {
+        self.p_value < REJECT_P
+    }
+}
+
+/// The GLS closure test of the groups' reference points: `Σ r_iᵀ·V_i⁻¹·r_i` at the
+/// weighted stacked solution, `σ²·χ²(3n − 6)` under the model, over the within-group
+/// noise variance `noise_ss / noise_dof`. `None` with fewer than 3 groups, a singular
+/// centre covariance or no noise degrees of freedom.
+pub fn closure_test(
+    fits: &[FittedGroup<'_>],
+    noise_ss: f64,
+    noise_dof: usize,
+) -> Option<Consistency> {
+    let n = fits.len();
+    if n < 3 {
+        return None;
+    }
+    let weights: Vec<Mat3> = fits
+        .iter()
+        .map(|f| f.info_inv.and_then(|v| v.try_inverse()))
+        .collect::<Option<_>>()?;
+    // Normal equations of min Σ (A_i·x + P_i)ᵀ·W_i·(A_i·x + P_i), A_i = [R_i  −I],
+    // in blocks: [Σ RᵀWR  −Σ RᵀW; −Σ WR  Σ W]·[t; c] = [−Σ RᵀWP; Σ WP].
+    let (mut tt, mut tc, mut cc) = (Mat3::zeros(), Mat3::zeros(), Mat3::zeros());
+    let (mut bt, mut bc) = (Vec3::zeros(), Vec3::zeros());
+    for (f, w) in fits.iter().zip(&weights) {
+        let r = f.group.rotation;
+        let p = f.fit.sphere.center;
+        let rtw = r.transpose() * w;
+        tt += rtw * r;
+        tc -= rtw;
+        cc += w;
+        bt -= rtw * p;
+        bc += w * p;
+    }
+    let normal = Mat6::from_fn(|i, j| match (i < 3, j < 3) {
+        (true, true) => tt[(i, j)],
+        (true, false) => tc[(i, j - 3)],
+        (false, true) => tc[(j, i - 3)],
+        (false, false) => cc[(i - 3, j - 3)],
+    });
+    let rhs = Vec6::from_fn(|i, _| if i < 3 { bt[i] } else { bc[i - 3] });
+    let x = normal.cholesky()?.solve(&rhs);
+    let t: Vec3 = x.fixed_rows::<3>(0).into_owned();
+    let c: Vec3 = x.fixed_rows::<3>(3).into_owned();
+    let s: f64 = fits
+        .iter()
+        .zip(&weights)
+        .map(|(f, w)| {
+            let r = f.group.rotation * t + f.fit.sphere.center - c;
+            r.dot(&(w * r))
+        })
+        .sum();
+    Consistency::f_test(s, 3 * n - 6, noise_ss, noise_dof)
+}
+
+/// The between-group scatter of a random-effects model and what it adds to the TCP's
+/// covariance.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BetweenGroupMisfit {
+    /// `τ`: the standard deviation per axis of a group's reference point beyond its own
+    /// noise, metres (0 when the closures are no larger than the noise explains).
+    pub sigma: f64,
+    /// `τ²·Σ K_i·K_iᵀ`, m²: what the misfit adds to the TCP's covariance.
+    pub covariance: Mat3,
+    /// Degrees of freedom of `τ²`: `3n − 6`.
+    pub dof: usize,
+}
+
+/// Estimates `τ²` from the stacked (unweighted) closures `r_i` of the groups' reference
+/// points: `E[Σ|r_i|²] = s²·Σ tr(Q_ii·V_i) + τ²·(3n − 6)` with `Q` the stacked design's
+/// residual maker, so `τ² = max(0, (Σ|r_i|² − s²·Σ tr(Q_ii·V_i)) / (3n − 6))`; `k` are
+/// the method's maps from each `P_i` to `t` (`t = Σ K_i·P_i + …`). `None` with fewer than
+/// 3 groups or a singular design.
+pub fn between_group_misfit(
+    fits: &[FittedGroup<'_>],
+    noise_variance: f64,
+    k: &[Mat3],
+) -> Option<BetweenGroupMisfit> {
+    let n = fits.len();
+    if n < 3 || k.len() != n {
+        return None;
+    }
+    let rotations: Vec<Mat3> = fits.iter().map(|f| f.group.rotation).collect();
+    let stacked = super::tcp_stacked::coefficients(&rotations)?;
+    let (t, c) =
+        super::tcp_stacked::solve(fits.iter().map(|f| (f.group.rotation, f.fit.sphere.center)))?;
+    let closures: f64 = fits
+        .iter()
+        .map(|f| (f.group.rotation * t + f.fit.sphere.center - c).norm_squared())
+        .sum();
+    let noise_variance = if noise_variance.is_finite() {
+        noise_variance
+    } else {
+        0.0
+    };
+    let explained: f64 = fits
+        .iter()
+        .zip(&stacked)
+        .map(|(f, (ks, ls))| {
+            let q = f.group.rotation * ks - ls + Mat3::identity();
+            let v = f.info_inv.unwrap_or_else(Mat3::zeros);
+            (q * v).trace()
+        })
+        .sum::<f64>()
+        * noise_variance;
+    let dof = 3 * n - 6;
+    let tau2 = ((closures - explained) / dof as f64).max(0.0);
+    let kk: Mat3 = k.iter().map(|k| k * k.transpose()).sum();
+    Some(BetweenGroupMisfit {
+        sigma: tau2.sqrt(),
+        covariance: kk * tau2,
+        dof,
+    })
+}
