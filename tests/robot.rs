@@ -617,3 +617,36 @@ fn closed_form_handles_a_mounted_base_and_a_turned_flange() {
     chain.flange.translation.x = 0.01;
     assert!(UrGeometry::from_chain(&chain).is_none());
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+
+    /// The part of the last joint's error that commutes with its rotation (a shift of its
+    /// origin along its axis, a turn about it) is indistinguishable from a TCP change:
+    /// on a robot with only those errors, the true ball centre at every configuration is
+    /// the nominal flange pose applied to `effective_tcp` exactly.
+    #[test]
+    fn the_effective_tcp_absorbs_the_last_joints_axial_errors(
+        q in joints_strategy(PI),
+        along_mm in -0.2f64..0.2,
+        about_deg in -0.05f64..0.05,
+        axial_tilt_deg in -0.05f64..0.05,
+    ) {
+        for file in ["ur10e.urdf", "kr6_r900_sixx.urdf"] {
+            let model = load(file);
+            let mut errors = KinematicErrors::default();
+            let last = 5;
+            errors.origin_translation_m[last] =
+                model.chain.origins[last].rotation * Vec3::new(0.0, 0.0, mm(along_mm));
+            errors.joint_zero_offset_rad[last] = deg(about_deg);
+            errors.origin_rotation_rad[last] = Vec3::new(0.0, 0.0, deg(axial_tilt_deg));
+            let robot = Robot::with_errors(model, errors);
+            let tcp = Vec3::new(mm(-1.87), mm(-0.023), mm(389.313));
+            let effective = robot.errors.effective_tcp(&robot.nominal, &tcp);
+            let truth = robot.truth.forward(&q).transform_point(&tcp);
+            let seen = robot.nominal.forward(&q).transform_point(&effective);
+            prop_assert!((truth - seen).norm() < 1e-12, "{file}: {:e} m", (truth - seen).norm());
+            prop_assert!((effective - tcp).norm() > 0.0 || (along_mm == 0.0 && about_deg == 0.0));
+        }
+    }
+}

@@ -2,7 +2,7 @@
 //! checks the data, fits every sphere group once, analyses each stylus's pose design,
 //! runs the method, and flags outliers.
 
-use super::consistency::{Consistency, ConsistencyTest};
+use super::consistency::{Consistency, ConsistencyTest, INCLUDE_MISFIT_P};
 use super::diagnostics::{check_design, check_groups, outlier_warnings, small_cap_warning};
 use super::group_fit::{cap_half_angle, center_information_inverse, fit_group};
 use super::warnings::Warnings;
@@ -57,13 +57,14 @@ pub fn calibrate(log: &TouchLog, options: &CalibrationOptions) -> Result<Calibra
     })
 }
 
-/// When the consistency test rejects the model, the misfit enters the uncertainty: the
+/// When the consistency test finds a misfit (`p < INCLUDE_MISFIT_P`), it enters the
+/// uncertainty: the
 /// random-effects term `τ²·Σ K_i·K_iᵀ` is added to the scatter's covariance and the
 /// region takes the misfit's degrees of freedom (`3n − 6`); where no `τ²` can be
 /// estimated, the covariance is scaled by the test's `F` (the Birge ratio squared). A
-/// warning names the likely causes and the groups that disagree most.
+/// warning (at `p < REJECT_P`) names the likely causes and the groups that disagree most.
 fn include_misfit(r: &mut StylusCalibration, warnings: &mut Warnings) {
-    let Some(test) = r.consistency.filter(|c| c.rejects()) else {
+    let Some(test) = r.consistency.filter(|c| c.p_value < INCLUDE_MISFIT_P) else {
         return;
     };
     match r.misfit.filter(|m| m.sigma > 0.0 && m.dof > 0) {
@@ -77,6 +78,9 @@ fn include_misfit(r: &mut StylusCalibration, warnings: &mut Warnings) {
         }
     }
     r.misfit_included = true;
+    if !test.rejects() {
+        return;
+    }
     let mut worst: Vec<(&str, f64)> = r
         .groups
         .iter()

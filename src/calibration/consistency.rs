@@ -11,7 +11,7 @@
 //! Because the noise variance is itself estimated (from as few as 4 degrees of freedom in
 //! the paper's case), the test is an F test, not χ².
 //!
-//! When the test rejects, the reported uncertainty must include the misfit
+//! When the test finds a misfit ([`INCLUDE_MISFIT_P`]), the reported uncertainty includes it
 //! ([`BetweenGroupMisfit`]): a random-effects model gives every group's reference point,
 //! besides its own noise `s²·V_i`, an isotropic between-group scatter `τ²·I`, estimated
 //! by the method of moments from the stacked closures (DerSimonian–Laird). It is chosen
@@ -27,6 +27,17 @@ use crate::stats::{chi_square_cdf, f_cdf};
 /// Below this p-value the data are declared inconsistent with the model (a warning, and
 /// the misfit enters the uncertainty): one false alarm in 1,000 correct logs.
 pub const REJECT_P: f64 = 1e-3;
+
+/// Below this p-value the misfit enters the reported uncertainty (without a warning
+/// unless `p < REJECT_P`). CALIBRATED, not derived: on 500 Monte Carlo cells of the
+/// paper's Table 2 scenario with one arm configuration, the 95 % region of
+/// `virtual-reference`, `stacked` and `joint` covered the effective TCP 79 %, 71 %, 81 %
+/// of the time when the misfit entered only at `p < 0.001` (the test has little power
+/// with 4 degrees of freedom of noise), 90 %, 87 %, 91 % at `p < 0.01`, and 95 %, 93 %,
+/// 94 % at `p < 0.05`; with the kinematic errors off the sphere methods covered 95 %, 96 %
+/// at `p < 0.01` but 97 % at `p < 0.05`. `p < 0.01` keeps both within their targets
+/// (≥ 80 % and 93–97 %); `tests/uncertainty.rs` checks it.
+pub const INCLUDE_MISFIT_P: f64 = 1e-2;
 
 /// Residuals below this (metres, 1 nm) are rounding, not noise: the noise variance of a
 /// test is at least its square, so that noise-free data never look inconsistent.
@@ -171,17 +182,34 @@ pub struct BetweenGroupMisfit {
 }
 
 /// Estimates `τ²` from the stacked (unweighted) closures `r_i` of the groups' reference
-/// points: `E[Σ|r_i|²] = s²·Σ tr(Q_ii·V_i) + τ²·(3n − 6)` with `Q` the stacked design's
-/// residual maker, so `τ² = max(0, (Σ|r_i|² − s²·Σ tr(Q_ii·V_i)) / (3n − 6))`; `k` are
-/// the method's maps from each `P_i` to `t` (`t = Σ K_i·P_i + …`). `None` with fewer than
-/// 3 groups or a singular design.
+/// points, with one random effect per distinct orientation (groups at the same
+/// orientation see the same robot error, so they share it): with `Q` the stacked design's
+/// residual maker (`r = Q·P`, `Q_ij = R_i·K_j − L_j + δ_ij·I`) and `Z` the map from
+/// orientations to groups, `E[Σ|r_i|²] = s²·Σ tr(Q_ii·V_i) + τ²·tr(Q·Z·Zᵀ)`, so
+/// `τ² = max(0, (Σ|r_i|² − s²·Σ tr(Q_ii·V_i)) / tr(Q·Z·Zᵀ))` on `3m − 6` degrees of
+/// freedom for `m` distinct orientations. `k` are the method's maps from each `P_i` to
+/// `t` (`t = Σ K_i·P_i + …`), so the misfit adds `τ²·Σ_o (Σ_{i∈o} K_i)(Σ_{i∈o} K_i)ᵀ`.
+/// `duplicates` are the sets of groups at one orientation ([`super::PoseDesign`]).
+/// `None` with fewer than 3 distinct orientations or a singular design.
 pub fn between_group_misfit(
     fits: &[FittedGroup<'_>],
     noise_variance: f64,
     k: &[Mat3],
+    duplicates: &[Vec<usize>],
 ) -> Option<BetweenGroupMisfit> {
     let n = fits.len();
-    if n < 3 || k.len() != n {
+    if k.len() != n {
+        return None;
+    }
+    // The orientation (cluster) of every group.
+    let mut cluster: Vec<usize> = (0..n).collect();
+    for set in duplicates {
+        for &i in set.iter().filter(|&&i| i < n) {
+            cluster[i] = set[0];
+        }
+    }
+    let distinct = (0..n).filter(|&i| cluster[i] == i).count();
+    if distinct < 3 {
         return None;
     }
     let rotations: Vec<Mat3> = fits.iter().map(|f| f.group.rotation).collect();
@@ -197,22 +225,33 @@ pub fn between_group_misfit(
     } else {
         0.0
     };
-    let explained: f64 = fits
-        .iter()
-        .zip(&stacked)
-        .map(|(f, (ks, ls))| {
-            let q = f.group.rotation * ks - ls + Mat3::identity();
-            let v = f.info_inv.unwrap_or_else(Mat3::zeros);
-            (q * v).trace()
-        })
+    let q = |i: usize, j: usize| {
+        let (kj, lj) = &stacked[j];
+        let qij = rotations[i] * kj - lj;
+        if i == j { qij + Mat3::identity() } else { qij }
+    };
+    let explained: f64 = (0..n)
+        .map(|i| (q(i, i) * fits[i].info_inv.unwrap_or_else(Mat3::zeros)).trace())
         .sum::<f64>()
         * noise_variance;
-    let dof = 3 * n - 6;
-    let tau2 = ((closures - explained) / dof as f64).max(0.0);
-    let kk: Mat3 = k.iter().map(|k| k * k.transpose()).sum();
+    let mut shared_trace = 0.0;
+    for i in 0..n {
+        for j in (0..n).filter(|&j| cluster[j] == cluster[i]) {
+            shared_trace += q(i, j).trace();
+        }
+    }
+    if shared_trace <= 0.0 {
+        return None;
+    }
+    let tau2 = ((closures - explained) / shared_trace).max(0.0);
+    let mut kk = Mat3::zeros();
+    for o in (0..n).filter(|&i| cluster[i] == i) {
+        let ko: Mat3 = (0..n).filter(|&i| cluster[i] == o).map(|i| k[i]).sum();
+        kk += ko * ko.transpose();
+    }
     Some(BetweenGroupMisfit {
         sigma: tau2.sqrt(),
         covariance: kk * tau2,
-        dof,
+        dof: 3 * distinct - 6,
     })
 }

@@ -72,7 +72,8 @@ pub struct StylusCalibration {
     /// The random-effects model of the groups' disagreement (`None` where it cannot be
     /// estimated).
     pub misfit: Option<BetweenGroupMisfit>,
-    /// Whether [`StylusCalibration::covariance`] includes the misfit (the test rejected).
+    /// Whether [`StylusCalibration::covariance`] includes the misfit (the test found one:
+    /// `p < INCLUDE_MISFIT_P`).
     pub misfit_included: bool,
     /// Root mean square of the touch residuals, metres.
     pub rms_residual: f64,

@@ -66,7 +66,7 @@ fn two_step_stylus(
     let (ssr, dof) = within_group_scatter(fits);
     let variance = if dof > 0 { ssr / dof as f64 } else { f64::NAN };
     let consistency = closure_test(fits, ssr, dof);
-    let misfit = between_group_misfit(fits, variance, &coefficients);
+    let misfit = between_group_misfit(fits, variance, &coefficients, &stylus.design.duplicates);
     let mut groups = Vec::with_capacity(fits.len());
     let mut residuals = Vec::with_capacity(log.len());
     for (gi, f) in fits.iter().enumerate() {

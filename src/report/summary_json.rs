@@ -25,6 +25,7 @@ pub fn summary_json(scenario: &str, run: &StudyRun, gates: &[GateResult], timing
             let r = &set.repeatability_mm;
             let mut o = json!({
                 "true_error_mm": full(&set.true_error_mm),
+                "tool_file_error_mm": full(&set.tool_file_error_mm),
                 "error_x_mm": full(&set.error_x_mm),
                 "error_y_mm": full(&set.error_y_mm),
                 "error_z_mm": full(&set.error_z_mm),

@@ -84,6 +84,30 @@ impl KinematicErrorModel {
 }
 
 impl KinematicErrors {
+    /// The TCP that a flange-mounted point `tcp` (flange frame, metres) effectively has
+    /// on the true robot as the nominal model sees it: the part of the last joint's error
+    /// that commutes with its rotation cannot be told from a TCP by any data, so a
+    /// calibration converges to the TCP that absorbs it. That part is the translation of
+    /// joint 6's origin along its own axis, `d_z = (R_o6ᵀ·δt₆)_z`, and the rotation about
+    /// that axis, its zero offset plus the axial component of its origin rotation,
+    /// `δθ = δq₆ + δr₆,z` (to first order in the errors); with `F` the flange in joint 6's
+    /// frame the effective TCP is `F⁻¹·Trans(d_z·ẑ)·Rz(δθ)·F·tcp`. The remaining errors
+    /// depend on the configuration and show as misfit between groups.
+    pub fn effective_tcp(&self, nominal: &Chain, tcp: &Vec3) -> Vec3 {
+        let last = JOINT_COUNT - 1;
+        let along_axis =
+            (nominal.origins[last].rotation.transpose() * self.origin_translation_m[last]).z;
+        let about_axis = self.joint_zero_offset_rad[last] + self.origin_rotation_rad[last].z;
+        let error = Pose::from_translation(Vec3::new(0.0, 0.0, along_axis))
+            * Pose::from_rotation(crate::math::rot_z(about_axis));
+        let flange = nominal.flange;
+        flange
+            .inverse()
+            .compose(&error)
+            .compose(&flange)
+            .transform_point(tcp)
+    }
+
     /// The true chain: `nominal` with these errors applied. Limits are unchanged.
     pub fn apply(&self, nominal: &Chain) -> Chain {
         let mut truth = *nominal;

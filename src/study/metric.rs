@@ -13,8 +13,12 @@ use std::str::FromStr;
 /// stylus (see [`super::summary::MetricSet`] for what each one is).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Metric {
-    /// `true_error_mm`: |estimate − truth| of every calibration.
+    /// `true_error_mm`: |estimate − truth| of every calibration, the truth being the
+    /// effective TCP (the tool file's TCP with the part of the robot's error that no data
+    /// can tell from a TCP absorbed: [`crate::robot::KinematicErrors::effective_tcp`]).
     TrueError,
+    /// `tool_file_error_mm`: |estimate − the tool file's TCP|.
+    ToolFileError,
     /// `error_x_mm`: estimate − truth, x.
     ErrorX,
     /// `error_y_mm`.
@@ -47,8 +51,9 @@ pub enum Metric {
 
 impl Metric {
     /// Every metric, in the order error messages and the documentation list them.
-    pub const ALL: [Metric; 14] = [
+    pub const ALL: [Metric; 15] = [
         Metric::TrueError,
+        Metric::ToolFileError,
         Metric::ErrorX,
         Metric::ErrorY,
         Metric::ErrorZ,
@@ -68,6 +73,7 @@ impl Metric {
     pub fn name(self) -> &'static str {
         match self {
             Metric::TrueError => "true_error_mm",
+            Metric::ToolFileError => "tool_file_error_mm",
             Metric::ErrorX => "error_x_mm",
             Metric::ErrorY => "error_y_mm",
             Metric::ErrorZ => "error_z_mm",

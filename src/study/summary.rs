@@ -11,6 +11,10 @@ use serde::{Deserialize, Serialize};
 pub struct MetricSet {
     /// |estimate − truth| of every calibration.
     pub true_error_mm: Statistic,
+    /// |estimate − the tool file's TCP| of every calibration (the truth before the part of
+    /// the robot's error that a TCP absorbs).
+    #[serde(default)]
+    pub tool_file_error_mm: Statistic,
     /// Estimate − truth, x component.
     pub error_x_mm: Statistic,
     /// Estimate − truth, y component.
@@ -55,6 +59,7 @@ impl MetricSet {
     pub fn statistic(&self, metric: Metric) -> &Statistic {
         match metric {
             Metric::TrueError => &self.true_error_mm,
+            Metric::ToolFileError => &self.tool_file_error_mm,
             Metric::ErrorX => &self.error_x_mm,
             Metric::ErrorY => &self.error_y_mm,
             Metric::ErrorZ => &self.error_z_mm,
@@ -74,6 +79,7 @@ impl MetricSet {
     fn statistic_mut(&mut self, metric: Metric) -> &mut Statistic {
         match metric {
             Metric::TrueError => &mut self.true_error_mm,
+            Metric::ToolFileError => &mut self.tool_file_error_mm,
             Metric::ErrorX => &mut self.error_x_mm,
             Metric::ErrorY => &mut self.error_y_mm,
             Metric::ErrorZ => &mut self.error_z_mm,
@@ -171,6 +177,7 @@ impl StudyStats {
                             set.calibrations += 1;
                             set.covered += u64::from(c.covered);
                             set.true_error_mm.add(to_mm(c.error.norm()));
+                            set.tool_file_error_mm.add(to_mm(c.tool_file_error.norm()));
                             set.error_x_mm.add(to_mm(c.error.x));
                             set.error_y_mm.add(to_mm(c.error.y));
                             set.error_z_mm.add(to_mm(c.error.z));

@@ -17,9 +17,12 @@ use rand::Rng;
 pub struct CalibrationResult {
     /// The estimated TCP, metres.
     pub tcp: Vec3,
-    /// Estimate − truth, metres.
+    /// Estimate − truth, metres; the truth is the effective TCP (the tool file's TCP with
+    /// the part of the robot's error that no data can tell from a TCP absorbed).
     pub error: Vec3,
-    /// Whether the reported 95 % region covers the truth.
+    /// Estimate − the tool file's TCP, metres.
+    pub tool_file_error: Vec3,
+    /// Whether the reported 95 % region covers the truth (the effective TCP).
     pub covered: bool,
     /// The calibration's own sphere centre (reference point), base frame, metres.
     pub reference: Vec3,
@@ -217,13 +220,18 @@ impl<'a> TrialContext<'a> {
                 let calibration = calibrate(&sim.log, &m.options).ok();
                 for (si, &k) in s.styli.iter().enumerate() {
                     let stylus = &world.tool.styli[k];
+                    let truth = world
+                        .robot
+                        .errors
+                        .effective_tcp(&world.robot.nominal, &stylus.ball_center);
                     let result = calibration
                         .as_ref()
                         .and_then(|c| c.stylus(&stylus.name))
                         .map(|c| CalibrationResult {
                             tcp: c.tcp,
-                            error: c.tcp - stylus.ball_center,
-                            covered: c.covers_95(&stylus.ball_center),
+                            error: c.tcp - truth,
+                            tool_file_error: c.tcp - stylus.ball_center,
+                            covered: c.covers_95(&truth),
                             reference: c.reference_point,
                         });
                     let slot = &mut outcome.results[mi][si];

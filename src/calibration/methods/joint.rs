@@ -128,7 +128,7 @@ fn stylus_misfit(s: &StylusInput<'_>) -> Option<BetweenGroupMisfit> {
         .into_iter()
         .map(|(k, _)| k)
         .collect();
-    between_group_misfit(&s.fits, variance, &k)
+    between_group_misfit(&s.fits, variance, &k, &s.design.duplicates)
 }
 
 /// The start (each stylus's stacked solution, the mean of their centres) and the touches.
