@@ -2,6 +2,7 @@
 //! arguments struct of its command in [`tcpcal::commands`]; no logic lives here.
 
 use clap::{Parser, Subcommand};
+use std::ffi::OsString;
 use tcpcal::commands::calibrate::CalibrateArgs;
 use tcpcal::commands::check::CheckArgs;
 use tcpcal::commands::paper::PaperArgs;
@@ -17,6 +18,58 @@ pub struct Cli {
     /// What to do.
     #[command(subcommand)]
     pub command: Command,
+}
+
+impl Cli {
+    /// Whether the command prints JSON (`calibrate --json` / `--format json`,
+    /// `robot fk|ik --json`): its errors are then printed as JSON on stdout too.
+    pub fn wants_json(&self) -> bool {
+        match &self.command {
+            Command::Calibrate(a) => a.wants_json(),
+            Command::Robot {
+                command: RobotCommand::Fk(a),
+            } => a.json,
+            Command::Robot {
+                command: RobotCommand::Ik(a),
+            } => a.json,
+            _ => false,
+        }
+    }
+}
+
+/// Whether a command line that clap rejected asked for JSON output: `calibrate` or
+/// `robot` with `--json`, `--format json` or `--format=json`.
+pub fn args_want_json(args: &[OsString]) -> bool {
+    let args: Vec<&str> = args.iter().skip(1).filter_map(|a| a.to_str()).collect();
+    let json_command = matches!(
+        args.iter().find(|a| !a.starts_with('-')),
+        Some(&"calibrate" | &"robot")
+    );
+    json_command
+        && (args.contains(&"--json")
+            || args.contains(&"--format=json")
+            || args.windows(2).any(|w| w == ["--format", "json"]))
+}
+
+/// A clap error as the crate's [`tcpcal::Error::Usage`]: the flag clap names (when it
+/// names one) and its message without the `error: ` prefix and the help hint.
+pub fn usage_error(e: &clap::Error) -> tcpcal::Error {
+    let flag = match e.get(clap::error::ContextKind::InvalidArg) {
+        Some(clap::error::ContextValue::String(s)) => {
+            s.split_whitespace().next().unwrap_or_default().to_string()
+        }
+        _ => String::new(),
+    };
+    let rendered = e.render().to_string();
+    let message = rendered
+        .trim_start_matches("error: ")
+        .lines()
+        .filter(|l| !l.starts_with("For more information"))
+        .collect::<Vec<_>>()
+        .join("\n")
+        .trim()
+        .to_string();
+    tcpcal::Error::Usage { flag, message }
 }
 
 /// The subcommands.

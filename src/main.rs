@@ -1,5 +1,9 @@
 //! The `tcpcal` command line: parse, call the library, map errors to exit codes
 //! (0 success, 1 a gate failed, 2 bad input, 130 cancelled by Ctrl-C).
+//!
+//! Every write to stdout and stderr ignores its error: a reader that closes the pipe
+//! early (`tcpcal check … | head`) ends the output quietly, and the exit status stays
+//! what the command's result says (no `println!`, which panics on a closed pipe).
 
 mod cli;
 
@@ -26,7 +30,10 @@ fn cancel_on_ctrl_c() -> Option<Arc<AtomicBool>> {
         if handler_flag.swap(true, Ordering::SeqCst) {
             std::process::exit(130);
         }
-        eprintln!("\ncancelling after the current trials (Ctrl-C again to quit now)");
+        let _ = writeln!(
+            std::io::stderr(),
+            "\ncancelling after the current trials (Ctrl-C again to quit now)"
+        );
     })
     .ok()?;
     Some(flag)
@@ -69,22 +76,43 @@ fn run(cli: Cli) -> tcpcal::Result<(String, u8)> {
     }
 }
 
+/// Writes `text` to stdout, ignoring a closed pipe.
+fn print_out(text: &str) {
+    let mut out = std::io::stdout().lock();
+    let _ = out.write_all(text.as_bytes());
+    let _ = out.flush();
+}
+
+/// `e` as the JSON object of [`tcpcal::report::error_json`], on stdout.
+fn print_json_error(e: &tcpcal::Error) {
+    let value = tcpcal::report::error_json(e);
+    print_out(&(serde_json::to_string_pretty(&value).unwrap_or_default() + "\n"));
+}
+
 fn main() -> ExitCode {
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
         Err(e) => {
+            if e.use_stderr() && cli::args_want_json(&std::env::args_os().collect::<Vec<_>>()) {
+                print_json_error(&cli::usage_error(&e));
+                return ExitCode::from(2);
+            }
             let _ = e.print();
             return ExitCode::from(if e.use_stderr() { 2 } else { 0 });
         }
     };
+    let json = cli.wants_json();
     match run(cli) {
         Ok((text, code)) => {
-            let mut out = std::io::stdout().lock();
-            let _ = out.write_all(text.as_bytes());
+            print_out(&text);
             ExitCode::from(code)
         }
         Err(e) => {
-            eprintln!("error: {e}");
+            if json {
+                print_json_error(&e);
+            } else {
+                let _ = writeln!(std::io::stderr().lock(), "error: {e}");
+            }
             ExitCode::from(if matches!(e, tcpcal::Error::Cancelled) {
                 130
             } else {

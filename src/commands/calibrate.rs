@@ -3,14 +3,22 @@
 use crate::calibration::{CalibrationOptions, Method, SphereFit, calibrate as run_calibration};
 use crate::error::{Error, Result};
 use crate::math::mm;
-use crate::report::OutputFormat;
+use crate::report::calibration_json::calibration_json_with_tcp;
+use crate::report::calibration_text::controller_tcp_text;
+use crate::report::{ControllerFormat, OutputFormat};
 use crate::touchlog::{TouchLog, read_touch_log};
 use std::path::PathBuf;
+
+/// The touch log's plausibility check (a coordinate beyond any robot's reach is a table
+/// error). It lives in `touchlog/` and is declared here until the reader
+/// (`touchlog/read.rs`) calls it where it validates each value.
+#[path = "../touchlog/plausible.rs"]
+pub mod plausible;
 
 /// The arguments of `calibrate` (its clap definition: `tcpcal calibrate --help`).
 #[derive(Debug, Clone, clap::Args)]
 pub struct CalibrateArgs {
-    /// The touch log (see README: "The touch-log CSV").
+    /// The touch log (see README: "File formats" → "Touch log (CSV)").
     pub touches: PathBuf,
     /// The calibration method.
     #[arg(long, default_value = "joint", value_parser = Method::value_parser())]
@@ -34,6 +42,26 @@ pub struct CalibrateArgs {
     /// (pretravel and overtravel shrink the effective radius).
     #[arg(long)]
     pub free_radius: bool,
+    /// Also print each stylus's TCP in a controller's syntax and units, with the 95 %
+    /// region's half-width (with `--json`: `styli[].controller_tcp`).
+    #[arg(long, value_name = "CONTROLLER", value_parser = ControllerFormat::value_parser())]
+    pub tcp_format: Option<ControllerFormat>,
+}
+
+impl CalibrateArgs {
+    /// The output format asked for (`--json` is `--format json`).
+    pub fn output_format(&self) -> OutputFormat {
+        if self.json {
+            OutputFormat::by_name("json").expect("the json format is registered")
+        } else {
+            self.format
+        }
+    }
+
+    /// Whether the output is JSON (errors are then printed as JSON too).
+    pub fn wants_json(&self) -> bool {
+        self.output_format().name() == "json"
+    }
 }
 
 /// Applies `--sphere-radius-mm` and `--ball-radius-mm` to a log (flags win over the
@@ -102,6 +130,7 @@ pub fn apply_radius_flags(
 /// Any error of reading the log or calibrating it.
 pub fn calibrate(args: &CalibrateArgs) -> Result<String> {
     let mut log = read_touch_log(&args.touches)?;
+    plausible::check_plausible(&log)?;
     apply_radius_flags(
         &mut log,
         args.sphere_radius_mm,
@@ -118,10 +147,14 @@ pub fn calibrate(args: &CalibrateArgs) -> Result<String> {
         ..CalibrationOptions::default()
     };
     let result = run_calibration(&log, &options)?;
-    let format = if args.json {
-        OutputFormat::by_name("json").expect("the json format is registered")
-    } else {
-        args.format
+    let format = args.output_format();
+    let Some(tcp) = args.tcp_format else {
+        return Ok(format.get().render(&log, &result));
     };
-    Ok(format.get().render(&log, &result))
+    if args.wants_json() {
+        let value = calibration_json_with_tcp(&log, &result, Some(tcp));
+        // Serialising a `Value` cannot fail.
+        return Ok(serde_json::to_string_pretty(&value).unwrap_or_default() + "\n");
+    }
+    Ok(format.get().render(&log, &result) + &controller_tcp_text(&result, tcp))
 }

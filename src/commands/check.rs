@@ -72,7 +72,12 @@ pub fn check(path: &Path) -> Result<String> {
     }
     if !problems.is_empty() {
         return Err(Error::Pose {
-            pose: format!("{} ({} problems)", path.display(), problems.len()),
+            pose: format!(
+                "{} ({} problem{})",
+                path.display(),
+                problems.len(),
+                if problems.len() == 1 { "" } else { "s" }
+            ),
             message: format!("\n  {}", problems.join("\n  ")),
         });
     }

@@ -47,11 +47,11 @@ fn json(value: serde_json::Value) -> String {
 pub struct FkArgs {
     /// The robot's URDF (e.g. robots/ur10e.urdf).
     pub urdf: std::path::PathBuf,
-    /// Six joint angles in degrees, comma-separated.
+    /// Six joint angles in degrees, comma-separated (`-10,20,…` and `=-10,20,…` both work).
     #[arg(
         long,
         value_delimiter = ',',
-        allow_negative_numbers = true,
+        allow_hyphen_values = true,
         required = true
     )]
     pub joints_deg: Vec<f64>,
@@ -69,12 +69,12 @@ pub struct IkArgs {
     #[arg(
         long,
         value_delimiter = ',',
-        allow_negative_numbers = true,
+        allow_hyphen_values = true,
         required = true
     )]
     pub pose_mm_deg: Vec<f64>,
     /// Six joint angles in degrees to choose the nearest solution (and warm-start DLS).
-    #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
+    #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
     pub seed_deg: Option<Vec<f64>>,
     /// Print JSON.
     #[arg(long)]

@@ -66,12 +66,14 @@ pub fn simulate(scenario_file: &Path, export: &Path, seed: Option<u64>) -> Resul
         log.comments.push(format!(" fault (not in the log): {f}"));
     }
     write_touch_log(&log, export)?;
+    let count =
+        |n: usize, one: &str, many: &str| format!("{n} {}", if n == 1 { one } else { many });
     let mut out = format!(
-        "{}: {} rows ({} styli, {} groups) from scenario `{}`, seed {seed}\n",
+        "{}: {} rows ({}, {}) from scenario `{}`, seed {seed}\n",
         export.display(),
         log.len(),
-        log.styli.len(),
-        log.groups.len(),
+        count(log.styli.len(), "stylus", "styli"),
+        count(log.groups.len(), "group", "groups"),
         scenario.name
     );
     for f in &sim.faults {

@@ -2,10 +2,12 @@
 //!
 //! `{"method", "sphere_fit", "source", "warnings": [...], "sphere_center_mm"?,
 //!   "styli": [{"name", "tcp_mm", "std_mm", "covariance_mm2", "dof", "rms_residual_mm",
-//!   "sphere_center_mm" | "reference_point_mm", "rho_mm", "design", "groups", ...}]}`.
+//!   "sphere_center_mm" | "reference_point_mm", "rho_mm", "design", "groups",
+//!   "touches": [{"line", "group", "residual_mm"}], "controller_tcp"?, ...}]}`.
 //! Lengths in millimetres, angles in degrees; a value that cannot be estimated is `null`.
 
-use crate::calibration::Calibration;
+use super::tcp_format::{ControllerFormat, half_width_95};
+use crate::calibration::{Calibration, StylusCalibration};
 use crate::math::{Mat3, Vec3, to_mm};
 use crate::touchlog::TouchLog;
 use serde_json::{Value, json};
@@ -19,8 +21,46 @@ fn mm2(m: &Mat3) -> Value {
     json!([row(0), row(1), row(2)])
 }
 
+/// The per-touch residuals of a stylus: its line, its group's label, the residual.
+fn touches(s: &StylusCalibration) -> Value {
+    s.residuals
+        .iter()
+        .map(|r| {
+            json!({
+                "line": r.line,
+                "group": s.groups.get(r.group).map(|g| g.label.as_str()),
+                "residual_mm": to_mm(r.residual),
+            })
+        })
+        .collect()
+}
+
+/// A stylus's TCP in a controller's syntax: `{"format", "text", "half_width_95_mm",
+/// "note"?}` (see [`super::tcp_format`]).
+fn controller_tcp(s: &StylusCalibration, format: ControllerFormat) -> Value {
+    let mut o = json!({
+        "format": format.name(),
+        "text": format.get().render(s),
+        "half_width_95_mm": half_width_95(s).map(to_mm),
+    });
+    if let Some(note) = format.get().note() {
+        o["note"] = json!(note);
+    }
+    o
+}
+
 /// Builds the JSON object of a calibration of `log`.
 pub fn calibration_json(log: &TouchLog, calibration: &Calibration) -> Value {
+    calibration_json_with_tcp(log, calibration, None)
+}
+
+/// [`calibration_json`] with, when `tcp_format` is given, each stylus's
+/// `controller_tcp` in that controller's syntax (`calibrate --tcp-format`).
+pub fn calibration_json_with_tcp(
+    log: &TouchLog,
+    calibration: &Calibration,
+    tcp_format: Option<ControllerFormat>,
+) -> Value {
     let sphere = calibration.method.uses_sphere();
     let styli: Vec<Value> = calibration
         .styli
@@ -59,7 +99,11 @@ pub fn calibration_json(log: &TouchLog, calibration: &Calibration) -> Value {
                     "weakest_direction": [s.design.weakest_direction.x, s.design.weakest_direction.y, s.design.weakest_direction.z],
                 },
                 "groups": groups,
+                "touches": touches(s),
             });
+            if let Some(format) = tcp_format {
+                o["controller_tcp"] = controller_tcp(s, format);
+            }
             let key = if sphere { "sphere_center_mm" } else { "reference_point_mm" };
             o[key] = mm3(&s.reference_point);
             if let Some((_, truth)) = log.truth.tcp.iter().find(|(n, _)| *n == s.name) {

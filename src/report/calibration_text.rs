@@ -130,3 +130,37 @@ fn write_groups(out: &mut String, s: &StylusCalibration) {
         );
     }
 }
+
+/// The lines `calibrate --tcp-format NAME` appends to the report: per stylus its TCP in
+/// the controller's syntax with the 95 % region's half-width
+/// ([`super::tcp_format::half_width_95`]), then the format's reminder.
+pub fn controller_tcp_text(c: &Calibration, format: super::tcp_format::ControllerFormat) -> String {
+    use super::tcp_format::{format_half_width, half_width_95};
+    let mut out = String::new();
+    let _ = writeln!(out);
+    let _ = writeln!(
+        out,
+        "controller TCP (`--tcp-format {}`: {}; half-width: the 95 % region's largest semi-axis)",
+        format.name(),
+        format.get().summary()
+    );
+    let width = c
+        .styli
+        .iter()
+        .map(|s| s.name.chars().count())
+        .max()
+        .unwrap_or(0);
+    for s in &c.styli {
+        let _ = writeln!(
+            out,
+            "  {:<width$}  {}   95 % half-width {}",
+            s.name,
+            format.get().render(s),
+            format_half_width(half_width_95(s))
+        );
+    }
+    if let Some(note) = format.get().note() {
+        let _ = writeln!(out, "  note: {note}");
+    }
+    out
+}

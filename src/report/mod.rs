@@ -5,11 +5,15 @@
 pub mod calibration_format;
 pub mod calibration_json;
 pub mod calibration_text;
+pub mod error_json;
 pub mod markdown;
 pub mod paper_md;
 pub mod plots;
 pub mod summary_json;
 pub mod summary_md;
 pub mod sweep_table;
+pub mod tcp_format;
 
 pub use calibration_format::{CalibrationFormat, OutputFormat};
+pub use error_json::error_json;
+pub use tcp_format::{ControllerFormat, TcpFormat};
