@@ -403,3 +403,298 @@ fn ctrl_c_cancels_a_study_and_writes_nothing() {
         .unwrap_or_default();
     assert!(written.is_empty(), "{written:?}");
 }
+
+/// Issue 11, item 9: a negative first value (the normal case for joint angles) is a value,
+/// not a flag, in both `--flag -10,…` and `--flag=-10,…` forms.
+#[test]
+fn negative_first_values_are_accepted_by_robot_fk_and_ik() {
+    let urdf = Path::new(env!("CARGO_MANIFEST_DIR")).join("robots/ur10e.urdf");
+    let urdf = urdf.to_str().unwrap();
+    let fk = |joints: &[&str]| {
+        let mut args = vec!["robot", "fk", urdf];
+        args.extend_from_slice(joints);
+        args.push("--json");
+        let out = tcpcal(&args);
+        let (stdout, err) = text(&out);
+        assert!(out.status.success(), "{joints:?}: {err}");
+        serde_json::from_str::<serde_json::Value>(&stdout).unwrap()
+    };
+    let spaced = fk(&["--joints-deg", "-10,20,30,40,50,60"]);
+    let joined = fk(&["--joints-deg=-10,20,30,40,50,60"]);
+    assert_eq!(spaced, joined);
+    let positive = fk(&["--joints-deg", "10,20,30,40,50,60"]);
+    assert_ne!(spaced["position_mm"], positive["position_mm"]);
+    let out = tcpcal(&[
+        "robot",
+        "ik",
+        urdf,
+        "--pose-mm-deg",
+        "-245,-100,300,-180,0,-90",
+        "--seed-deg",
+        "-90,-90,90,-90,-90,0",
+    ]);
+    let (stdout, err) = text(&out);
+    assert!(out.status.success(), "{err}");
+    assert!(stdout.contains("solution"), "{stdout}");
+    let out = tcpcal(&[
+        "robot",
+        "ik",
+        urdf,
+        "--pose-mm-deg=-245,-100,300,-180,0,-90",
+        "--seed-deg=-90,-90,90,-90,-90,0",
+    ]);
+    assert_eq!(text(&out).0, stdout);
+}
+
+/// Runs `tcpcal args` with stdout and stderr on one pipe, reads a few bytes and closes
+/// it; asserts that stderr has no panic message and returns the exit code.
+#[cfg(unix)]
+fn run_and_close_early(args: &[&str]) -> Option<i32> {
+    use std::io::Read;
+    use std::process::{Command, Stdio};
+    let mut child = Command::new(env!("CARGO_BIN_EXE_tcpcal"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("start tcpcal");
+    let mut stdout = child.stdout.take().unwrap();
+    let mut stderr = child.stderr.take().unwrap();
+    let mut buf = [0u8; 16];
+    let _ = stdout.read(&mut buf);
+    drop(stdout);
+    // stderr is read to the end (a panic message would be here) only after stdout closed.
+    let mut err = String::new();
+    let _ = stderr.read_to_string(&mut err);
+    let status = child.wait().expect("wait for tcpcal");
+    assert!(!err.contains("panicked"), "{args:?}: {err}");
+    status.code()
+}
+
+/// Issue 11, item 9: a reader that closes the pipe early (`tcpcal check … | head -4`)
+/// never makes tcpcal panic (exit 101); the exit status is the command's own.
+#[cfg(unix)]
+#[test]
+fn a_closed_stdout_ends_the_output_quietly() {
+    for _ in 0..20 {
+        for (args, code) in [
+            (&["check", "scenarios/exact.toml"][..], 0),
+            (&["calibrate", "examples/paper-cell.csv"][..], 0),
+            (&["calibrate", "examples/paper-cell.csv", "--json"][..], 0),
+        ] {
+            assert_eq!(run_and_close_early(args), Some(code), "{args:?}");
+        }
+    }
+}
+
+/// The same with both streams on pipes the reader has already closed, on the error
+/// path (the message goes to the closed stderr) and on the success path.
+#[cfg(unix)]
+#[test]
+fn a_closed_stderr_on_an_error_does_not_panic() {
+    use std::process::{Command, Stdio};
+    let dir = temp_dir("closed-stderr");
+    let bad = dir.join("bad.toml");
+    std::fs::write(&bad, "[procedure]\nring_polar_deg = 120.0\n").unwrap();
+    for (args, code) in [
+        (vec!["check", bad.to_str().unwrap()], 2),
+        (vec!["calibrate", "/no/such/file.csv"], 2),
+        (vec!["check", "scenarios/exact.toml"], 0),
+    ] {
+        for _ in 0..5 {
+            let mut child = Command::new(env!("CARGO_BIN_EXE_tcpcal"))
+                .args(&args)
+                .current_dir(env!("CARGO_MANIFEST_DIR"))
+                .stdout(Stdio::piped())
+                .stderr(Stdio::piped())
+                .spawn()
+                .expect("start tcpcal");
+            // Both readers close before tcpcal writes anything.
+            drop(child.stdout.take());
+            drop(child.stderr.take());
+            let status = child.wait().expect("wait for tcpcal");
+            assert_eq!(status.code(), Some(code), "{args:?}");
+        }
+    }
+}
+
+/// Issue 11, item 9: with `--json` an error is a JSON object on stdout, exit 2.
+#[test]
+fn json_errors_are_an_object_on_stdout() {
+    let error_of = |args: &[&str]| {
+        let out = tcpcal(args);
+        let (stdout, err) = text(&out);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        let v: serde_json::Value = serde_json::from_str(&stdout)
+            .unwrap_or_else(|e| panic!("{args:?}: {e}: {stdout:?} (stderr {err:?})"));
+        v["error"].clone()
+    };
+    // A table error: file, line, column.
+    let dir = temp_dir("json-error");
+    let path = dir.join("touches.csv");
+    std::fs::write(&path, format!("{HEADER}main,1,sphere,1,2,abc,0,0,0\n")).unwrap();
+    let p = path.to_str().unwrap();
+    for args in [
+        vec!["calibrate", p, "--json"],
+        vec!["calibrate", p, "--format", "json"],
+        vec!["calibrate", p, "--format=json"],
+    ] {
+        let e = error_of(&args);
+        assert_eq!(e["kind"], "table", "{e}");
+        assert_eq!(e["file"], p);
+        assert_eq!(e["line"], 2);
+        assert_eq!(e["column"], "z_mm");
+        assert!(
+            e["message"].as_str().unwrap().contains("not a number"),
+            "{e}"
+        );
+    }
+    // Usage errors: the library's own, and clap's.
+    let example = data("paper-table1-exact.csv");
+    let example = example.to_str().unwrap();
+    let e = error_of(&["calibrate", example, "--ball-radius-mm", "nobody=1", "--json"]);
+    assert_eq!(e["kind"], "usage", "{e}");
+    assert_eq!(e["flag"], "--ball-radius-mm");
+    assert!(e["message"].as_str().unwrap().contains("nobody"), "{e}");
+    let e = error_of(&["calibrate", example, "--tcp-format", "nope", "--json"]);
+    assert_eq!(e["kind"], "usage", "{e}");
+    assert_eq!(e["flag"], "--tcp-format");
+    assert!(e["message"].as_str().unwrap().contains("ur, kuka"), "{e}");
+    let urdf = Path::new(env!("CARGO_MANIFEST_DIR")).join("robots/ur10e.urdf");
+    let e = error_of(&[
+        "robot",
+        "fk",
+        urdf.to_str().unwrap(),
+        "--joints-deg",
+        "1,2",
+        "--json",
+    ]);
+    assert_eq!(e["kind"], "usage", "{e}");
+    assert_eq!(e["flag"], "--joints-deg");
+    // Without a JSON flag the error stays plain text on stderr.
+    let out = tcpcal(&["calibrate", p]);
+    let (stdout, err) = text(&out);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(stdout.is_empty() && err.starts_with("error: "), "{err}");
+}
+
+/// Issue 11, item 9: `1e300` in a touch log is a table error naming the line and the
+/// column, not "coplanar".
+#[test]
+fn a_coordinate_beyond_any_reach_is_a_table_error() {
+    let rows: Vec<String> = paper_rows().lines().map(str::to_string).collect();
+    let mut bad = rows.clone();
+    // The fifth line is the second touch of group 1.
+    let fields: Vec<&str> = rows[4].split(',').collect();
+    bad[4] = format!(
+        "{},{},{},{},1e300,{},{},{},{}",
+        fields[0], fields[1], fields[2], fields[3], fields[5], fields[6], fields[7], fields[8]
+    );
+    expect_bad(
+        "1e300",
+        &(bad.join("\n") + "\n"),
+        &["touches.csv:5", "column `y_mm`", "1e300 mm is not a physical coordinate"],
+    );
+    let (_, err) = calibrate_text("1e300-again", &(bad.join("\n") + "\n"), &[]);
+    assert!(!err.contains("coplanar"), "{err}");
+}
+
+/// Issue 11, item 7: `styli[].touches[]` holds a residual per row used, whose rms is the
+/// stylus's `rms_residual_mm` and the text report's `rms residual`.
+#[test]
+fn json_touches_hold_the_per_touch_residuals() {
+    let log = data("three-styli-noisy-abc.csv");
+    let log = log.to_str().unwrap();
+    for method in ["joint", "virtual-reference", "stacked"] {
+        let out = tcpcal(&["calibrate", log, "--method", method, "--json"]);
+        let (stdout, err) = text(&out);
+        assert!(out.status.success(), "{method}: {err}");
+        let v: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+        let out = tcpcal(&["calibrate", log, "--method", method]);
+        let (report, _) = text(&out);
+        let rms_lines: Vec<&str> = report
+            .lines()
+            .filter(|l| l.trim_start().starts_with("rms residual"))
+            .collect();
+        let rows = std::fs::read_to_string(data("three-styli-noisy-abc.csv")).unwrap();
+        for (k, s) in v["styli"].as_array().unwrap().iter().enumerate() {
+            let name = s["name"].as_str().unwrap();
+            let touches = s["touches"].as_array().unwrap();
+            let used = rows
+                .lines()
+                .filter(|l| l.starts_with(&format!("{name},")))
+                .count();
+            assert_eq!(touches.len(), used, "{method} {name}");
+            let group_touches: u64 = s["groups"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|g| g["touches"].as_u64().unwrap())
+                .sum();
+            assert_eq!(touches.len() as u64, group_touches);
+            let labels: Vec<&str> = s["groups"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|g| g["label"].as_str().unwrap())
+                .collect();
+            let mut lines = Vec::new();
+            let mut sum = 0.0;
+            for t in touches {
+                assert!(labels.contains(&t["group"].as_str().unwrap()), "{t}");
+                lines.push(t["line"].as_u64().unwrap());
+                sum += t["residual_mm"].as_f64().unwrap().powi(2);
+            }
+            lines.sort_unstable();
+            lines.dedup();
+            assert_eq!(lines.len(), touches.len(), "one residual per line");
+            let rms = (sum / touches.len() as f64).sqrt();
+            let reported = s["rms_residual_mm"].as_f64().unwrap();
+            assert!((rms - reported).abs() < 1e-12, "{method} {name}: {rms} {reported}");
+            assert!(
+                rms_lines[k].contains(&format!("{rms:.4} mm")),
+                "{method} {name}: {rms:.4} vs {}",
+                rms_lines[k]
+            );
+        }
+    }
+}
+
+/// Issue 11, item 7: `--tcp-format` with `--json` puts the controller line in
+/// `styli[].controller_tcp`, and the half-width is the largest semi-axis of the 95 %
+/// region: a point that far along the weakest axis is on its boundary.
+#[test]
+fn json_controller_tcp_and_half_width() {
+    let example = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/paper-cell.csv");
+    let out = tcpcal(&[
+        "calibrate",
+        example.to_str().unwrap(),
+        "--tcp-format",
+        "kuka",
+        "--json",
+    ]);
+    let (stdout, err) = text(&out);
+    assert!(out.status.success(), "{err}");
+    let v: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    let s = &v["styli"][0];
+    let c = &s["controller_tcp"];
+    assert_eq!(c["format"], "kuka");
+    let tcp: Vec<f64> = serde_json::from_value(s["tcp_mm"].clone()).unwrap();
+    assert_eq!(
+        c["text"],
+        format!(
+            "{{X {:.4}, Y {:.4}, Z {:.4}, A 0, B 0, C 0}}",
+            tcp[0], tcp[1], tcp[2]
+        )
+    );
+    let h = c["half_width_95_mm"].as_f64().unwrap();
+    let std: Vec<f64> = serde_json::from_value(s["std_mm"].clone()).unwrap();
+    let largest_std = std.iter().fold(0.0_f64, |m, v| m.max(*v));
+    // Larger than 1.96 of any axis's std (3-D region), but not absurdly so.
+    assert!(h > 1.96 * largest_std && h < 5.0 * largest_std, "{h} {std:?}");
+    // Without --tcp-format there is no controller_tcp.
+    let out = tcpcal(&["calibrate", example.to_str().unwrap(), "--json"]);
+    let v: serde_json::Value = serde_json::from_str(&text(&out).0).unwrap();
+    assert!(v["styli"][0].get("controller_tcp").is_none());
+}

@@ -146,3 +146,54 @@ fn check_paper_table2() {
         0,
     );
 }
+
+/// `--tcp-format NAME`: the report followed by the controller's line (issue 11, item 7).
+fn tcp_format_snapshot(format: &str) {
+    snapshot(
+        &format!("calibrate_tcp_format_{format}"),
+        &[
+            "calibrate",
+            "tests/data/paper-table1-exact.csv",
+            "--tcp-format",
+            format,
+        ],
+        0,
+    );
+}
+
+#[test]
+fn calibrate_tcp_format_ur() {
+    tcp_format_snapshot("ur");
+}
+
+#[test]
+fn calibrate_tcp_format_kuka() {
+    tcp_format_snapshot("kuka");
+}
+
+#[test]
+fn calibrate_tcp_format_abb() {
+    tcp_format_snapshot("abb");
+}
+
+#[test]
+fn calibrate_tcp_format_fanuc() {
+    tcp_format_snapshot("fanuc");
+}
+
+/// Several styli with a noisy log: the names aligned, each with its half-width.
+#[test]
+fn calibrate_tcp_format_ur_three_styli() {
+    snapshot(
+        "calibrate_tcp_format_ur_three_styli",
+        &[
+            "calibrate",
+            "tests/data/three-styli-noisy-abc.csv",
+            "--method",
+            "stacked",
+            "--tcp-format",
+            "ur",
+        ],
+        0,
+    );
+}

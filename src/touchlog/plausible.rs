@@ -22,6 +22,15 @@ fn implausible(v: &Vec3) -> Option<(usize, f64)> {
         .find(|(_, c)| c.abs() > MAX_COORDINATE)
 }
 
+/// `v` as written in a log: plain up to 10⁹, in exponent notation beyond (`1e300`).
+fn readable(v: f64) -> String {
+    if v.abs() < 1e9 {
+        format!("{v}")
+    } else {
+        format!("{v:e}")
+    }
+}
+
 /// Checks every flange position (and stop position) of `log` against
 /// [`MAX_COORDINATE`].
 ///
@@ -54,7 +63,7 @@ pub fn check_plausible(log: &TouchLog) -> Result<()> {
             column: Some(column.to_string()),
             message: format!(
                 "{} mm is not a physical coordinate (beyond any robot's reach: |value| ≤ {} mm); check the unit and the exporter",
-                to_mm(value),
+                readable(to_mm(value)),
                 to_mm(MAX_COORDINATE)
             ),
         });
