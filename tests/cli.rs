@@ -553,7 +553,13 @@ fn json_errors_are_an_object_on_stdout() {
     // Usage errors: the library's own, and clap's.
     let example = data("paper-table1-exact.csv");
     let example = example.to_str().unwrap();
-    let e = error_of(&["calibrate", example, "--ball-radius-mm", "nobody=1", "--json"]);
+    let e = error_of(&[
+        "calibrate",
+        example,
+        "--ball-radius-mm",
+        "nobody=1",
+        "--json",
+    ]);
     assert_eq!(e["kind"], "usage", "{e}");
     assert_eq!(e["flag"], "--ball-radius-mm");
     assert!(e["message"].as_str().unwrap().contains("nobody"), "{e}");
@@ -594,7 +600,11 @@ fn a_coordinate_beyond_any_reach_is_a_table_error() {
     expect_bad(
         "1e300",
         &(bad.join("\n") + "\n"),
-        &["touches.csv:5", "column `y_mm`", "1e300 mm is not a physical coordinate"],
+        &[
+            "touches.csv:5",
+            "column `y_mm`",
+            "1e300 mm is not a physical coordinate",
+        ],
     );
     let (_, err) = calibrate_text("1e300-again", &(bad.join("\n") + "\n"), &[]);
     assert!(!err.contains("coplanar"), "{err}");
@@ -651,7 +661,10 @@ fn json_touches_hold_the_per_touch_residuals() {
             assert_eq!(lines.len(), touches.len(), "one residual per line");
             let rms = (sum / touches.len() as f64).sqrt();
             let reported = s["rms_residual_mm"].as_f64().unwrap();
-            assert!((rms - reported).abs() < 1e-12, "{method} {name}: {rms} {reported}");
+            assert!(
+                (rms - reported).abs() < 1e-12,
+                "{method} {name}: {rms} {reported}"
+            );
             assert!(
                 rms_lines[k].contains(&format!("{rms:.4} mm")),
                 "{method} {name}: {rms:.4} vs {}",
@@ -692,7 +705,10 @@ fn json_controller_tcp_and_half_width() {
     let std: Vec<f64> = serde_json::from_value(s["std_mm"].clone()).unwrap();
     let largest_std = std.iter().fold(0.0_f64, |m, v| m.max(*v));
     // Larger than 1.96 of any axis's std (3-D region), but not absurdly so.
-    assert!(h > 1.96 * largest_std && h < 5.0 * largest_std, "{h} {std:?}");
+    assert!(
+        h > 1.96 * largest_std && h < 5.0 * largest_std,
+        "{h} {std:?}"
+    );
     // Without --tcp-format there is no controller_tcp.
     let out = tcpcal(&["calibrate", example.to_str().unwrap(), "--json"]);
     let v: serde_json::Value = serde_json::from_str(&text(&out).0).unwrap();

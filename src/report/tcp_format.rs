@@ -192,7 +192,7 @@ impl TcpFormat for Abb {
     }
     fn note(&self) -> Option<&'static str> {
         Some(
-            "ABB: replace only the tframe of the tool's tooldata; keep its robhold and its load data (tload: mass, centre of gravity, inertia) as they are",
+            "replace only the tframe of the tool's tooldata; keep its robhold and its load data (tload: mass, centre of gravity, inertia) as they are",
         )
     }
 }
