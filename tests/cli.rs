@@ -714,3 +714,21 @@ fn json_controller_tcp_and_half_width() {
     let v: serde_json::Value = serde_json::from_str(&text(&out).0).unwrap();
     assert!(v["styli"][0].get("controller_tcp").is_none());
 }
+
+/// Issue 11, item 9: "1 styli" — `simulate` counts styli and groups in the singular too.
+#[test]
+fn simulate_says_1_stylus() {
+    let dir = temp_dir("one-stylus");
+    let scenario = dir.join("one.toml");
+    std::fs::write(&scenario, "[tool]\nstyli = [\"main\"]\n").unwrap();
+    let out = tcpcal(&[
+        "simulate",
+        scenario.to_str().unwrap(),
+        "--export",
+        dir.join("one.csv").to_str().unwrap(),
+    ]);
+    let (stdout, err) = text(&out);
+    assert!(out.status.success(), "{err}");
+    assert!(stdout.contains("(1 stylus, "), "{stdout}");
+    assert!(!stdout.contains("styli"), "{stdout}");
+}
