@@ -11,8 +11,21 @@
 //! - KUKA `A, B, C`: `R = Rz(A)·Ry(B)·Rx(C)` (the paper's eq. 22), the default;
 //! - fixed-axis roll–pitch–yaw: `R = Rz(yaw)·Ry(pitch)·Rx(roll)` (the same matrix with
 //!   `A = yaw, B = pitch, C = roll`);
+//! - FANUC `W, P, R`: `R = Rz(R)·Ry(P)·Rx(W)` (the same matrix with `A = R, B = P, C = W`);
 //! - unit quaternion, scalar first (ABB's q1..q4);
-//! - rotation vector (UR's rx, ry, rz): angle `|r|`, axis `r/|r|`.
+//! - rotation vector (UR's rx, ry, rz): angle `|r|`, axis `r/|r|`;
+//! - rotated X-Y′-Z″ Euler angles (Stäubli): `R = Rx(α)·Ry(β)·Rz(γ)`;
+//! - rotated Z-Y′-Z″ Euler angles (Kawasaki, Comau): `R = Rz(α)·Ry(β)·Rz(γ)`.
+//!
+//! The controller conventions are quoted from `shared/facts.md` ("Orientation
+//! conventions"): "KUKA A, B, C: R = Rz(A)·Ry(B)·Rx(C)"; "FANUC W, P, R: R =
+//! Rz(R)·Ry(P)·Rx(W) (the same matrix with A = R, B = P, C = W)"; "ABB: quaternion [q1,
+//! q2, q3, q4] with q1 the scalar part"; "UR: rotation vector [rx, ry, rz], angle θ = |r|,
+//! axis r/θ"; and the brand table: "fixed X-Y-Z (= R = Rz·Ry·Rx): FANUC, Yaskawa, Denso,
+//! Dobot, Hyundai; rotated Z-Y′-X″ (the same matrix): ABB (Euler display), KUKA, Nachi,
+//! Epson; rotated Z-Y′-Z″: Kawasaki, Comau, Doosan; rotated X-Y′-Z″: Stäubli. Sources
+//! disagree on Stäubli (RoboDK's API groups it with Z-Y-Z): check against a controller
+//! before relying on it."
 
 use nalgebra::{
     Const, LU, Matrix3, Matrix4, Matrix4x3, Matrix6, Quaternion, Rotation3, SMatrix, SVector, Unit,
@@ -145,6 +158,93 @@ pub fn rpy_to_matrix(roll: f64, pitch: f64, yaw: f64) -> Mat3 {
 pub fn matrix_to_rpy(r: &Mat3) -> (f64, f64, f64) {
     let (a, b, c) = matrix_to_abc(r);
     (c, b, a)
+}
+
+/// FANUC `W, P, R` (radians) to a matrix: `R = Rz(R)·Ry(P)·Rx(W)`.
+///
+/// `shared/facts.md`: "FANUC W, P, R: R = Rz(R)·Ry(P)·Rx(W) (the same matrix with A = R,
+/// B = P, C = W)"; Yaskawa writes the same fixed X-Y-Z angles.
+#[inline]
+pub fn wpr_to_matrix(w: f64, p: f64, r: f64) -> Mat3 {
+    abc_to_matrix(r, p, w)
+}
+
+/// A rotation matrix to FANUC `(W, P, R)` in radians (`P` in `[−π/2, π/2]`); at the
+/// gimbal lock `W = 0`.
+pub fn matrix_to_wpr(m: &Mat3) -> (f64, f64, f64) {
+    let (a, b, c) = matrix_to_abc(m);
+    (c, b, a)
+}
+
+/// Rotated X-Y′-Z″ Euler angles (radians) to a matrix: `R = Rx(α)·Ry(β)·Rz(γ)`
+/// (Stäubli, per `shared/facts.md`: "rotated X-Y′-Z″: Stäubli. Sources disagree on
+/// Stäubli (RoboDK's API groups it with Z-Y-Z): check against a controller before relying
+/// on it").
+///
+/// ```
+/// use tcpcal::math::{euler_xyz_to_matrix, rot_x, rot_y, rot_z};
+/// let r = euler_xyz_to_matrix(0.3, -0.2, 1.1);
+/// assert!((r - rot_x(0.3) * rot_y(-0.2) * rot_z(1.1)).norm() < 1e-15);
+/// ```
+#[inline]
+pub fn euler_xyz_to_matrix(alpha: f64, beta: f64, gamma: f64) -> Mat3 {
+    rot_x(alpha) * rot_y(beta) * rot_z(gamma)
+}
+
+/// A rotation matrix to rotated X-Y′-Z″ Euler angles `(α, β, γ)` in radians, `β` in
+/// `[−π/2, π/2]`, `α` and `γ` in `(−π, π]`.
+///
+/// From `R = Rx(α)·Ry(β)·Rz(γ)`: `r13 = sin β`, `r23 = −sin α·cos β`,
+/// `r33 = cos α·cos β`. `γ` is taken from what is left after removing `α` and `β`,
+/// so the angles reproduce the matrix to rounding even at and near the gimbal lock
+/// (`β = ±90°`, where only `α ± γ` is defined; there `α = 0`).
+pub fn matrix_to_euler_xyz(r: &Mat3) -> (f64, f64, f64) {
+    let beta = r[(0, 2)].atan2((r[(0, 0)] * r[(0, 0)] + r[(0, 1)] * r[(0, 1)]).sqrt());
+    let alpha = if beta.cos() > 1e-12 {
+        (-r[(1, 2)]).atan2(r[(2, 2)])
+    } else {
+        0.0
+    };
+    // Rz(γ) = Ry(β)ᵀ·Rx(α)ᵀ·R.
+    let rest = rot_y(beta).transpose() * rot_x(alpha).transpose() * r;
+    let gamma = rest[(1, 0)].atan2(rest[(0, 0)]);
+    (alpha, beta, gamma)
+}
+
+/// Rotated Z-Y′-Z″ Euler angles (radians) to a matrix: `R = Rz(α)·Ry(β)·Rz(γ)`
+/// (Kawasaki O, A, T and Comau A, E, R per `shared/facts.md`: "rotated Z-Y′-Z″: Kawasaki,
+/// Comau, Doosan").
+///
+/// ```
+/// use tcpcal::math::{euler_zyz_to_matrix, rot_y, rot_z};
+/// let r = euler_zyz_to_matrix(0.3, 1.2, -2.1);
+/// assert!((r - rot_z(0.3) * rot_y(1.2) * rot_z(-2.1)).norm() < 1e-15);
+/// ```
+#[inline]
+pub fn euler_zyz_to_matrix(alpha: f64, beta: f64, gamma: f64) -> Mat3 {
+    rot_z(alpha) * rot_y(beta) * rot_z(gamma)
+}
+
+/// A rotation matrix to rotated Z-Y′-Z″ Euler angles `(α, β, γ)` in radians, `β` in
+/// `[0, π]`, `α` and `γ` in `(−π, π]`.
+///
+/// From `R = Rz(α)·Ry(β)·Rz(γ)`: `r13 = cos α·sin β`, `r23 = sin α·sin β`,
+/// `r33 = cos β`. `γ` is taken from what is left after removing `α` and `β`, so the
+/// angles reproduce the matrix to rounding even at and near the gimbal lock (`β = 0` or
+/// `π`, where only `α ± γ` is defined; there `α = 0`).
+pub fn matrix_to_euler_zyz(r: &Mat3) -> (f64, f64, f64) {
+    let beta = (r[(0, 2)] * r[(0, 2)] + r[(1, 2)] * r[(1, 2)])
+        .sqrt()
+        .atan2(r[(2, 2)]);
+    let alpha = if beta.sin() > 1e-12 {
+        r[(1, 2)].atan2(r[(0, 2)])
+    } else {
+        0.0
+    };
+    // Rz(γ) = Ry(β)ᵀ·Rz(α)ᵀ·R.
+    let rest = rot_y(beta).transpose() * rot_z(alpha).transpose() * r;
+    let gamma = rest[(1, 0)].atan2(rest[(0, 0)]);
+    (alpha, beta, gamma)
 }
 
 /// A quaternion `(w, x, y, z)` to a rotation matrix. The quaternion is normalised first;

@@ -3,30 +3,40 @@
 //! ```text
 //! # sphere_radius_mm=12.5, ball_radius_mm=1.0
 //! # sphere_radius_mm=12.5, ball_radius_mm.main=1.0, ball_radius_mm.upper=1.5
+//! # Sphere_Diameter_MM = 25.4; ball_diameter_mm = 2
 //! # truth: stylus=main tcp_mm=-1.87,-0.023,389.313
 //! # truth: sphere_center_mm=245.1135,907.839,284.0553
 //! ```
 
 use crate::math::{Vec3, mm};
 
-/// Radii read from comment lines, in metres.
-#[derive(Debug, Clone, Default, PartialEq)]
-pub struct CommentRadii {
-    /// The sphere radius from `sphere_radius_mm`, metres; `None` when no line states it.
-    pub sphere: Option<f64>,
-    /// The ball radius of every stylus from `ball_radius_mm`, metres; `None` when no
-    /// line states it.
-    pub ball_all: Option<f64>,
-    /// Ball radii of single styli from `ball_radius_mm.NAME`, metres, in file order
-    /// (these override `ball_all`).
-    pub ball_named: Vec<(String, f64)>,
+/// What one radius item of a comment line states.
+#[derive(Debug, Clone, PartialEq)]
+pub enum RadiusTarget {
+    /// The calibration sphere (`sphere_radius_mm`, `sphere_diameter_mm`).
+    Sphere,
+    /// The ball of every stylus (`ball_radius_mm`, `ball_diameter_mm`).
+    BallAll,
+    /// The ball of one stylus (`ball_radius_mm.NAME`, `ball_diameter_mm.NAME`).
+    Ball(String),
+}
+
+/// One `KEY=VALUE` of a radii comment line.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RadiusItem {
+    /// What it states the radius of.
+    pub target: RadiusTarget,
+    /// The radius in metres (half the value of a `*_diameter_mm` key).
+    pub radius: f64,
+    /// The item as written, `KEY=VALUE` (for messages).
+    pub text: String,
 }
 
 /// What one comment line said.
 #[derive(Debug, Clone, PartialEq)]
 pub enum CommentLine {
-    /// A radii line; merged into [`CommentRadii`].
-    Radii(CommentRadii),
+    /// A radii line: its items in order.
+    Radii(Vec<RadiusItem>),
     /// `# truth: stylus=NAME tcp_mm=x,y,z`.
     TruthTcp(String, Vec3),
     /// `# truth: sphere_center_mm=x,y,z`.
@@ -35,7 +45,15 @@ pub enum CommentLine {
     Other(String),
 }
 
+/// The keys a radii line may hold (for messages).
+const RADIUS_KEYS: &str = "sphere_radius_mm, sphere_diameter_mm, ball_radius_mm, ball_diameter_mm, ball_radius_mm.NAME, ball_diameter_mm.NAME";
+
 /// Interprets the text of a comment line (without its `#`).
+///
+/// A line is a radii line when it starts with `KEY=VALUE` (spaces around `=` allowed)
+/// and the key, in any case, names a radius, a diameter, the sphere or the ball; then
+/// every item must be a known key with a positive length, so that a misspelt radius
+/// (`sphere_radius=12.7`) is an error rather than a comment silently ignored.
 ///
 /// # Errors
 /// A message when the line is a radii or truth line with a bad key or value.
@@ -44,35 +62,91 @@ pub fn parse_comment(text: &str) -> Result<CommentLine, String> {
     if let Some(rest) = trimmed.strip_prefix("truth:") {
         return parse_truth(rest.trim());
     }
-    if trimmed.starts_with("sphere_radius_mm") || trimmed.starts_with("ball_radius_mm") {
+    if is_radii_line(trimmed) {
         return parse_radii(trimmed).map(CommentLine::Radii);
     }
     Ok(CommentLine::Other(text.to_string()))
 }
 
-fn parse_radii(text: &str) -> Result<CommentRadii, String> {
-    let mut radii = CommentRadii::default();
-    for item in text.split([',', ' ', '\t', ';']).filter(|s| !s.is_empty()) {
-        let (key, value) = item
-            .split_once('=')
-            .ok_or_else(|| format!("`{item}` is not KEY=VALUE"))?;
-        let value_mm = parse_positive_mm(key, value)?;
-        if key == "sphere_radius_mm" {
-            radii.sphere = Some(mm(value_mm));
-        } else if key == "ball_radius_mm" {
-            radii.ball_all = Some(mm(value_mm));
-        } else if let Some(name) = key.strip_prefix("ball_radius_mm.") {
-            if name.is_empty() {
-                return Err("`ball_radius_mm.` needs a stylus name".into());
-            }
-            radii.ball_named.push((name.to_string(), mm(value_mm)));
-        } else {
-            return Err(format!(
-                "unknown key `{key}` in a radii line (known: sphere_radius_mm, ball_radius_mm, ball_radius_mm.NAME)"
-            ));
-        }
+/// Whether the line starts with `KEY=` (or `KEY =`) and the key looks like a radius.
+fn is_radii_line(text: &str) -> bool {
+    let Some(eq) = text.find('=') else {
+        return false;
+    };
+    let key = text[..eq].trim_end();
+    if key.is_empty() || key.contains(char::is_whitespace) {
+        return false;
     }
-    Ok(radii)
+    let key = key.to_lowercase();
+    ["radius", "diameter", "sphere", "ball"]
+        .iter()
+        .any(|w| key.contains(w))
+}
+
+/// Splits a radii line into `(KEY, VALUE)` items: items are separated by `,`, `;` or
+/// white space, and `=` may have spaces around it.
+fn radius_items(text: &str) -> Result<Vec<(&str, &str)>, String> {
+    let separator = |c: char| c == ',' || c == ';' || c.is_whitespace();
+    let mut items = Vec::new();
+    let mut rest = text;
+    loop {
+        rest = rest.trim_start_matches(separator);
+        if rest.is_empty() {
+            return Ok(items);
+        }
+        let key_end = rest
+            .find(|c: char| c == '=' || separator(c))
+            .unwrap_or(rest.len());
+        let key = &rest[..key_end];
+        let Some(after) = rest[key_end..].trim_start().strip_prefix('=') else {
+            return Err(format!(
+                "`{key}` is not KEY=VALUE (a radii line holds {RADIUS_KEYS}; the unit is in the key, and a decimal comma is not allowed here)"
+            ));
+        };
+        let after = after.trim_start();
+        let value_end = after.find(separator).unwrap_or(after.len());
+        let value = &after[..value_end];
+        if value.is_empty() {
+            return Err(format!("`{key}=` has no value"));
+        }
+        items.push((key, value));
+        rest = &after[value_end..];
+    }
+}
+
+fn parse_radii(text: &str) -> Result<Vec<RadiusItem>, String> {
+    let mut items = Vec::new();
+    for (key, value) in radius_items(text)? {
+        // Any case for the key; a stylus name after the `.` keeps its case.
+        let (base, name) = match key.split_once('.') {
+            Some((b, n)) => (b.to_lowercase(), Some(n)),
+            None => (key.to_lowercase(), None),
+        };
+        let (target, diameter) = match (base.as_str(), name) {
+            ("sphere_radius_mm", None) => (RadiusTarget::Sphere, false),
+            ("sphere_diameter_mm", None) => (RadiusTarget::Sphere, true),
+            ("ball_radius_mm", None) => (RadiusTarget::BallAll, false),
+            ("ball_diameter_mm", None) => (RadiusTarget::BallAll, true),
+            ("ball_radius_mm" | "ball_diameter_mm", Some("")) => {
+                return Err(format!("`{key}` needs a stylus name after the `.`"));
+            }
+            ("ball_radius_mm", Some(n)) => (RadiusTarget::Ball(n.to_string()), false),
+            ("ball_diameter_mm", Some(n)) => (RadiusTarget::Ball(n.to_string()), true),
+            _ => {
+                return Err(format!(
+                    "unknown key `{key}` in a radii line (known: {RADIUS_KEYS}, in any case)"
+                ));
+            }
+        };
+        let value_mm = parse_positive_mm(key, value)?;
+        let radius_mm = if diameter { value_mm / 2.0 } else { value_mm };
+        items.push(RadiusItem {
+            target,
+            radius: mm(radius_mm),
+            text: format!("{key}={value}"),
+        });
+    }
+    Ok(items)
 }
 
 /// Parses a radius in millimetres that must be finite and positive.

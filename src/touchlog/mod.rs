@@ -2,15 +2,20 @@
 //!
 //! A [`TouchLog`] holds every recorded flange pose of a calibration, grouped by
 //! `(stylus, group)` in order of first appearance, in SI units. [`read_touch_log`] parses the
-//! touch-log CSV of `shared/design.md`; [`write_touch_log`] writes the same format; a simulator
-//! builds a log with [`TouchLogBuilder`].
+//! touch-log CSV of `shared/design.md` ([`read_touch_log_with`] also reads a controller's own
+//! export: a [`Controller`] preset, column mapping, ignored columns); [`write_touch_log`]
+//! writes the canonical format; a simulator builds a log with [`TouchLogBuilder`].
 
 mod comments;
+pub mod controller;
 mod read;
 mod write;
 
 pub use comments::parse_positive_mm;
-pub use read::{parse_touch_log, read_touch_log};
+pub use controller::{Controller, ControllerPreset};
+pub use read::{
+    ReadOptions, parse_touch_log, parse_touch_log_with, read_touch_log, read_touch_log_with,
+};
 pub use write::{format_touch_log, write_touch_log};
 
 use crate::math::{Mat3, Vec3, nearest_rotation, rotation_angle_between};
@@ -36,27 +41,56 @@ impl TouchKind {
     }
 }
 
-/// Which orientation columns a log uses.
+/// Which orientation columns a log uses: one variant per column set, each with its
+/// formula and the controllers that write it.
+///
+/// The conventions are those of `shared/facts.md`, "Orientation conventions" (quoted in
+/// [`crate::math`]). A controller's own export names (`w,p,r`, `o,a,t`, UR's `rx,ry,rz`)
+/// are mapped onto these columns by a [`controller`] preset.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum OrientationFormat {
-    /// `a_deg,b_deg,c_deg`: KUKA `R = Rz(A)·Ry(B)·Rx(C)`.
+    /// `a_deg,b_deg,c_deg`: KUKA `R = Rz(A)·Ry(B)·Rx(C)` ("KUKA A, B, C: R =
+    /// Rz(A)·Ry(B)·Rx(C)"; also the rotated Z-Y′-X″ angles of Nachi, Epson and ABB's Euler
+    /// display).
     #[default]
     Abc,
     /// `roll_deg,pitch_deg,yaw_deg`: `R = Rz(yaw)·Ry(pitch)·Rx(roll)`.
     Rpy,
+    /// `w_deg,p_deg,r_deg`: FANUC and Yaskawa fixed X-Y-Z angles, `R = Rz(R)·Ry(P)·Rx(W)`
+    /// ("FANUC W, P, R: R = Rz(R)·Ry(P)·Rx(W)"; "fixed X-Y-Z (= R = Rz·Ry·Rx): FANUC,
+    /// Yaskawa, Denso, Dobot, Hyundai").
+    Wpr,
     /// `qw,qx,qy,qz`: unit quaternion, scalar first.
     Quaternion,
-    /// `rotvec_x_rad,rotvec_y_rad,rotvec_z_rad`: rotation vector (UR).
+    /// `q1,q2,q3,q4`: ABB's unit quaternion, scalar first ("ABB: quaternion [q1, q2, q3,
+    /// q4] with q1 the scalar part; (x, y, z, w) = (q2, q3, q4, q1)").
+    AbbQuaternion,
+    /// `xyz1_deg,xyz2_deg,xyz3_deg`: rotated X-Y′-Z″ Euler angles,
+    /// `R = Rx(α₁)·Ry(α₂)·Rz(α₃)` (Stäubli; "Sources disagree on Stäubli (RoboDK's API
+    /// groups it with Z-Y-Z): check against a controller before relying on it").
+    EulerXyz,
+    /// `zyz1_deg,zyz2_deg,zyz3_deg`: rotated Z-Y′-Z″ Euler angles,
+    /// `R = Rz(α₁)·Ry(α₂)·Rz(α₃)` ("rotated Z-Y′-Z″: Kawasaki, Comau, Doosan").
+    EulerZyz,
+    /// `rotvec_x_rad,rotvec_y_rad,rotvec_z_rad`: rotation vector in radians, angle `|r|`,
+    /// axis `r/|r|` (UR: "rotation vector [rx, ry, rz], angle θ = |r|, axis r/θ").
     RotationVector,
+    /// `rotvec_x_deg,rotvec_y_deg,rotvec_z_deg`: the same rotation vector in degrees.
+    RotationVectorDeg,
 }
 
 impl OrientationFormat {
     /// Every format, in the order the reader tries them.
-    pub const ALL: [OrientationFormat; 4] = [
+    pub const ALL: [OrientationFormat; 9] = [
         OrientationFormat::Abc,
         OrientationFormat::Rpy,
+        OrientationFormat::Wpr,
         OrientationFormat::Quaternion,
+        OrientationFormat::AbbQuaternion,
+        OrientationFormat::EulerXyz,
+        OrientationFormat::EulerZyz,
         OrientationFormat::RotationVector,
+        OrientationFormat::RotationVectorDeg,
     ];
 
     /// The header names of this format's columns.
@@ -64,8 +98,55 @@ impl OrientationFormat {
         match self {
             OrientationFormat::Abc => &["a_deg", "b_deg", "c_deg"],
             OrientationFormat::Rpy => &["roll_deg", "pitch_deg", "yaw_deg"],
+            OrientationFormat::Wpr => &["w_deg", "p_deg", "r_deg"],
             OrientationFormat::Quaternion => &["qw", "qx", "qy", "qz"],
+            OrientationFormat::AbbQuaternion => &["q1", "q2", "q3", "q4"],
+            OrientationFormat::EulerXyz => &["xyz1_deg", "xyz2_deg", "xyz3_deg"],
+            OrientationFormat::EulerZyz => &["zyz1_deg", "zyz2_deg", "zyz3_deg"],
             OrientationFormat::RotationVector => &["rotvec_x_rad", "rotvec_y_rad", "rotvec_z_rad"],
+            OrientationFormat::RotationVectorDeg => {
+                &["rotvec_x_deg", "rotvec_y_deg", "rotvec_z_deg"]
+            }
+        }
+    }
+
+    /// The columns of every format, `a,b,c | …` (for messages).
+    pub fn all_columns() -> String {
+        Self::ALL
+            .iter()
+            .map(|f| f.columns().join(","))
+            .collect::<Vec<_>>()
+            .join(" | ")
+    }
+}
+
+/// The unit of the flange position columns, chosen by their names.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum PositionUnit {
+    /// `x_mm,y_mm,z_mm` (KUKA, ABB, FANUC, Yaskawa, Stäubli, Kawasaki, Comau pendants).
+    #[default]
+    Millimetre,
+    /// `x_m,y_m,z_m` (UR: "URScript poses are metres and radians").
+    Metre,
+}
+
+impl PositionUnit {
+    /// Both units, in the order the reader tries them.
+    pub const ALL: [PositionUnit; 2] = [PositionUnit::Millimetre, PositionUnit::Metre];
+
+    /// The header names of the position columns in this unit.
+    pub fn columns(self) -> &'static [&'static str; 3] {
+        match self {
+            PositionUnit::Millimetre => &["x_mm", "y_mm", "z_mm"],
+            PositionUnit::Metre => &["x_m", "y_m", "z_m"],
+        }
+    }
+
+    /// Metres per unit.
+    pub fn metres(self) -> f64 {
+        match self {
+            PositionUnit::Millimetre => crate::math::M_PER_MM,
+            PositionUnit::Metre => 1.0,
         }
     }
 }

@@ -1,26 +1,150 @@
 //! Reading the touch-log CSV. Columns are chosen by the header; every problem is an
 //! [`Error::Table`] naming the file, the line and, where there is one, the column.
+//!
+//! The reader accepts what real controllers and spreadsheets write: a UTF-8 byte-order
+//! mark, header names in any case, `,`, `;` or tab between fields (the most frequent of
+//! the three on the header line), decimal commas when the delimiter is `;` or a tab, a
+//! controller's own column names through a [`Controller`] preset, any column renamed with
+//! [`ReadOptions::columns`] and columns skipped with [`ReadOptions::ignore`].
 
-use super::comments::{CommentLine, CommentRadii, parse_comment};
-use super::{BuildError, OrientationFormat, TouchKind, TouchLog, TouchLogBuilder, TouchRow};
+use super::comments::{CommentLine, RadiusTarget, parse_comment};
+use super::controller::Controller;
+use super::{
+    BuildError, OrientationFormat, PositionUnit, TouchKind, TouchLog, TouchLogBuilder, TouchRow,
+};
 use crate::error::{Error, Result};
 use crate::math::{
-    Mat3, Vec3, abc_to_matrix, deg, mm, quaternion_to_matrix, rotvec_to_matrix, rpy_to_matrix,
+    Mat3, Vec3, abc_to_matrix, deg, euler_xyz_to_matrix, euler_zyz_to_matrix, mm,
+    quaternion_to_matrix, rotvec_to_matrix, rpy_to_matrix, to_mm, wpr_to_matrix,
 };
 use std::path::{Path, PathBuf};
 
-const REQUIRED: [&str; 6] = ["stylus", "group", "kind", "x_mm", "y_mm", "z_mm"];
+const REQUIRED: [&str; 3] = ["stylus", "group", "kind"];
 const APPROACH: [&str; 3] = ["approach_x", "approach_y", "approach_z"];
 const STOP: [&str; 3] = ["stop_x_mm", "stop_y_mm", "stop_z_mm"];
 const JOINTS: [&str; 6] = ["j1_deg", "j2_deg", "j3_deg", "j4_deg", "j5_deg", "j6_deg"];
+
+/// Every canonical column name.
+fn canonical_columns() -> Vec<&'static str> {
+    let mut known: Vec<&str> = REQUIRED.to_vec();
+    for u in PositionUnit::ALL {
+        known.extend(u.columns());
+    }
+    for f in OrientationFormat::ALL {
+        known.extend(f.columns());
+    }
+    known.extend(APPROACH);
+    known.extend(STOP);
+    known.extend(JOINTS);
+    known
+}
+
+/// How to read a log whose columns are not (only) the canonical ones.
+///
+/// Header names are compared in any case. A column is, in this order of precedence:
+/// skipped when `ignore` names it; renamed when `columns` maps it; renamed when the
+/// `controller` preset knows it; else taken by its own name.
+#[derive(Debug, Clone, Default)]
+pub struct ReadOptions {
+    /// The controller whose export the log is (`--controller`): its native names
+    /// (`x,y,z,w,p,r`) are read as the canonical columns (`x_mm,…,w_deg,…`), and the log's
+    /// orientation must be in its convention (default: none, canonical names only).
+    pub controller: Option<Controller>,
+    /// `(NAME, SOURCE)` pairs: the canonical column `NAME` is read from the file's column
+    /// `SOURCE` (`--column NAME=SOURCE`) (default: none).
+    pub columns: Vec<(String, String)>,
+    /// Columns of the file to skip, such as a controller's timestamp
+    /// (`--ignore-columns a,b`) (default: none).
+    pub ignore: Vec<String>,
+}
+
+impl ReadOptions {
+    /// Parses one `--column NAME=SOURCE` into `(NAME, SOURCE)`.
+    ///
+    /// # Errors
+    /// [`Error::Usage`] when it is not `NAME=SOURCE` with both sides non-empty.
+    pub fn parse_column(text: &str) -> Result<(String, String)> {
+        match text.split_once('=') {
+            Some((name, source)) if !name.trim().is_empty() && !source.trim().is_empty() => {
+                Ok((name.trim().to_string(), source.trim().to_string()))
+            }
+            _ => Err(usage(
+                "--column",
+                format!(
+                    "`{text}` is not NAME=SOURCE (NAME a touch-log column such as x_mm, SOURCE the file's header name)"
+                ),
+            )),
+        }
+    }
+
+    /// Checks the options on their own (before any file is read).
+    ///
+    /// # Errors
+    /// [`Error::Usage`] for a `--column` whose NAME is not a touch-log column, a NAME or
+    /// SOURCE given twice, or a column both mapped and ignored.
+    pub fn validate(&self) -> Result<()> {
+        let known = canonical_columns();
+        for (i, (name, source)) in self.columns.iter().enumerate() {
+            let flag = || format!("--column {name}={source}");
+            if !known.contains(&name.to_lowercase().as_str()) {
+                return Err(usage(
+                    &flag(),
+                    format!(
+                        "`{name}` is not a touch-log column (known: {})",
+                        known.join(",")
+                    ),
+                ));
+            }
+            for (n, s) in &self.columns[..i] {
+                if n.eq_ignore_ascii_case(name) {
+                    return Err(usage(
+                        &flag(),
+                        format!("`{name}` is already read from `{s}`"),
+                    ));
+                }
+                if s.to_lowercase() == source.to_lowercase() {
+                    return Err(usage(&flag(), format!("`{source}` is already read as `{n}`")));
+                }
+            }
+            if self.ignore.iter().any(|c| c.to_lowercase() == source.to_lowercase()) {
+                return Err(usage(
+                    &flag(),
+                    format!("`{source}` is also in --ignore-columns"),
+                ));
+            }
+        }
+        if self.ignore.iter().any(|c| c.trim().is_empty()) {
+            return Err(usage("--ignore-columns", "an empty column name".into()));
+        }
+        Ok(())
+    }
+}
+
+fn usage(flag: &str, message: String) -> Error {
+    Error::Usage {
+        flag: flag.into(),
+        message,
+    }
+}
 
 /// Reads a touch log from a file.
 ///
 /// # Errors
 /// [`Error::Io`] when the file cannot be read; [`Error::Table`] for any format problem.
 pub fn read_touch_log(path: &Path) -> Result<TouchLog> {
+    read_touch_log_with(path, &ReadOptions::default())
+}
+
+/// Reads a touch log from a file with [`ReadOptions`] (a controller preset, renamed and
+/// ignored columns).
+///
+/// # Errors
+/// [`Error::Usage`] for invalid options; [`Error::Io`] when the file cannot be read;
+/// [`Error::Table`] for any format problem.
+pub fn read_touch_log_with(path: &Path, options: &ReadOptions) -> Result<TouchLog> {
+    options.validate()?;
     let bytes = crate::io::read(path, "cannot read touch log")?;
-    parse_touch_log(&bytes, path)
+    parse_touch_log_with(&bytes, path, options)
 }
 
 /// Where each column sits in a row.
@@ -30,11 +154,16 @@ struct Layout {
     group: usize,
     kind: usize,
     position: [usize; 3],
+    /// Metres per unit of the position columns.
+    position_metres: f64,
     format: OrientationFormat,
     orientation: [usize; 4],
     approach: Option<[usize; 3]>,
     stop: Option<[usize; 3]>,
     joints: Option<[usize; 6]>,
+    /// The field delimiter (`,`, `;` or tab).
+    delimiter: u8,
+    /// The names as the file writes them (for messages).
     names: Vec<String>,
 }
 
@@ -43,6 +172,16 @@ struct Layout {
 /// # Errors
 /// [`Error::Table`] naming the line and column of the first problem.
 pub fn parse_touch_log(bytes: &[u8], file: &Path) -> Result<TouchLog> {
+    parse_touch_log_with(bytes, file, &ReadOptions::default())
+}
+
+/// Parses touch-log text with [`ReadOptions`]; `file` is used in messages.
+///
+/// # Errors
+/// [`Error::Usage`] for invalid options; [`Error::Table`] naming the line and column of
+/// the first problem.
+pub fn parse_touch_log_with(bytes: &[u8], file: &Path, options: &ReadOptions) -> Result<TouchLog> {
+    options.validate()?;
     let err =
         |line: u64, column: Option<&str>, message: String| table_error(file, line, column, message);
     let text = std::str::from_utf8(bytes).map_err(|e| {
@@ -52,21 +191,28 @@ pub fn parse_touch_log(bytes: &[u8], file: &Path) -> Result<TouchLog> {
             .count() as u64;
         err(line, None, "the file is not UTF-8 text".into())
     })?;
+    // A spreadsheet's UTF-8 byte-order mark would hide a first comment line.
+    let text = text.strip_prefix('\u{FEFF}').unwrap_or(text);
     let comments = read_comments(text, file)?;
 
+    let (header_start, _) = record_start(text.as_bytes(), 0, 1);
+    let header_text = text[header_start..].lines().next().unwrap_or("");
+    let delimiter = detect_delimiter(header_text);
     let mut reader = csv::ReaderBuilder::new()
         .has_headers(false)
         .comment(Some(b'#'))
         .flexible(true)
         .trim(csv::Trim::All)
+        .delimiter(delimiter)
         .from_reader(text.as_bytes());
     let mut record = csv::StringRecord::new();
     if !read_record(&mut reader, &mut record, file)? {
         return Err(err(1, None, "empty file: expected a header row such as `stylus,group,kind,x_mm,y_mm,z_mm,a_deg,b_deg,c_deg`".into()));
     }
-    let header_line = line_of(&record);
-    let layout = parse_header(&record).map_err(|(c, m)| err(header_line, c.as_deref(), m))?;
-    let builder = read_rows(&mut reader, &layout, file)?;
+    let header_line = line_of(text.as_bytes(), &record);
+    let layout = parse_header(&record, options, delimiter)
+        .map_err(|(c, m)| err(header_line, c.as_deref(), m))?;
+    let builder = read_rows(&mut reader, &layout, text.as_bytes(), file)?;
     let Some(builder) = builder else {
         return Err(err(
             header_line,
@@ -79,16 +225,52 @@ pub fn parse_touch_log(bytes: &[u8], file: &Path) -> Result<TouchLog> {
         .map_err(|_| err(header_line, None, "optional columns are incomplete".into()))?;
     log.source = PathBuf::from(file);
     log.orientation_format = layout.format;
-    log.sphere_radius = comments.radii.sphere;
+    log.sphere_radius = comments.sphere;
     log.truth = comments.truth;
     log.comments = comments.others;
-    apply_ball_radii(
-        &mut log,
-        comments.radii.ball_all,
-        comments.radii.ball_named,
-        file,
-    )?;
+    apply_ball_radii(&mut log, comments.ball_all, comments.ball_named, file)?;
     Ok(log)
+}
+
+/// The field delimiter of a header line: the most frequent of `,`, `;` and tab
+/// (`,` on a tie or when there is none).
+fn detect_delimiter(header: &str) -> u8 {
+    let count = |d: u8| header.bytes().filter(|&b| b == d).count();
+    let (comma, semicolon, tab) = (count(b','), count(b';'), count(b'\t'));
+    if semicolon > comma && semicolon >= tab {
+        b';'
+    } else if tab > comma && tab > semicolon {
+        b'\t'
+    } else {
+        b','
+    }
+}
+
+fn delimiter_name(d: u8) -> &'static str {
+    match d {
+        b';' => "`;`",
+        b'\t' => "a tab",
+        _ => "`,`",
+    }
+}
+
+/// Where the record that the csv reader reports at `byte` (on `line`) really starts.
+///
+/// The csv reader reports a record's position as where it began looking, that is before
+/// the comment lines and empty lines it skipped; this skips them the same way.
+fn record_start(text: &[u8], mut byte: usize, mut line: u64) -> (usize, u64) {
+    loop {
+        match text.get(byte) {
+            Some(b'#') => match text[byte..].iter().position(|&b| b == b'\n') {
+                Some(n) => byte += n + 1,
+                None => return (byte, line),
+            },
+            Some(b'\n') => byte += 1,
+            Some(b'\r') if text.get(byte + 1) == Some(&b'\n') => byte += 2,
+            _ => return (byte, line),
+        }
+        line += 1;
+    }
 }
 
 /// The [`Error::Table`] for a problem at `line` (1-based) and `column` of `file`.
@@ -101,9 +283,12 @@ fn table_error(file: &Path, line: u64, column: Option<&str>, message: String) ->
     }
 }
 
-/// The line a record starts on (0 when unknown).
-fn line_of(record: &csv::StringRecord) -> u64 {
-    record.position().map_or(0, |p| p.line())
+/// The 1-based line a record starts on (0 when unknown), after the comment and empty
+/// lines before it.
+fn line_of(text: &[u8], record: &csv::StringRecord) -> u64 {
+    record.position().map_or(0, |p| {
+        record_start(text, usize::try_from(p.byte()).unwrap_or(usize::MAX), p.line()).1
+    })
 }
 
 /// Reads the next record into `record`; `false` at the end of the file.
@@ -124,45 +309,84 @@ fn read_record(
 
 /// What the comment lines of a log say.
 struct Comments {
-    /// The radii (sphere, every ball, balls by stylus name), later lines overriding.
-    radii: CommentRadii,
+    /// The sphere radius (metres).
+    sphere: Option<f64>,
+    /// The ball radius of every stylus (metres).
+    ball_all: Option<f64>,
+    /// Ball radii of single styli (metres) and the line that states each, in file order.
+    ball_named: Vec<(String, f64, u64)>,
     /// The true TCPs and sphere centre of a simulated log.
     truth: super::Truth,
     /// Every other comment line, kept for writing the log back.
     others: Vec<String>,
 }
 
+/// One radius stated in the comments: the target, the radius, the line and the item.
+type Stated = (RadiusTarget, f64, u64, String);
+
 /// Reads the comment lines (those starting with `#`) of the whole text.
+///
+/// A radius stated twice must agree (a radius and a diameter of the same sphere too):
+/// two different values are an error naming both lines, never a silent override.
 fn read_comments(text: &str, file: &Path) -> Result<Comments> {
-    let mut radii = CommentRadii::default();
+    let mut stated: Vec<Stated> = Vec::new();
     let mut truth = super::Truth::default();
     let mut others = Vec::new();
     for (i, line) in text.lines().enumerate() {
         let Some(body) = line.strip_prefix('#') else {
             continue;
         };
-        match parse_comment(body).map_err(|m| table_error(file, i as u64 + 1, None, m))? {
-            CommentLine::Radii(r) => {
-                radii.sphere = r.sphere.or(radii.sphere);
-                radii.ball_all = r.ball_all.or(radii.ball_all);
-                radii.ball_named.extend(r.ball_named);
+        let n = i as u64 + 1;
+        match parse_comment(body).map_err(|m| table_error(file, n, None, m))? {
+            CommentLine::Radii(items) => {
+                for item in items {
+                    let same = stated.iter().find(|s| s.0 == item.target);
+                    if let Some((_, r, first, first_text)) = same {
+                        if (r - item.radius).abs() > 1e-12 * r.abs().max(item.radius.abs()) {
+                            return Err(table_error(
+                                file,
+                                n,
+                                None,
+                                format!(
+                                    "`{}` states a radius of {} mm, but line {first} stated {} mm (`{first_text}`): state each radius once",
+                                    item.text,
+                                    to_mm(item.radius),
+                                    to_mm(*r)
+                                ),
+                            ));
+                        }
+                    } else {
+                        stated.push((item.target, item.radius, n, item.text));
+                    }
+                }
             }
             CommentLine::TruthTcp(name, t) => truth.tcp.push((name, t)),
             CommentLine::TruthSphereCenter(c) => truth.sphere_center = Some(c),
             CommentLine::Other(s) => others.push(s),
         }
     }
-    Ok(Comments {
-        radii,
+    let mut comments = Comments {
+        sphere: None,
+        ball_all: None,
+        ball_named: Vec::new(),
         truth,
         others,
-    })
+    };
+    for (target, r, line, _) in stated {
+        match target {
+            RadiusTarget::Sphere => comments.sphere = Some(r),
+            RadiusTarget::BallAll => comments.ball_all = Some(r),
+            RadiusTarget::Ball(name) => comments.ball_named.push((name, r, line)),
+        }
+    }
+    Ok(comments)
 }
 
 /// Reads the data rows after the header into a builder; `None` when there are none.
 fn read_rows(
     reader: &mut csv::Reader<&[u8]>,
     layout: &Layout,
+    text: &[u8],
     file: &Path,
 ) -> Result<Option<TouchLogBuilder>> {
     let err =
@@ -171,16 +395,21 @@ fn read_rows(
     let mut builder = TouchLogBuilder::new();
     let mut rows = 0usize;
     while read_record(reader, &mut record, file)? {
-        let line = line_of(&record);
+        let line = line_of(text, &record);
         if record.len() == 1 && record[0].is_empty() {
             continue;
         }
         if record.len() != layout.width {
+            let hint = if layout.delimiter == b',' && record.len() > layout.width {
+                " (a decimal comma? With `,` between fields a decimal comma is ambiguous: write decimal points, or separate the fields by `;` or a tab)"
+            } else {
+                ""
+            };
             return Err(err(
                 line,
                 None,
                 format!(
-                    "expected {} fields (as in the header), found {}",
+                    "expected {} fields (as in the header), found {}{hint}",
                     layout.width,
                     record.len()
                 ),
@@ -204,23 +433,23 @@ fn read_rows(
 /// Sets every stylus's ball radius to `all`, then the ones named in the radii comment.
 ///
 /// # Errors
-/// When the comment names a stylus without rows (reported on line 1).
+/// When the comment names a stylus without rows (reported on the comment's line).
 fn apply_ball_radii(
     log: &mut TouchLog,
     all: Option<f64>,
-    named: Vec<(String, f64)>,
+    named: Vec<(String, f64, u64)>,
     file: &Path,
 ) -> Result<()> {
     for s in &mut log.styli {
         s.ball_radius = all;
     }
-    for (name, r) in named {
+    for (name, r, line) in named {
         match log.stylus_index(&name) {
             Some(i) => log.styli[i].ball_radius = Some(r),
             None => {
                 return Err(table_error(
                     file,
-                    1,
+                    line,
                     None,
                     format!("the radii comment names stylus `{name}`, which has no rows"),
                 ));
@@ -230,27 +459,35 @@ fn apply_ball_radii(
     Ok(())
 }
 
-fn parse_header(record: &csv::StringRecord) -> Result<Layout, HeaderError> {
+fn parse_header(
+    record: &csv::StringRecord,
+    options: &ReadOptions,
+    delimiter: u8,
+) -> Result<Layout, HeaderError> {
     let names: Vec<String> = record.iter().map(str::to_string).collect();
-    let find = |name: &str| names.iter().position(|n| n == name);
-    check_column_names(&names)?;
-    let mut required = [0usize; 6];
+    let keys = column_keys(&names, options)?;
+    let find = |name: &str| keys.iter().position(|k| k.as_deref() == Some(name));
+    check_column_names(&names, &keys, options, delimiter)?;
+    let mut required = [0usize; 3];
     for (slot, name) in required.iter_mut().zip(REQUIRED) {
         *slot = find(name).ok_or_else(|| (Some(name.to_string()), "missing column".to_string()))?;
     }
-    let (format, orientation) = orientation_columns(&find)?;
+    let (unit, position) = position_columns(&find)?;
+    let (format, orientation) = orientation_columns(&find, options)?;
     let to3 = |v: Vec<usize>| [v[0], v[1], v[2]];
     Ok(Layout {
         width: names.len(),
         stylus: required[0],
         group: required[1],
         kind: required[2],
-        position: [required[3], required[4], required[5]],
+        position,
+        position_metres: unit.metres(),
         format,
         orientation,
         approach: optional_set(&APPROACH, &find)?.map(to3),
         stop: optional_set(&STOP, &find)?.map(to3),
         joints: optional_set(&JOINTS, &find)?.map(|v| [v[0], v[1], v[2], v[3], v[4], v[5]]),
+        delimiter,
         names,
     })
 }
@@ -258,49 +495,172 @@ fn parse_header(record: &csv::StringRecord) -> Result<Layout, HeaderError> {
 /// A header problem: the column (when one is to blame) and the message.
 type HeaderError = (Option<String>, String);
 
-/// Fails on the first column named twice, then on the first unknown column.
-fn check_column_names(names: &[String]) -> Result<(), HeaderError> {
-    for (i, n) in names.iter().enumerate() {
-        if names[..i].contains(n) {
-            return Err((Some(n.clone()), "duplicate column".into()));
+/// The canonical name each column is read as (`None`: ignored), in any case: ignored
+/// when `--ignore-columns` names it, else renamed by `--column`, else by the controller
+/// preset, else its own name in lower case.
+///
+/// # Errors
+/// When an ignored or mapped column is not in the header.
+fn column_keys(names: &[String], options: &ReadOptions) -> Result<Vec<Option<String>>, HeaderError> {
+    let lower: Vec<String> = names.iter().map(|n| n.to_lowercase()).collect();
+    let columns: Vec<(String, String)> = options
+        .columns
+        .iter()
+        .map(|(n, s)| (n.to_lowercase(), s.to_lowercase()))
+        .collect();
+    let ignore: Vec<String> = options.ignore.iter().map(|c| c.trim().to_lowercase()).collect();
+    let listing = || names.join(",");
+    for (c, given) in ignore.iter().zip(&options.ignore) {
+        if !lower.contains(c) {
+            return Err((
+                Some(given.clone()),
+                format!("--ignore-columns names a column the header does not have (columns: {})", listing()),
+            ));
         }
     }
-    let mut known: Vec<&str> = REQUIRED.to_vec();
-    known.extend(APPROACH);
-    known.extend(STOP);
-    known.extend(JOINTS);
-    for f in OrientationFormat::ALL {
-        known.extend(f.columns());
-    }
-    for n in names {
-        if !known.contains(&n.as_str()) {
+    for ((_, s), (name, given)) in columns.iter().zip(&options.columns) {
+        if !lower.contains(s) {
             return Err((
-                Some(n.clone()),
+                Some(given.clone()),
                 format!(
-                    "unknown column (a touch log has {}, one orientation set [a_deg,b_deg,c_deg | roll_deg,pitch_deg,yaw_deg | qw,qx,qy,qz | rotvec_x_rad,rotvec_y_rad,rotvec_z_rad], and optionally approach_x.., stop_x_mm.., j1_deg..j6_deg)",
-                    REQUIRED.join(",")
+                    "--column {name}={given} names a column the header does not have (columns: {})",
+                    listing()
                 ),
             ));
+        }
+    }
+    let preset = options.controller.map(|c| c.get());
+    Ok(lower
+        .into_iter()
+        .map(|l| {
+            if ignore.contains(&l) {
+                None
+            } else if let Some((n, _)) = columns.iter().find(|(_, s)| *s == l) {
+                Some(n.clone())
+            } else if let Some(c) = preset.and_then(|p| p.canonical(&l)) {
+                Some(c.to_string())
+            } else {
+                Some(l)
+            }
+        })
+        .collect())
+}
+
+/// Fails on the first column read twice, then on the first unknown column.
+fn check_column_names(
+    names: &[String],
+    keys: &[Option<String>],
+    options: &ReadOptions,
+    delimiter: u8,
+) -> Result<(), HeaderError> {
+    for (i, k) in keys.iter().enumerate() {
+        let Some(k) = k else { continue };
+        if let Some(j) = keys[..i].iter().position(|o| o.as_ref() == Some(k)) {
+            let message = if names[j].eq_ignore_ascii_case(&names[i]) {
+                "duplicate column".to_string()
+            } else {
+                format!("duplicate column: `{}` and `{}` are both read as `{k}`", names[j], names[i])
+            };
+            return Err((Some(names[i].clone()), message));
+        }
+    }
+    let known = canonical_columns();
+    for (name, key) in names.iter().zip(keys) {
+        let Some(key) = key else { continue };
+        if !known.contains(&key.as_str()) {
+            return Err((Some(name.clone()), unknown_column(name, key, names.len(), options, delimiter)));
         }
     }
     Ok(())
 }
 
+/// The message for an unknown column, with what the header most likely meant.
+fn unknown_column(
+    name: &str,
+    key: &str,
+    width: usize,
+    options: &ReadOptions,
+    delimiter: u8,
+) -> String {
+    let mut message = "unknown column".to_string();
+    if width == 1 && (name.contains(';') || name.contains('\t') || name.contains(',')) {
+        message.push_str(&format!(
+            ": the header was read as one column; fields are separated by `,`, `;` or a tab (the most frequent on the header line, here {}), and the header line must not be quoted as one field",
+            delimiter_name(delimiter)
+        ));
+        return message;
+    }
+    if let Some(preset) = options.controller.map(|c| c.get()) {
+        message.push_str(&format!(
+            " (--controller {} reads {} as {})",
+            preset.name,
+            preset.native_columns(),
+            preset.canonical_columns()
+        ));
+    } else {
+        let presets: Vec<String> = Controller::all()
+            .filter(|c| c.get().canonical(key).is_some())
+            .map(|c| format!("{} ({})", c.name(), c.get().convention))
+            .collect();
+        if !presets.is_empty() {
+            message.push_str(&format!(
+                ": `{key}` is a controller's own name, which needs --controller to say what it means: {}",
+                presets.join("; ")
+            ));
+        }
+    }
+    message.push_str(&format!(
+        "; a touch log has {}, positions x_mm,y_mm,z_mm | x_m,y_m,z_m, one orientation set [{}], and optionally approach_x.., stop_x_mm.., j1_deg..j6_deg; rename a column with --column NAME=SOURCE or skip it with --ignore-columns",
+        REQUIRED.join(","),
+        OrientationFormat::all_columns()
+    ));
+    message
+}
+
+/// The position columns (`x_mm..` or `x_m..`) and where they are.
+fn position_columns(
+    find: &impl Fn(&str) -> Option<usize>,
+) -> Result<(PositionUnit, [usize; 3]), HeaderError> {
+    let mm = optional_set(PositionUnit::Millimetre.columns(), find)?;
+    let m = optional_set(PositionUnit::Metre.columns(), find)?;
+    match (mm, m) {
+        (Some(v), None) => Ok((PositionUnit::Millimetre, [v[0], v[1], v[2]])),
+        (None, Some(v)) => Ok((PositionUnit::Metre, [v[0], v[1], v[2]])),
+        (Some(_), Some(_)) => Err((
+            Some("x_m".into()),
+            "positions in both millimetres (x_mm,y_mm,z_mm) and metres (x_m,y_m,z_m); keep one set".into(),
+        )),
+        (None, None) => Err((
+            Some("x_mm".into()),
+            "missing column (positions: x_mm,y_mm,z_mm or x_m,y_m,z_m)".into(),
+        )),
+    }
+}
+
 /// The one orientation format whose columns the header has, and where they are (`find`
-/// gives a column's index by name); unused slots stay 0.
+/// gives a column's index by name); unused slots stay 0. With a controller preset, the
+/// format must be the preset's.
 fn orientation_columns(
     find: &impl Fn(&str) -> Option<usize>,
+    options: &ReadOptions,
 ) -> Result<(OrientationFormat, [usize; 4]), HeaderError> {
     let present: Vec<OrientationFormat> = OrientationFormat::ALL
         .into_iter()
         .filter(|f| f.columns().iter().any(|c| find(c).is_some()))
         .collect();
+    let preset = options.controller.map(|c| c.get());
     let format = match present.as_slice() {
         [] => {
-            return Err((
-                None,
-                "no orientation columns: expected one of a_deg,b_deg,c_deg | roll_deg,pitch_deg,yaw_deg | qw,qx,qy,qz | rotvec_x_rad,rotvec_y_rad,rotvec_z_rad".into(),
-            ));
+            let expected = match preset {
+                Some(p) => format!(
+                    "--controller {} expects {} (or {})",
+                    p.name,
+                    p.native_orientation.join(","),
+                    p.orientation.columns().join(",")
+                ),
+                None => format!("expected one of {}", OrientationFormat::all_columns()),
+            };
+            return Err((None, format!("no orientation columns: {expected}")));
         }
         [f] => *f,
         _ => {
@@ -310,6 +670,20 @@ fn orientation_columns(
             ));
         }
     };
+    if let Some(p) = preset
+        && p.orientation != format
+    {
+        return Err((
+            None,
+            format!(
+                "--controller {} expects the orientation columns {} (or {}); this header has {}",
+                p.name,
+                p.native_orientation.join(","),
+                p.orientation.columns().join(","),
+                format.columns().join(",")
+            ),
+        ));
+    }
     let mut orientation = [0usize; 4];
     for (slot, name) in orientation.iter_mut().zip(format.columns()) {
         *slot = find(name).ok_or_else(|| {
@@ -357,13 +731,45 @@ fn number(layout: &Layout, record: &csv::StringRecord, i: usize) -> Result<f64, 
     if text.is_empty() {
         return Err((column(), "empty value".into()));
     }
-    let v: f64 = text
-        .parse()
-        .map_err(|_| (column(), format!("`{text}` is not a number")))?;
+    let v: f64 = match text.parse() {
+        Ok(v) => v,
+        Err(_) => decimal_comma(text, layout.delimiter).map_err(|m| (column(), m))?,
+    };
     if !v.is_finite() {
         return Err((column(), format!("`{text}` is not a finite number")));
     }
     Ok(v)
+}
+
+/// A number written with a decimal comma (`12,5`), accepted only when the fields are
+/// separated by `;` or a tab; the slow path of [`number`], without allocating.
+fn decimal_comma(text: &str, delimiter: u8) -> Result<f64, String> {
+    let not_a_number = || format!("`{text}` is not a number");
+    if !text.contains(',') {
+        return Err(not_a_number());
+    }
+    if delimiter == b',' {
+        return Err(format!(
+            "`{text}` is not a number: with `,` between fields a decimal comma is ambiguous (write a decimal point, or separate the fields by `;` or a tab)"
+        ));
+    }
+    let mut buffer = [0u8; 64];
+    let bytes = text.as_bytes();
+    if bytes.len() > buffer.len()
+        || text.contains('.')
+        || bytes.iter().filter(|&&b| b == b',').count() != 1
+    {
+        return Err(format!(
+            "`{text}` is not a number (one decimal comma or point, no thousands separators)"
+        ));
+    }
+    for (b, &c) in buffer.iter_mut().zip(bytes) {
+        *b = if c == b',' { b'.' } else { c };
+    }
+    std::str::from_utf8(&buffer[..bytes.len()])
+        .ok()
+        .and_then(|t| t.parse().ok())
+        .ok_or_else(not_a_number)
 }
 
 fn vec3(layout: &Layout, record: &csv::StringRecord, cols: [usize; 3]) -> Result<Vec3, RowError> {
@@ -377,7 +783,7 @@ fn vec3(layout: &Layout, record: &csv::StringRecord, cols: [usize; 3]) -> Result
 fn parse_row<'r>(
     layout: &Layout,
     record: &'r csv::StringRecord,
-    _line: u64,
+    line: u64,
 ) -> Result<(&'r str, &'r str, TouchKind, TouchRow), RowError> {
     let stylus = &record[layout.stylus];
     if stylus.is_empty() {
@@ -397,7 +803,7 @@ fn parse_row<'r>(
             ));
         }
     };
-    let position = vec3(layout, record, layout.position)? * mm(1.0);
+    let position = vec3(layout, record, layout.position)? * layout.position_metres;
     let rotation = parse_rotation(layout, record)?;
     let approach = match layout.approach {
         Some(cols) => Some(parse_approach(layout, record, cols)?),
@@ -424,7 +830,7 @@ fn parse_row<'r>(
         TouchRow {
             position,
             rotation,
-            line: record.position().map_or(0, |p| p.line()),
+            line,
             approach,
             stop,
             joints,
@@ -446,7 +852,23 @@ fn parse_rotation(layout: &Layout, record: &csv::StringRecord) -> Result<Mat3, R
             deg(number(layout, record, o[1])?),
             deg(number(layout, record, o[2])?),
         ),
-        OrientationFormat::Quaternion => {
+        OrientationFormat::Wpr => wpr_to_matrix(
+            deg(number(layout, record, o[0])?),
+            deg(number(layout, record, o[1])?),
+            deg(number(layout, record, o[2])?),
+        ),
+        OrientationFormat::EulerXyz => euler_xyz_to_matrix(
+            deg(number(layout, record, o[0])?),
+            deg(number(layout, record, o[1])?),
+            deg(number(layout, record, o[2])?),
+        ),
+        OrientationFormat::EulerZyz => euler_zyz_to_matrix(
+            deg(number(layout, record, o[0])?),
+            deg(number(layout, record, o[1])?),
+            deg(number(layout, record, o[2])?),
+        ),
+        // Both scalar first: qw,qx,qy,qz and ABB's q1,q2,q3,q4.
+        OrientationFormat::Quaternion | OrientationFormat::AbbQuaternion => {
             let (w, x, y, z) = (
                 number(layout, record, o[0])?,
                 number(layout, record, o[1])?,
@@ -456,13 +878,16 @@ fn parse_rotation(layout: &Layout, record: &csv::StringRecord) -> Result<Mat3, R
             quaternion_to_matrix(w, x, y, z).ok_or_else(|| {
                 let n = (w * w + x * x + y * y + z * z).sqrt();
                 (
-                    "qw".to_string(),
+                    layout.names[o[0]].clone(),
                     format!("quaternion norm {n} is not 1 (within 1e-4)"),
                 )
             })?
         }
         OrientationFormat::RotationVector => {
             rotvec_to_matrix(&vec3(layout, record, [o[0], o[1], o[2]])?)
+        }
+        OrientationFormat::RotationVectorDeg => {
+            rotvec_to_matrix(&(vec3(layout, record, [o[0], o[1], o[2]])? * deg(1.0)))
         }
     })
 }
@@ -478,7 +903,7 @@ fn parse_approach(
     let n = v.norm();
     if (n - 1.0).abs() > 1e-3 {
         return Err((
-            "approach_x".into(),
+            layout.names[cols[0]].clone(),
             format!("the approach direction has length {n}; it must be a unit vector"),
         ));
     }

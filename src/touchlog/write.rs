@@ -4,7 +4,8 @@ use super::{OrientationFormat, TouchLog};
 use crate::error::Result;
 use crate::io::write_atomic;
 use crate::math::{
-    Mat3, matrix_to_abc, matrix_to_quaternion, matrix_to_rotvec, matrix_to_rpy, to_mm,
+    Mat3, matrix_to_abc, matrix_to_euler_xyz, matrix_to_euler_zyz, matrix_to_quaternion,
+    matrix_to_rotvec, matrix_to_rpy, matrix_to_wpr, to_mm,
 };
 use std::fmt::Write as _;
 use std::path::Path;
@@ -111,7 +112,10 @@ fn write_orientation(out: &mut String, format: OrientationFormat, r: &Mat3) {
                 yaw.to_degrees()
             )
         }
-        OrientationFormat::Quaternion => {
+        OrientationFormat::Wpr => degrees(out, matrix_to_wpr(r)),
+        OrientationFormat::EulerXyz => degrees(out, matrix_to_euler_xyz(r)),
+        OrientationFormat::EulerZyz => degrees(out, matrix_to_euler_zyz(r)),
+        OrientationFormat::Quaternion | OrientationFormat::AbbQuaternion => {
             let (w, x, y, z) = matrix_to_quaternion(r);
             write!(out, "{w},{x},{y},{z}")
         }
@@ -119,5 +123,26 @@ fn write_orientation(out: &mut String, format: OrientationFormat, r: &Mat3) {
             let v = matrix_to_rotvec(r);
             write!(out, "{},{},{}", v.x, v.y, v.z)
         }
+        OrientationFormat::RotationVectorDeg => {
+            let v = matrix_to_rotvec(r);
+            write!(
+                out,
+                "{},{},{}",
+                v.x.to_degrees(),
+                v.y.to_degrees(),
+                v.z.to_degrees()
+            )
+        }
     };
+}
+
+/// Three angles in radians, written in degrees.
+fn degrees(out: &mut String, (a, b, c): (f64, f64, f64)) -> std::fmt::Result {
+    write!(
+        out,
+        "{},{},{}",
+        a.to_degrees(),
+        b.to_degrees(),
+        c.to_degrees()
+    )
 }
