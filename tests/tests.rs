@@ -9,6 +9,7 @@ mod allocation;
 
 mod calibration;
 mod cli;
+mod controllers;
 mod probing;
 mod reference_logs;
 mod robot;

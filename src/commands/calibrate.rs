@@ -4,7 +4,7 @@ use crate::calibration::{CalibrationOptions, Method, SphereFit, calibrate as run
 use crate::error::{Error, Result};
 use crate::math::mm;
 use crate::report::OutputFormat;
-use crate::touchlog::{TouchLog, read_touch_log};
+use crate::touchlog::{Controller, ReadOptions, TouchLog, read_touch_log_with};
 use std::path::PathBuf;
 
 /// The arguments of `calibrate` (its clap definition: `tcpcal calibrate --help`).
@@ -34,6 +34,17 @@ pub struct CalibrateArgs {
     /// (pretravel and overtravel shrink the effective radius).
     #[arg(long)]
     pub free_radius: bool,
+    /// The controller whose export the log is: reads its own column names, units and
+    /// orientation convention (README: "Which columns does my controller write?").
+    #[arg(long, value_parser = Controller::value_parser())]
+    pub controller: Option<Controller>,
+    /// Read the touch-log column NAME from the file's column SOURCE (repeatable), e.g.
+    /// `--column x_mm=PosX`.
+    #[arg(long = "column", value_name = "NAME=SOURCE")]
+    pub columns: Vec<String>,
+    /// Columns of the file to skip (a controller's timestamp, say).
+    #[arg(long, value_name = "a,b", value_delimiter = ',')]
+    pub ignore_columns: Vec<String>,
 }
 
 /// Applies `--sphere-radius-mm` and `--ball-radius-mm` to a log (flags win over the
@@ -101,7 +112,16 @@ pub fn apply_radius_flags(
 /// # Errors
 /// Any error of reading the log or calibrating it.
 pub fn calibrate(args: &CalibrateArgs) -> Result<String> {
-    let mut log = read_touch_log(&args.touches)?;
+    let read = ReadOptions {
+        controller: args.controller,
+        columns: args
+            .columns
+            .iter()
+            .map(|c| ReadOptions::parse_column(c))
+            .collect::<Result<_>>()?,
+        ignore: args.ignore_columns.clone(),
+    };
+    let mut log = read_touch_log_with(&args.touches, &read)?;
     apply_radius_flags(
         &mut log,
         args.sphere_radius_mm,

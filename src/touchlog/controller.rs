@@ -34,7 +34,8 @@ pub struct ControllerPreset {
     /// What its export calls the orientation columns (lower case, in the order of
     /// `orientation.columns()`).
     pub native_orientation: &'static [&'static str],
-    /// The convention in one line (for `--help` and messages).
+    /// The export's columns and convention in one line (for `--help` and messages); it
+    /// starts with [`ControllerPreset::native_columns`].
     pub convention: &'static str,
     /// What the preset assumes beyond `shared/facts.md`, if anything.
     pub assumption: Option<&'static str>,
@@ -77,7 +78,7 @@ pub const UR: ControllerPreset = ControllerPreset {
     orientation: OrientationFormat::RotationVector,
     native_position: ["x", "y", "z"],
     native_orientation: &["rx", "ry", "rz"],
-    convention: "metres; rotation vector in radians (angle |r|, axis r/|r|)",
+    convention: "x,y,z,rx,ry,rz: metres; rotation vector in radians (angle |r|, axis r/|r|)",
     assumption: None,
 };
 
@@ -89,7 +90,7 @@ pub const KUKA: ControllerPreset = ControllerPreset {
     orientation: OrientationFormat::Abc,
     native_position: ["x", "y", "z"],
     native_orientation: &["a", "b", "c"],
-    convention: "millimetres; A,B,C degrees, R = Rz(A)·Ry(B)·Rx(C)",
+    convention: "x,y,z,a,b,c: millimetres; degrees, R = Rz(A)·Ry(B)·Rx(C)",
     assumption: Some("positions in millimetres and angles in degrees, as the pendant shows them"),
 };
 
@@ -101,7 +102,7 @@ pub const ABB: ControllerPreset = ControllerPreset {
     orientation: OrientationFormat::AbbQuaternion,
     native_position: ["x", "y", "z"],
     native_orientation: &["q1", "q2", "q3", "q4"],
-    convention: "millimetres; quaternion q1..q4, q1 the scalar part",
+    convention: "x,y,z,q1,q2,q3,q4: millimetres; quaternion, q1 the scalar part",
     assumption: Some("positions in millimetres, as in a RAPID robtarget"),
 };
 
@@ -113,7 +114,7 @@ pub const FANUC: ControllerPreset = ControllerPreset {
     orientation: OrientationFormat::Wpr,
     native_position: ["x", "y", "z"],
     native_orientation: &["w", "p", "r"],
-    convention: "millimetres; W,P,R degrees, R = Rz(R)·Ry(P)·Rx(W)",
+    convention: "x,y,z,w,p,r: millimetres; degrees, R = Rz(R)·Ry(P)·Rx(W)",
     assumption: Some("positions in millimetres and angles in degrees, as the pendant shows them"),
 };
 
@@ -125,7 +126,7 @@ pub const YASKAWA: ControllerPreset = ControllerPreset {
     orientation: OrientationFormat::Wpr,
     native_position: ["x", "y", "z"],
     native_orientation: &["rx", "ry", "rz"],
-    convention: "millimetres; Rx,Ry,Rz degrees about fixed X, Y, Z: R = Rz(Rz)·Ry(Ry)·Rx(Rx)",
+    convention: "x,y,z,rx,ry,rz: millimetres; degrees about fixed X, Y, Z, R = Rz(rz)·Ry(ry)·Rx(rx) (FANUC's W,P,R)",
     assumption: Some(
         "the export calls the fixed X-Y-Z angles rx,ry,rz (W, P, R in that order); millimetres and degrees",
     ),
@@ -139,7 +140,7 @@ pub const STAUBLI: ControllerPreset = ControllerPreset {
     orientation: OrientationFormat::EulerXyz,
     native_position: ["x", "y", "z"],
     native_orientation: &["rx", "ry", "rz"],
-    convention: "millimetres; rx,ry,rz degrees, rotated X-Y′-Z″: R = Rx(rx)·Ry(ry)·Rz(rz)",
+    convention: "x,y,z,rx,ry,rz: millimetres; degrees, rotated X-Y′-Z″, R = Rx(rx)·Ry(ry)·Rz(rz)",
     assumption: Some(
         "sources disagree on Stäubli's convention (RoboDK groups it with Z-Y-Z): check against the controller; millimetres and degrees",
     ),
@@ -153,7 +154,7 @@ pub const KAWASAKI: ControllerPreset = ControllerPreset {
     orientation: OrientationFormat::EulerZyz,
     native_position: ["x", "y", "z"],
     native_orientation: &["o", "a", "t"],
-    convention: "millimetres; O,A,T degrees, rotated Z-Y′-Z″: R = Rz(O)·Ry(A)·Rz(T)",
+    convention: "x,y,z,o,a,t: millimetres; degrees, rotated Z-Y′-Z″, R = Rz(O)·Ry(A)·Rz(T)",
     assumption: Some("O, A, T are the Z-Y′-Z″ angles in that order; millimetres and degrees"),
 };
 
@@ -165,7 +166,7 @@ pub const COMAU: ControllerPreset = ControllerPreset {
     orientation: OrientationFormat::EulerZyz,
     native_position: ["x", "y", "z"],
     native_orientation: &["a", "e", "r"],
-    convention: "millimetres; A,E,R degrees, rotated Z-Y′-Z″: R = Rz(A)·Ry(E)·Rz(R)",
+    convention: "x,y,z,a,e,r: millimetres; degrees, rotated Z-Y′-Z″, R = Rz(A)·Ry(E)·Rz(R)",
     assumption: Some("A, E, R are the Z-Y′-Z″ angles in that order; millimetres and degrees"),
 };
 
@@ -187,5 +188,22 @@ impl Registry for ControllerPreset {
 
     fn entry_summary(&self) -> &'static str {
         self.convention
+    }
+}
+
+#[cfg(test)]
+mod unit_tests {
+    use super::*;
+
+    #[test]
+    fn every_convention_line_starts_with_the_native_columns() {
+        for p in PRESETS {
+            assert!(
+                p.convention.starts_with(&format!("{}:", p.native_columns())),
+                "{}",
+                p.name
+            );
+            assert_eq!(p.native_orientation.len(), p.orientation.columns().len());
+        }
     }
 }
