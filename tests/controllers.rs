@@ -25,9 +25,19 @@ fn forward_conventions_are_the_documented_products() {
     // FANUC W, P, R: R = Rz(R)·Ry(P)·Rx(W).
     assert!(close(&wpr_to_matrix(a, b, c), &(rot_z(c) * rot_y(b) * rot_x(a))) < 1e-15);
     // Stäubli X-Y′-Z″: R = Rx·Ry·Rz.
-    assert!(close(&euler_xyz_to_matrix(a, b, c), &(rot_x(a) * rot_y(b) * rot_z(c))) < 1e-15);
+    assert!(
+        close(
+            &euler_xyz_to_matrix(a, b, c),
+            &(rot_x(a) * rot_y(b) * rot_z(c))
+        ) < 1e-15
+    );
     // Kawasaki / Comau Z-Y′-Z″: R = Rz·Ry·Rz.
-    assert!(close(&euler_zyz_to_matrix(a, b, c), &(rot_z(a) * rot_y(b) * rot_z(c))) < 1e-15);
+    assert!(
+        close(
+            &euler_zyz_to_matrix(a, b, c),
+            &(rot_z(a) * rot_y(b) * rot_z(c))
+        ) < 1e-15
+    );
 }
 
 #[test]
@@ -37,12 +47,18 @@ fn euler_inverses_at_the_gimbal_lock() {
             let r = euler_xyz_to_matrix(deg(a), deg(b), deg(c));
             let (a2, b2, c2) = matrix_to_euler_xyz(&r);
             assert!((b2 - deg(b)).abs() < 1e-7);
-            assert!(close(&euler_xyz_to_matrix(a2, b2, c2), &r) < 1e-12, "xyz {a} {b} {c}");
+            assert!(
+                close(&euler_xyz_to_matrix(a2, b2, c2), &r) < 1e-12,
+                "xyz {a} {b} {c}"
+            );
         }
         for b in [0.0, 180.0, 1e-9, 180.0 - 1e-9] {
             let r = euler_zyz_to_matrix(deg(a), deg(b), deg(c));
             let (a2, b2, c2) = matrix_to_euler_zyz(&r);
-            assert!(close(&euler_zyz_to_matrix(a2, b2, c2), &r) < 1e-12, "zyz {a} {b} {c}");
+            assert!(
+                close(&euler_zyz_to_matrix(a2, b2, c2), &r) < 1e-12,
+                "zyz {a} {b} {c}"
+            );
         }
         let r = wpr_to_matrix(deg(a), deg(90.0), deg(c));
         let (w, p, rr) = matrix_to_wpr(&r);
@@ -184,13 +200,18 @@ fn every_controller_preset_round_trips_to_the_true_tcp() {
     let names: Vec<&str> = Controller::all().map(|c| c.name()).collect();
     assert_eq!(
         names,
-        ["ur", "kuka", "abb", "fanuc", "yaskawa", "staubli", "kawasaki", "comau"]
+        [
+            "ur", "kuka", "abb", "fanuc", "yaskawa", "staubli", "kawasaki", "comau"
+        ]
     );
     for (seed, name) in names.iter().enumerate() {
         let c = cell(40 + seed as u64, &spec);
         let text = native_export(&c.log, name, ',');
         let log = read_with(&text, &preset(name)).unwrap_or_else(|e| panic!("{name}: {e}"));
-        assert_eq!(log.orientation_format, Controller::by_name(name).unwrap().get().orientation);
+        assert_eq!(
+            log.orientation_format,
+            Controller::by_name(name).unwrap().get().orientation
+        );
         for m in ["joint", "virtual-reference"] {
             let result = calibrate(
                 &log,
@@ -201,7 +222,10 @@ fn every_controller_preset_round_trips_to_the_true_tcp() {
             )
             .unwrap();
             let error_mm = to_mm((result.styli[0].tcp - c.tcp[0]).norm());
-            assert!(error_mm < 1e-6, "{name} {m}: {error_mm:e} mm from the truth");
+            assert!(
+                error_mm < 1e-6,
+                "{name} {m}: {error_mm:e} mm from the truth"
+            );
         }
     }
 }
@@ -210,11 +234,19 @@ fn every_controller_preset_round_trips_to_the_true_tcp() {
 fn a_preset_reads_canonical_names_too_but_not_another_convention() {
     let c = cell(3, &CellSpec::default());
     // FANUC's own names with `;`, decimal commas and upper case: still the FANUC preset.
-    let text = native_export(&c.log, "fanuc", ';')
-        .replace("stylus;group;kind;x;y;z;w;p;r", "STYLUS;Group;Kind;X;Y;Z;W;P;R");
+    let text = native_export(&c.log, "fanuc", ';').replace(
+        "stylus;group;kind;x;y;z;w;p;r",
+        "STYLUS;Group;Kind;X;Y;Z;W;P;R",
+    );
     let text: String = text
         .lines()
-        .map(|l| if l.starts_with('#') { l.to_string() } else { l.replace('.', ",") })
+        .map(|l| {
+            if l.starts_with('#') {
+                l.to_string()
+            } else {
+                l.replace('.', ",")
+            }
+        })
         .collect::<Vec<_>>()
         .join("\n");
     let log = read_with(&text, &preset("fanuc")).unwrap();
@@ -232,7 +264,10 @@ fn a_preset_reads_canonical_names_too_but_not_another_convention() {
     let kuka = native_export(&c.log, "kuka", ',');
     let e = read_with(&kuka, &preset("fanuc")).unwrap_err().to_string();
     assert!(e.contains("export.csv:2: column `a`"), "{e}");
-    assert!(e.contains("--controller fanuc reads x,y,z,w,p,r as x_mm,y_mm,z_mm,w_deg,p_deg,r_deg"), "{e}");
+    assert!(
+        e.contains("--controller fanuc reads x,y,z,w,p,r as x_mm,y_mm,z_mm,w_deg,p_deg,r_deg"),
+        "{e}"
+    );
     let kuka = kuka.replace(",a,b,c", ",a_deg,b_deg,c_deg");
     let e = read_with(&kuka, &preset("fanuc")).unwrap_err().to_string();
     assert!(e.contains("export.csv:2"), "{e}");
@@ -240,11 +275,19 @@ fn a_preset_reads_canonical_names_too_but_not_another_convention() {
     // The same names mean different things to different controllers: `rx,ry,rz` alone
     // is refused, naming the presets that write it.
     let ur = native_export(&c.log, "ur", ',');
-    let e = read_with(&ur, &ReadOptions::default()).unwrap_err().to_string();
-    assert!(e.contains("column `x`") && e.contains("--controller"), "{e}");
-    let e = read_with(&ur.replace(",x,y,z,", ",x_m,y_m,z_m,"), &ReadOptions::default())
+    let e = read_with(&ur, &ReadOptions::default())
         .unwrap_err()
         .to_string();
+    assert!(
+        e.contains("column `x`") && e.contains("--controller"),
+        "{e}"
+    );
+    let e = read_with(
+        &ur.replace(",x,y,z,", ",x_m,y_m,z_m,"),
+        &ReadOptions::default(),
+    )
+    .unwrap_err()
+    .to_string();
     for needle in ["column `rx`", "ur (", "yaskawa (", "staubli ("] {
         assert!(e.contains(needle), "`{needle}` not in {e}");
     }
@@ -256,7 +299,11 @@ fn a_raw_fanuc_export_calibrates_from_the_command_line() {
     // The controller writes a timestamp and its own names; the user adds stylus, group, kind.
     let mut export = String::new();
     for (i, line) in native_export(&c.log, "fanuc", ',').lines().enumerate() {
-        let stamp = if i == 1 { "Time".to_string() } else { format!("{}", i * 8) };
+        let stamp = if i == 1 {
+            "Time".to_string()
+        } else {
+            format!("{}", i * 8)
+        };
         if line.starts_with('#') {
             export.push_str(line);
         } else {
@@ -286,15 +333,32 @@ fn a_raw_fanuc_export_calibrates_from_the_command_line() {
     }
     // The same file through --column instead of the preset's names.
     let out = tcpcal(&[
-        "calibrate", p, "--ignore-columns", "Time", "--column", "x_mm=X", "--column", "y_mm=Y",
-        "--column", "z_mm=Z", "--column", "w_deg=W", "--column", "p_deg=P", "--column", "r_deg=R",
+        "calibrate",
+        p,
+        "--ignore-columns",
+        "Time",
+        "--column",
+        "x_mm=X",
+        "--column",
+        "y_mm=Y",
+        "--column",
+        "z_mm=Z",
+        "--column",
+        "w_deg=W",
+        "--column",
+        "p_deg=P",
+        "--column",
+        "r_deg=R",
     ]);
     assert!(out.status.success(), "{}", text(&out).1);
     // Without the preset: exit 2 naming the timestamp column and the fix.
     let out = tcpcal(&["calibrate", p]);
     let (_, err) = text(&out);
     assert_eq!(out.status.code(), Some(2));
-    assert!(err.contains("fanuc.csv:2: column `Time`: unknown column"), "{err}");
+    assert!(
+        err.contains("fanuc.csv:2: column `Time`: unknown column"),
+        "{err}"
+    );
     assert!(err.contains("--ignore-columns"), "{err}");
     // A malformed --column is a usage error.
     for bad in ["x_mm", "=X", "x_mm=", "nonsense=X"] {

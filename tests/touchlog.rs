@@ -124,7 +124,9 @@ fn parse_with(text: &str, options: &ReadOptions) -> tcpcal::Result<tcpcal::touch
 }
 
 /// The `(line, column, message)` of a table error.
-fn table_error(result: tcpcal::Result<tcpcal::touchlog::TouchLog>) -> (u64, Option<String>, String) {
+fn table_error(
+    result: tcpcal::Result<tcpcal::touchlog::TouchLog>,
+) -> (u64, Option<String>, String) {
     match result {
         Err(Error::Table {
             line,
@@ -160,9 +162,9 @@ fn header_names_in_any_case() {
     let text = format!("Stylus,GROUP,Kind,X_mm,Y_MM,z_mm,A_Deg,B_DEG,c_deg\n{ROW}");
     let log = parse(&text).unwrap();
     assert_eq!(log.positions[0], Vec3::new(mm(1.0), mm(2.0), mm(3.0)));
-    let (_, column, message) = table_error(parse(&format!(
-        "stylus,group,kind,x_mm,X_MM,y_mm,z_mm,a_deg,b_deg,c_deg\nmain,1,sphere,1,1,2,3,0,0,0\n"
-    )));
+    let (_, column, message) = table_error(parse(
+        "stylus,group,kind,x_mm,X_MM,y_mm,z_mm,a_deg,b_deg,c_deg\nmain,1,sphere,1,1,2,3,0,0,0\n",
+    ));
     assert_eq!(column.as_deref(), Some("X_MM"));
     assert!(message.contains("duplicate column"), "{message}");
 }
@@ -197,7 +199,10 @@ fn a_decimal_comma_with_comma_delimiters_is_ambiguous() {
     // Unquoted: too many fields.
     let (line, _, message) = table_error(parse(&format!("{HEADER}main,1,sphere,1,5,2,3,0,0,0\n")));
     assert_eq!(line, 2);
-    assert!(message.contains("found 10") && message.contains("decimal comma"), "{message}");
+    assert!(
+        message.contains("found 10") && message.contains("decimal comma"),
+        "{message}"
+    );
 }
 
 #[test]
@@ -231,10 +236,17 @@ fn columns_mapped_and_ignored() {
     let text = "Timestamp,Probe,Set,Type,PosX,PosY,PosZ,a_deg,b_deg,c_deg,Operator\n\
         12:00:01,main,1,sphere,1,2,3,0,0,0,jo\n";
     let options = ReadOptions {
-        columns: [("stylus", "probe"), ("group", "SET"), ("kind", "Type"), ("x_mm", "PosX"), ("y_mm", "PosY"), ("Z_MM", "PosZ")]
-            .iter()
-            .map(|(a, b)| (a.to_string(), b.to_string()))
-            .collect(),
+        columns: [
+            ("stylus", "probe"),
+            ("group", "SET"),
+            ("kind", "Type"),
+            ("x_mm", "PosX"),
+            ("y_mm", "PosY"),
+            ("Z_MM", "PosZ"),
+        ]
+        .iter()
+        .map(|(a, b)| (a.to_string(), b.to_string()))
+        .collect(),
         ignore: vec!["timestamp".into(), "Operator".into()],
         ..ReadOptions::default()
     };
@@ -243,7 +255,10 @@ fn columns_mapped_and_ignored() {
     assert_eq!(log.styli[0].name, "main");
     // A value problem names the column as the file writes it.
     let bad = text.replace(",1,2,3,", ",1,x,3,");
-    assert_eq!(table_error(parse_with(&bad, &options)).1.as_deref(), Some("PosY"));
+    assert_eq!(
+        table_error(parse_with(&bad, &options)).1.as_deref(),
+        Some("PosY")
+    );
     // An ignored or mapped column the header does not have is an error on the header line.
     let mut missing = options.clone();
     missing.ignore.push("time".into());
@@ -251,14 +266,17 @@ fn columns_mapped_and_ignored() {
     assert_eq!((line, column.as_deref()), (1, Some("time")));
     let mut missing = options.clone();
     missing.columns.push(("j1_deg".into(), "Axis1".into()));
-    assert_eq!(table_error(parse_with(text, &missing)).1.as_deref(), Some("Axis1"));
+    assert_eq!(
+        table_error(parse_with(text, &missing)).1.as_deref(),
+        Some("Axis1")
+    );
     // Mapping onto a column that is also in the file.
     let twice = ReadOptions {
         columns: vec![("x_mm".into(), "x".into())],
         ..ReadOptions::default()
     };
     let (_, column, message) = table_error(parse_with(
-        &format!("stylus,group,kind,x,x_mm,y_mm,z_mm,a_deg,b_deg,c_deg\nmain,1,sphere,1,1,2,3,0,0,0\n"),
+        "stylus,group,kind,x,x_mm,y_mm,z_mm,a_deg,b_deg,c_deg\nmain,1,sphere,1,1,2,3,0,0,0\n",
         &twice,
     ));
     assert_eq!(column.as_deref(), Some("x_mm"));
@@ -272,7 +290,10 @@ fn bad_column_options_are_usage_errors() {
         other => panic!("expected a usage error, got {other:?}"),
     };
     let columns = |pairs: &[(&str, &str)]| ReadOptions {
-        columns: pairs.iter().map(|(a, b)| (a.to_string(), b.to_string())).collect(),
+        columns: pairs
+            .iter()
+            .map(|(a, b)| (a.to_string(), b.to_string()))
+            .collect(),
         ..ReadOptions::default()
     };
     assert!(usage(columns(&[("x_millimetre", "X")])).contains("not a touch-log column"));
@@ -282,7 +303,10 @@ fn bad_column_options_are_usage_errors() {
     both.ignore = vec!["x".into()];
     assert!(usage(both).contains("--ignore-columns"));
     for bad in ["x_mm", "=X", "x_mm=", " = "] {
-        assert!(matches!(ReadOptions::parse_column(bad), Err(Error::Usage { .. })), "{bad}");
+        assert!(
+            matches!(ReadOptions::parse_column(bad), Err(Error::Usage { .. })),
+            "{bad}"
+        );
     }
     assert_eq!(
         ReadOptions::parse_column(" x_mm = Pos X ").unwrap(),
@@ -324,7 +348,10 @@ fn unknown_radius_keys_are_errors_naming_the_line() {
     for (comment, needle) in [
         ("# sphere_radius=12.7", "unknown key `sphere_radius`"),
         ("# Radius = 12.7", "unknown key `Radius`"),
-        ("# sphere_radius_mm=12.5, ball_radius=1", "unknown key `ball_radius`"),
+        (
+            "# sphere_radius_mm=12.5, ball_radius=1",
+            "unknown key `ball_radius`",
+        ),
         ("# sphere_radius_mm=12,5", "not KEY=VALUE"),
         ("# sphere_radius_mm=12.5 mm", "not KEY=VALUE"),
     ] {
@@ -335,14 +362,20 @@ fn unknown_radius_keys_are_errors_naming_the_line() {
     }
     // Free text without a radius key stays a comment.
     let log = parse(&format!("# operator=jo, probe cleaned\n{HEADER}{ROW}")).unwrap();
-    assert_eq!(log.comments, vec![" operator=jo, probe cleaned".to_string()]);
+    assert_eq!(
+        log.comments,
+        vec![" operator=jo, probe cleaned".to_string()]
+    );
 }
 
 #[test]
 fn a_radius_given_twice_must_agree() {
     for (comments, line) in [
         ("# sphere_radius_mm=12.5, sphere_radius_mm=12.7", 1),
-        ("# sphere_radius_mm=12.5\n# note\n# sphere_radius_mm=12.7", 3),
+        (
+            "# sphere_radius_mm=12.5\n# note\n# sphere_radius_mm=12.7",
+            3,
+        ),
         ("# sphere_radius_mm=12.5\n# sphere_diameter_mm=25.4", 2),
         ("# ball_radius_mm.main=1\n# Ball_Radius_mm.main=1.5", 2),
     ] {

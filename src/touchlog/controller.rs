@@ -199,7 +199,8 @@ mod unit_tests {
     fn every_convention_line_starts_with_the_native_columns() {
         for p in PRESETS {
             assert!(
-                p.convention.starts_with(&format!("{}:", p.native_columns())),
+                p.convention
+                    .starts_with(&format!("{}:", p.native_columns())),
                 "{}",
                 p.name
             );

@@ -103,10 +103,17 @@ impl ReadOptions {
                     ));
                 }
                 if s.to_lowercase() == source.to_lowercase() {
-                    return Err(usage(&flag(), format!("`{source}` is already read as `{n}`")));
+                    return Err(usage(
+                        &flag(),
+                        format!("`{source}` is already read as `{n}`"),
+                    ));
                 }
             }
-            if self.ignore.iter().any(|c| c.to_lowercase() == source.to_lowercase()) {
+            if self
+                .ignore
+                .iter()
+                .any(|c| c.to_lowercase() == source.to_lowercase())
+            {
                 return Err(usage(
                     &flag(),
                     format!("`{source}` is also in --ignore-columns"),
@@ -287,7 +294,12 @@ fn table_error(file: &Path, line: u64, column: Option<&str>, message: String) ->
 /// lines before it.
 fn line_of(text: &[u8], record: &csv::StringRecord) -> u64 {
     record.position().map_or(0, |p| {
-        record_start(text, usize::try_from(p.byte()).unwrap_or(usize::MAX), p.line()).1
+        record_start(
+            text,
+            usize::try_from(p.byte()).unwrap_or(usize::MAX),
+            p.line(),
+        )
+        .1
     })
 }
 
@@ -501,20 +513,30 @@ type HeaderError = (Option<String>, String);
 ///
 /// # Errors
 /// When an ignored or mapped column is not in the header.
-fn column_keys(names: &[String], options: &ReadOptions) -> Result<Vec<Option<String>>, HeaderError> {
+fn column_keys(
+    names: &[String],
+    options: &ReadOptions,
+) -> Result<Vec<Option<String>>, HeaderError> {
     let lower: Vec<String> = names.iter().map(|n| n.to_lowercase()).collect();
     let columns: Vec<(String, String)> = options
         .columns
         .iter()
         .map(|(n, s)| (n.to_lowercase(), s.to_lowercase()))
         .collect();
-    let ignore: Vec<String> = options.ignore.iter().map(|c| c.trim().to_lowercase()).collect();
+    let ignore: Vec<String> = options
+        .ignore
+        .iter()
+        .map(|c| c.trim().to_lowercase())
+        .collect();
     let listing = || names.join(",");
     for (c, given) in ignore.iter().zip(&options.ignore) {
         if !lower.contains(c) {
             return Err((
                 Some(given.clone()),
-                format!("--ignore-columns names a column the header does not have (columns: {})", listing()),
+                format!(
+                    "--ignore-columns names a column the header does not have (columns: {})",
+                    listing()
+                ),
             ));
         }
     }
@@ -559,7 +581,10 @@ fn check_column_names(
             let message = if names[j].eq_ignore_ascii_case(&names[i]) {
                 "duplicate column".to_string()
             } else {
-                format!("duplicate column: `{}` and `{}` are both read as `{k}`", names[j], names[i])
+                format!(
+                    "duplicate column: `{}` and `{}` are both read as `{k}`",
+                    names[j], names[i]
+                )
             };
             return Err((Some(names[i].clone()), message));
         }
@@ -568,7 +593,10 @@ fn check_column_names(
     for (name, key) in names.iter().zip(keys) {
         let Some(key) = key else { continue };
         if !known.contains(&key.as_str()) {
-            return Err((Some(name.clone()), unknown_column(name, key, names.len(), options, delimiter)));
+            return Err((
+                Some(name.clone()),
+                unknown_column(name, key, names.len(), options, delimiter),
+            ));
         }
     }
     Ok(())
@@ -628,7 +656,8 @@ fn position_columns(
         (None, Some(v)) => Ok((PositionUnit::Metre, [v[0], v[1], v[2]])),
         (Some(_), Some(_)) => Err((
             Some("x_m".into()),
-            "positions in both millimetres (x_mm,y_mm,z_mm) and metres (x_m,y_m,z_m); keep one set".into(),
+            "positions in both millimetres (x_mm,y_mm,z_mm) and metres (x_m,y_m,z_m); keep one set"
+                .into(),
         )),
         (None, None) => Err((
             Some("x_mm".into()),
