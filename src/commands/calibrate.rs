@@ -6,14 +6,8 @@ use crate::math::mm;
 use crate::report::calibration_json::calibration_json_with_tcp;
 use crate::report::calibration_text::controller_tcp_text;
 use crate::report::{ControllerFormat, OutputFormat};
-use crate::touchlog::{TouchLog, read_touch_log};
+use crate::touchlog::{Controller, ReadOptions, TouchLog, read_touch_log_with};
 use std::path::PathBuf;
-
-/// The touch log's plausibility check (a coordinate beyond any robot's reach is a table
-/// error). It lives in `touchlog/` and is declared here until the reader
-/// (`touchlog/read.rs`) calls it where it validates each value.
-#[path = "../touchlog/plausible.rs"]
-pub mod plausible;
 
 /// The arguments of `calibrate` (its clap definition: `tcpcal calibrate --help`).
 #[derive(Debug, Clone, clap::Args)]
@@ -50,6 +44,17 @@ pub struct CalibrateArgs {
     /// region's half-width (with `--json`: `styli[].controller_tcp`).
     #[arg(long, value_name = "CONTROLLER", value_parser = ControllerFormat::value_parser())]
     pub tcp_format: Option<ControllerFormat>,
+    /// The controller whose export the log is: reads its own column names, units and
+    /// orientation convention (README: "Which columns does my controller write?").
+    #[arg(long, value_parser = Controller::value_parser())]
+    pub controller: Option<Controller>,
+    /// Read the touch-log column NAME from the file's column SOURCE (repeatable), e.g.
+    /// `--column x_mm=PosX`.
+    #[arg(long = "column", value_name = "NAME=SOURCE")]
+    pub columns: Vec<String>,
+    /// Columns of the file to skip (a controller's timestamp, say).
+    #[arg(long, value_name = "a,b", value_delimiter = ',')]
+    pub ignore_columns: Vec<String>,
 }
 
 impl CalibrateArgs {
@@ -133,8 +138,17 @@ pub fn apply_radius_flags(
 /// # Errors
 /// Any error of reading the log or calibrating it.
 pub fn calibrate(args: &CalibrateArgs) -> Result<String> {
-    let mut log = read_touch_log(&args.touches)?;
-    plausible::check_plausible(&log)?;
+    let read = ReadOptions {
+        controller: args.controller,
+        columns: args
+            .columns
+            .iter()
+            .map(|c| ReadOptions::parse_column(c))
+            .collect::<Result<_>>()?,
+        ignore: args.ignore_columns.clone(),
+    };
+    let mut log = read_touch_log_with(&args.touches, &read)?;
+    crate::touchlog::plausible::check_plausible(&log)?;
     apply_radius_flags(
         &mut log,
         args.sphere_radius_mm,
