@@ -94,6 +94,13 @@ fn write_stylus(out: &mut String, log: &TouchLog, c: &Calibration, s: &StylusCal
         );
     }
     let _ = writeln!(out, "  consistency     {}", consistency_line(s));
+    if !c.method.uses_sphere() {
+        let _ = writeln!(
+            out,
+            "  note            the std assumes the same alignment error in every direction; an operator's depth and lateral errors differ, which {} residual degrees of freedom cannot estimate",
+            s.dof_from_scatter
+        );
+    }
     if let Some((_, truth)) = log.truth.tcp.iter().find(|(n, _)| *n == s.name) {
         let _ = writeln!(
             out,
