@@ -149,6 +149,10 @@ pub struct CalibrationOptions {
     /// metres, when the user knows it; it allows a χ² consistency test, which the
     /// alignments alone cannot give (default: none).
     pub point_sigma: Option<f64>,
+    /// Refit without the touches the outlier test locates, one at a time, worst first, at
+    /// most a tenth of the touches (`calibrate --robust`; see [`calibrate`]) (default:
+    /// off).
+    pub robust: bool,
 }
 
 impl CalibrationOptions {
