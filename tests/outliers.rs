@@ -52,3 +52,31 @@ fn clean_logs_false_alarm_at_the_stated_rate() {
         eprintln!("{name}: {flagged} of {LOGS} clean logs flag {warnings} outlier warnings");
     }
 }
+
+#[test]
+#[ignore]
+fn show_false_alarms() {
+    for name in ["virtual-reference", "joint"] {
+        for seed in 0..300 {
+            let c = clean(seed, 5);
+            let r = run(&c, name, false);
+            for w in outlier_warnings(&r) {
+                eprintln!("{name} seed {seed}: {w}");
+            }
+        }
+    }
+}
+
+#[test]
+#[ignore]
+fn false_alarm_rate_many() {
+    for touches in [5, 6, 9] {
+        for name in ["virtual-reference", "joint"] {
+            let n = 5000;
+            let flagged = (0..n)
+                .filter(|&seed| !outlier_warnings(&run(&clean(seed + 10_000, touches), name, false)).is_empty())
+                .count();
+            eprintln!("{touches} touches {name}: {flagged} of {n}");
+        }
+    }
+}

@@ -3,7 +3,8 @@
 //! runs the method, and flags outliers.
 
 use super::consistency::{Consistency, ConsistencyTest, INCLUDE_MISFIT_P};
-use super::diagnostics::{check_design, check_groups, outlier_warnings, small_cap_warning};
+use super::diagnostics::{check_design, check_groups, small_cap_warning};
+use super::outliers::{detect, outlier_warnings, robust_refit};
 use super::group_fit::{cap_half_angle, center_information_inverse, fit_group};
 use super::warnings::Warnings;
 use super::{
@@ -14,13 +15,18 @@ use crate::error::{Error, Result};
 use crate::math::{Mat3, Vec3};
 use crate::touchlog::{Group, TouchKind, TouchLog};
 
-/// Calibrates every stylus of the log that has rows of the kind the method uses.
+/// Calibrates every stylus of the log that has rows of the kind the method uses; with
+/// [`CalibrationOptions::robust`], refits without the outliers the test locates
+/// ([`robust_refit`]).
 ///
 /// # Errors
 /// [`Error::Table`] for a group with too few touches (naming its line);
 /// [`Error::Degenerate`] when the orientations cannot determine a TCP or the log has no
 /// usable rows; [`Error::NotConverged`] when an iterative solver fails.
 pub fn calibrate(log: &TouchLog, options: &CalibrationOptions) -> Result<Calibration> {
+    if options.robust {
+        return robust_refit(log, options);
+    }
     let method = options.method;
     let mut warnings = Warnings::default();
     let styli = select_styli(log, options, &mut warnings)?;
@@ -46,14 +52,18 @@ pub fn calibrate(log: &TouchLog, options: &CalibrationOptions) -> Result<Calibra
     let mut output = method.get().solve(&input, &mut warnings)?;
     for r in &mut output.styli {
         include_misfit(r, &mut warnings);
-        outlier_warnings(r, &mut warnings);
     }
+    let outliers = detect(&input, &output);
+    outlier_warnings(&outliers, &mut warnings);
     Ok(Calibration {
         method,
         sphere_fit: method.uses_sphere_fit().then_some(options.sphere_fit),
         styli: output.styli,
         sphere_center: output.shared_sphere_center,
         warnings: warnings.finish(),
+        outliers,
+        excluded_lines: Vec::new(),
+        robust: None,
     })
 }
 

@@ -1,8 +1,8 @@
 //! Checks of the data before and after a solve: group sizes, orientation spread within a
-//! group, cap coverage and coplanarity, the pose design, and outliers. Problems that make
+//! group, cap coverage and coplanarity, and the pose design (the outlier test is
+//! [`super::outliers`]). Problems that make
 //! a result meaningless are errors; the rest are warnings with numbers.
 
-use super::StylusCalibration;
 use super::group_fit::out_of_plane_ratio;
 use super::pose_design::{PoseDesign, WEAK_SINGULAR_VALUE};
 use super::warnings::Warnings;
@@ -16,11 +16,6 @@ pub const SMALL_CAP_DEG: f64 = 25.0;
 pub const COPLANAR_RATIO: f64 = 0.1;
 /// Orientations within a group that differ by more than this get a warning (degrees).
 pub const GROUP_ROTATION_SPREAD_DEG: f64 = 0.05;
-/// A residual beyond this many robust standard deviations is an outlier.
-pub const OUTLIER_SIGMAS: f64 = 5.0;
-/// Residuals below this never count as outliers (metres; 1 µm), so that round-off on
-/// noise-free data is not flagged.
-pub const OUTLIER_FLOOR_M: f64 = 1e-6;
 
 /// Checks every group of one stylus: size (error), orientation spread and coplanarity
 /// (warnings); the cap is checked on the fitted spheres ([`small_cap_warning`]).
@@ -171,31 +166,4 @@ format!(
         ));
     }
     Ok(design)
-}
-
-/// Warns about touches whose residual is far beyond the robust scale of the others.
-pub fn outlier_warnings(result: &StylusCalibration, warnings: &mut Warnings) {
-    let mut abs: Vec<f64> = result.residuals.iter().map(|r| r.residual.abs()).collect();
-    if abs.len() < 5 {
-        return;
-    }
-    abs.sort_by(f64::total_cmp);
-    let median = abs[abs.len() / 2];
-    let sigma = 1.4826 * median;
-    for r in &result.residuals {
-        let a = r.residual.abs();
-        if a > OUTLIER_FLOOR_M && a > OUTLIER_SIGMAS * sigma {
-            let group = &result.groups[r.group].label;
-            warnings.push(
-&format!("outlier {}", result.name),
-format!(
-                "stylus `{}`: touch at line {} (group `{group}`) is an outlier: residual {:.4} mm is {:.1} robust standard deviations ({:.4} mm)",
-                result.name,
-                r.line,
-                r.residual * 1e3,
-                a / sigma.max(f64::MIN_POSITIVE),
-                sigma * 1e3
-            ));
-        }
-    }
 }

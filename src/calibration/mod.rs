@@ -45,6 +45,7 @@ pub mod group_fit;
 pub mod levenberg_marquardt;
 mod method;
 pub mod methods;
+pub mod outliers;
 pub mod pose_design;
 mod result;
 pub mod sphere_fit_algebraic;
@@ -56,6 +57,7 @@ mod two_step;
 pub mod warnings;
 
 pub use calibrate::{calibrate, describe_test};
+pub use outliers::{Outlier, OutlierLocation, RobustRefit};
 pub use method::{CalibrationMethod, FittedGroup, Method, MethodInput, MethodOutput, StylusInput};
 pub use pose_design::PoseDesign;
 pub use result::{Calibration, GroupReport, StylusCalibration, TouchResidual};

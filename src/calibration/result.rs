@@ -4,6 +4,7 @@
 use super::SphereFit;
 use super::consistency::{BetweenGroupMisfit, Consistency};
 use super::method::Method;
+use super::outliers::{Outlier, RobustRefit};
 use super::pose_design::PoseDesign;
 use crate::math::{Mat3, Vec3};
 
@@ -137,6 +138,13 @@ pub struct Calibration {
     pub sphere_center: Option<Vec3>,
     /// Warnings about the data, each naming the stylus, group or line and with numbers.
     pub warnings: Vec<String>,
+    /// What the outlier test flags ([`super::outliers`]; each also a warning).
+    pub outliers: Vec<Outlier>,
+    /// The lines the user excluded (`calibrate --exclude`), ascending; the calibration
+    /// never saw them.
+    pub excluded_lines: Vec<u64>,
+    /// What the robust refit removed, when asked for ([`super::CalibrationOptions::robust`]).
+    pub robust: Option<RobustRefit>,
 }
 
 impl Calibration {

@@ -265,6 +265,69 @@ impl TouchLog {
     pub fn group_line(&self, group: &Group) -> u64 {
         self.lines.get(group.start).copied().unwrap_or(0)
     }
+
+    /// The log without the touches read from `lines` (`calibrate --exclude`): the groups
+    /// keep their order and the rest of their touches (a group left with too few is the
+    /// calibration's usual error naming it; one left with none is gone), the radii,
+    /// comments and truth are kept.
+    ///
+    /// # Errors
+    /// The lines that are no touch of the log, ascending.
+    pub fn without_lines(&self, lines: &[u64]) -> Result<TouchLog, Vec<u64>> {
+        let mut unknown: Vec<u64> = lines
+            .iter()
+            .copied()
+            .filter(|l| *l == 0 || !self.lines.contains(l))
+            .collect();
+        if !unknown.is_empty() {
+            unknown.sort_unstable();
+            unknown.dedup();
+            return Err(unknown);
+        }
+        let rows: Vec<usize> = (0..self.len())
+            .filter(|&i| lines.contains(&self.lines[i]))
+            .collect();
+        Ok(self.without_rows(&rows))
+    }
+
+    /// The log without the touches at indices `rows` (into the touch arrays), rebuilt as
+    /// [`TouchLog::without_lines`] says.
+    pub fn without_rows(&self, rows: &[usize]) -> TouchLog {
+        let mut b = TouchLogBuilder::with_capacity(self.len());
+        for g in &self.groups {
+            let name = &self.styli[g.stylus].name;
+            for i in (g.start..g.end).filter(|i| !rows.contains(i)) {
+                let row = TouchRow {
+                    position: self.positions[i],
+                    rotation: self.rotations[i],
+                    line: self.lines.get(i).copied().unwrap_or(0),
+                    approach: self.approach.as_ref().map(|a| a[i]),
+                    stop: self.stop.as_ref().map(|s| s[i]),
+                    joints: self.joints.as_ref().map(|j| j[i]),
+                };
+                // The rows come from a consistent log: the same kind per group and the
+                // same optional columns on every row.
+                b.push(name, &g.label, g.kind, row)
+                    .expect("rows of a consistent log");
+            }
+        }
+        let mut log = b.finish().expect("rows of a consistent log");
+        for s in &mut log.styli {
+            s.ball_radius = self
+                .styli
+                .iter()
+                .find(|o| o.name == s.name)
+                .and_then(|o| o.ball_radius);
+        }
+        TouchLog {
+            source: self.source.clone(),
+            sphere_radius: self.sphere_radius,
+            orientation_format: self.orientation_format,
+            truth: self.truth.clone(),
+            comments: self.comments.clone(),
+            ..log
+        }
+    }
 }
 
 /// One touch to add to a [`TouchLogBuilder`].
