@@ -184,6 +184,49 @@ pub fn detect(input: &MethodInput<'_>, output: &MethodOutput) -> Vec<Outlier> {
         .collect()
 }
 
+/// Sequential identification: when the test locates more than one touch, the worst
+/// (smallest p-value) is named and the rest are the outliers of the log recalibrated
+/// without it, and so on. One gross outlier pulls a small fit toward itself and makes its
+/// neighbours' residuals too large for the noise as well ("swamping"); named from one pass
+/// they would be false alarms, after the worst is removed they are not. `first` is
+/// [`detect`]'s single pass on `log`; a refit that fails keeps it.
+pub fn confirm(log: &TouchLog, options: &CalibrationOptions, first: Vec<Outlier>) -> Vec<Outlier> {
+    let located = first.iter().filter(|o| o.line().is_some()).count();
+    if located < 2 {
+        return first;
+    }
+    let Some((worst, row)) = worst_touch(&first, |_| true) else {
+        return first;
+    };
+    let plain = CalibrationOptions {
+        robust: false,
+        ..*options
+    };
+    let Ok(rest) = calibrate(&log.without_rows(&[row]), &plain) else {
+        return first;
+    };
+    let mut out = vec![worst.clone()];
+    out.extend(rest.outliers.into_iter().map(|mut o| {
+        if let OutlierLocation::Touch { row: r, .. } = &mut o.location {
+            *r += usize::from(*r >= row);
+        }
+        o
+    }));
+    out
+}
+
+/// The located outlier with the smallest p-value among those `keep` accepts, with its row.
+fn worst_touch(outliers: &[Outlier], keep: impl Fn(usize) -> bool) -> Option<(&Outlier, usize)> {
+    outliers
+        .iter()
+        .filter_map(|o| match o.location {
+            OutlierLocation::Touch { row, .. } => Some((o, row)),
+            OutlierLocation::Group { .. } => None,
+        })
+        .filter(|(_, row)| keep(*row))
+        .min_by(|a, b| a.0.p_value.total_cmp(&b.0.p_value))
+}
+
 /// `P(F > f)` for `F(d1, d2)`.
 fn f_upper_tail(f: f64, d1: usize, d2: usize) -> f64 {
     if f.is_nan() {
@@ -484,22 +527,14 @@ pub fn robust_refit(log: &TouchLog, options: &CalibrationOptions) -> Result<Cali
     let mut removed = Vec::new();
     let mut stopped = None;
     loop {
-        let worst = result
-            .outliers
-            .iter()
-            .filter_map(|o| match o.location {
-                OutlierLocation::Touch { row, .. } => Some((o, row)),
-                OutlierLocation::Group { .. } => None,
-            })
-            .filter(|(_, row)| {
-                kind == TouchKind::Point
-                    || current
-                        .groups
-                        .iter()
-                        .find(|g| (g.start..g.end).contains(row))
-                        .is_some_and(|g| g.len() > 5)
-            })
-            .min_by(|a, b| a.0.p_value.total_cmp(&b.0.p_value));
+        let worst = worst_touch(&result.outliers, |row| {
+            kind == TouchKind::Point
+                || current
+                    .groups
+                    .iter()
+                    .find(|g| (g.start..g.end).contains(&row))
+                    .is_some_and(|g| g.len() > 5)
+        });
         let Some((outlier, row)) = worst else { break };
         if removed.len() >= cap {
             stopped = Some(format!(
