@@ -33,10 +33,16 @@ fn run(c: &Cell, name: &str, robust: bool) -> Calibration {
 }
 
 fn outlier_warnings(r: &Calibration) -> Vec<&String> {
-    r.warnings.iter().filter(|w| w.contains("outlier")).collect()
+    r.warnings
+        .iter()
+        .filter(|w| w.contains("outlier"))
+        .collect()
 }
 
-/// Logs (of 300 clean ones) with any outlier warning, per method.
+/// Logs (of 300 clean ones) with any outlier warning, per method: at most 2 % at the
+/// stated 1 % (measured 5, 5 and 2 of 300; on 5000 logs of 5, 6 and 9 touches per group
+/// 0.7–1.1 % for `virtual-reference` and `joint`; the 5σ-of-the-median rule before it
+/// flagged 13, 13 and 2 of these 300).
 #[test]
 fn clean_logs_false_alarm_at_the_stated_rate() {
     const LOGS: u64 = 300;
@@ -50,6 +56,7 @@ fn clean_logs_false_alarm_at_the_stated_rate() {
             flagged += usize::from(w > 0);
         }
         eprintln!("{name}: {flagged} of {LOGS} clean logs flag {warnings} outlier warnings");
+        assert!(flagged <= 6, "{name}: {flagged} of {LOGS}");
     }
 }
 
@@ -85,7 +92,12 @@ fn planted_hits(name: &str, touches: usize, expect_line: bool) -> usize {
         let j = 1 + (seed as usize / 4) % (touches - 1);
         let line = plant(&mut c, g, j);
         let r = run(&c, name, false);
-        assert_eq!(r.outliers.len(), outlier_warnings(&r).len(), "{:?}", r.warnings);
+        assert_eq!(
+            r.outliers.len(),
+            outlier_warnings(&r).len(),
+            "{:?}",
+            r.warnings
+        );
         let want = if expect_line {
             Ok(line)
         } else {
@@ -122,5 +134,210 @@ fn planted_outlier_two_step_names_the_line_of_nine() {
         let hits = planted_hits(name, 9, true);
         eprintln!("{name}, 9-touch groups: the line named in {hits} of {PLANTED}");
         assert_eq!(hits, PLANTED as usize, "{name}");
+    }
+}
+
+#[test]
+fn robust_leaves_a_clean_log_unchanged() {
+    for name in ["virtual-reference", "stacked", "joint"] {
+        for seed in 0..60 {
+            let c = clean(seed, 6);
+            let plain = run(&c, name, false);
+            let robust = run(&c, name, true);
+            let refit = robust.robust.as_ref().expect("reported");
+            if plain.outliers.iter().all(|o| o.line().is_none()) {
+                assert!(refit.removed.is_empty(), "{name} {seed}: {refit:?}");
+                assert_eq!(robust.styli, plain.styli, "{name} {seed}");
+                assert!(
+                    robust.warnings.iter().any(|w| w.contains(
+                        "robust refit (iteratively trimmed): no touch removed"
+                    )),
+                    "{:?}",
+                    robust.warnings
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn robust_removes_a_located_outlier_and_recovers_the_clean_result() {
+    for (name, touches) in [("joint", 5), ("virtual-reference", 9), ("stacked", 9)] {
+        for seed in 0..10 {
+            let clean_cell = clean(seed + 700, touches);
+            let mut c = clean_cell.clone();
+            let line = plant(&mut c, 1, 2);
+            let r = run(&c, name, true);
+            let refit = r.robust.as_ref().expect("reported");
+            assert_eq!(
+                refit.removed_lines(),
+                vec![line],
+                "{name} {seed}: {:?}",
+                r.warnings
+            );
+            assert!(r.outliers.is_empty(), "{name} {seed}: {:?}", r.warnings);
+            assert!(
+                r.warnings.iter().any(|w| w
+                    .starts_with("robust refit (iteratively trimmed): removed 1 of ")
+                    && w.contains(&format!("line {line} "))),
+                "{:?}",
+                r.warnings
+            );
+            // The same as excluding the line by hand.
+            let mut by_hand = c.clone();
+            by_hand.log = c.log.without_lines(&[line]).expect("a touch line");
+            let excluded = run(&by_hand, name, false);
+            assert_eq!(r.styli, excluded.styli, "{name} {seed}");
+            // Nearer the clean log's result than the plain fit, by far.
+            let reference = run(&clean_cell, name, false).styli[0].tcp;
+            let off = |r: &Calibration| (r.styli[0].tcp - reference).norm();
+            let plain = run(&c, name, false);
+            assert!(
+                off(&r) < 0.2 * off(&plain),
+                "{name} {seed}: robust {:.4} mm, plain {:.4} mm from the clean result",
+                off(&r) * 1e3,
+                off(&plain) * 1e3
+            );
+        }
+    }
+}
+
+#[test]
+fn robust_leaves_a_group_it_cannot_locate_named() {
+    let mut c = clean(800, 5);
+    plant(&mut c, 1, 2);
+    let r = run(&c, "virtual-reference", true);
+    assert!(r.robust.as_ref().unwrap().removed.is_empty());
+    assert_eq!(
+        named(&r),
+        Some(Err(c.log.groups[1].label.clone())),
+        "{:?}",
+        r.warnings
+    );
+    assert!(
+        r.warnings
+            .iter()
+            .any(|w| w.contains("no touch of it can be located")
+                && w.contains("calibrate with `joint`")),
+        "{:?}",
+        r.warnings
+    );
+}
+
+#[test]
+fn without_lines_drops_touches_and_names_unknown_lines() {
+    let mut c = clean(900, 6);
+    let line = plant(&mut c, 2, 3);
+    let log = c.log.without_lines(&[line]).unwrap();
+    assert_eq!(log.len(), c.log.len() - 1);
+    assert!(!log.lines.contains(&line));
+    assert_eq!(log.groups[2].len(), 5);
+    assert_eq!(log.sphere_radius, c.log.sphere_radius);
+    assert_eq!(log.styli, c.log.styli);
+    let excluded = Cell { log, ..c.clone() };
+    assert!(run(&excluded, "joint", false).outliers.is_empty());
+    assert_eq!(
+        c.log.without_lines(&[1, 9999, line]).unwrap_err(),
+        vec![1, 9999]
+    );
+    // A group left with 3 touches is the usual error naming the group.
+    let start = c.log.groups[1].start;
+    let lines: Vec<u64> = c.log.lines[start..start + 3].to_vec();
+    let short = c.log.without_lines(&lines).unwrap();
+    match calibrate(&short, &CalibrationOptions::default()) {
+        Err(tcpcal::Error::Table { line, message, .. }) => {
+            assert_eq!(line, c.log.lines[start + 3]);
+            assert!(
+                message.contains("group `2`") && message.contains("3 touches"),
+                "{message}"
+            );
+        }
+        other => panic!("expected the group-size error, got {other:?}"),
+    }
+}
+
+#[test]
+fn cli_exclude_and_robust_are_reported() {
+    use crate::util::{tcpcal, temp_dir, text};
+    let dir = temp_dir("outliers-cli");
+    let path = dir.join("touches.csv");
+    let mut c = clean(910, 5);
+    // The file's lines: the writer's own numbering (comments, then the header).
+    tcpcal::touchlog::write_touch_log(&c.log, &path).unwrap();
+    let read = tcpcal::touchlog::read_touch_log(&path).unwrap();
+    c.log.lines = read.lines.clone();
+    let line = plant(&mut c, 1, 2);
+    tcpcal::touchlog::write_touch_log(&c.log, &path).unwrap();
+    let file = path.to_str().unwrap();
+    let (out, err) = text(&tcpcal(&["calibrate", file]));
+    assert!(
+        out.contains(&format!("touch at line {line} ")),
+        "{out}{err}"
+    );
+    assert!(out.contains(&format!("`--exclude {line}`")), "{out}");
+
+    let (out, err) = text(&tcpcal(&[
+        "calibrate",
+        file,
+        "--exclude",
+        &line.to_string(),
+    ]));
+    assert!(
+        out.contains(&format!("excluded lines: {line} (--exclude)")),
+        "{out}{err}"
+    );
+    assert!(!out.contains("an outlier"), "{out}");
+    let json = tcpcal(&["calibrate", file, "--json", "--exclude", &line.to_string()]);
+    let v: serde_json::Value = serde_json::from_slice(&json.stdout).unwrap();
+    assert_eq!(v["excluded_lines"], serde_json::json!([line]));
+    assert!(
+        v.get("outliers").is_none() && v.get("robust").is_none(),
+        "{v}"
+    );
+
+    let (out, err) = text(&tcpcal(&["calibrate", file, "--robust"]));
+    assert!(
+        out.contains(&format!(
+            "robust refit (iteratively trimmed): removed lines {line}\n"
+        )),
+        "{out}{err}"
+    );
+    let json = tcpcal(&["calibrate", file, "--json", "--robust"]);
+    let v: serde_json::Value = serde_json::from_slice(&json.stdout).unwrap();
+    assert_eq!(
+        v["robust"]["removed_lines"],
+        serde_json::json!([line]),
+        "{v}"
+    );
+    assert_eq!(v["robust"]["refit"], "iteratively trimmed");
+
+    let json = tcpcal(&["calibrate", file, "--json"]);
+    let v: serde_json::Value = serde_json::from_slice(&json.stdout).unwrap();
+    assert_eq!(v["outliers"][0]["line"], serde_json::json!(line), "{v}");
+    assert_eq!(v["outliers"][0]["test"], "t");
+
+    let o = tcpcal(&["calibrate", file, "--exclude", "1"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(text(&o).1.contains("--exclude"), "{:?}", text(&o));
+}
+
+/// The measurement behind the stated rate (slow: `cargo test -- --ignored
+/// false_alarm_rate_on_5000_logs --nocapture`).
+#[test]
+#[ignore]
+fn false_alarm_rate_on_5000_logs() {
+    for touches in [5, 6, 9] {
+        for name in ["virtual-reference", "joint"] {
+            let n = 5000;
+            let flagged = (0..n)
+                .filter(|&seed| {
+                    !run(&clean(seed + 10_000, touches), name, false)
+                        .outliers
+                        .is_empty()
+                })
+                .count();
+            eprintln!("{touches} touches per group, {name}: {flagged} of {n} clean logs flagged");
+            assert!(flagged <= n as usize * 3 / 200, "{flagged} of {n}");
+        }
     }
 }

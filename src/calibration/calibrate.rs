@@ -4,8 +4,8 @@
 
 use super::consistency::{Consistency, ConsistencyTest, INCLUDE_MISFIT_P};
 use super::diagnostics::{check_design, check_groups, small_cap_warning};
-use super::outliers::{confirm, detect, outlier_warnings, robust_refit};
 use super::group_fit::{cap_half_angle, center_information_inverse, fit_group};
+use super::outliers::{confirm, detect, outlier_warnings, robust_refit};
 use super::warnings::Warnings;
 use super::{
     Calibration, CalibrationOptions, FittedGroup, MethodInput, SphereFit, StylusCalibration,

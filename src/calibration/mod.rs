@@ -57,8 +57,8 @@ mod two_step;
 pub mod warnings;
 
 pub use calibrate::{calibrate, describe_test};
-pub use outliers::{Outlier, OutlierLocation, RobustRefit};
 pub use method::{CalibrationMethod, FittedGroup, Method, MethodInput, MethodOutput, StylusInput};
+pub use outliers::{Outlier, OutlierLocation, RobustRefit};
 pub use pose_design::PoseDesign;
 pub use result::{Calibration, GroupReport, StylusCalibration, TouchResidual};
 pub use sphere_fit_algebraic::{JacobiOptions, Sphere};

@@ -257,7 +257,12 @@ fn group_fit_tests(log: &TouchLog, k: usize, s: &StylusInput<'_>, tests: &mut Ve
     let mut ssr = 0.0;
     let mut nu = 0usize;
     for f in &s.fits {
-        ssr += f.fit.sphere.residuals(log.group_positions(f.group)).map(|e| e * e).sum::<f64>();
+        ssr += f
+            .fit
+            .sphere
+            .residuals(log.group_positions(f.group))
+            .map(|e| e * e)
+            .sum::<f64>();
         nu += f.group.len().saturating_sub(f.fit.parameters());
     }
     if nu < 2 {
@@ -274,7 +279,11 @@ fn group_fit_tests(log: &TouchLog, k: usize, s: &StylusInput<'_>, tests: &mut Ve
         let ssr_g: f64 = residuals.iter().map(|e| e * e).sum();
         if dof_g == 1 {
             let others = (ssr - ssr_g).max(0.0) / (nu - 1) as f64;
-            let f_stat = if others > 0.0 { ssr_g / others } else { f64::INFINITY };
+            let f_stat = if others > 0.0 {
+                ssr_g / others
+            } else {
+                f64::INFINITY
+            };
             tests.push(Test {
                 stylus: k,
                 group: gi,
@@ -420,7 +429,8 @@ fn four_point_tests(
     let jacobian = |i: usize| {
         let mut j = Matrix3x6::<f64>::zeros();
         j.fixed_view_mut::<3, 3>(0, 0).copy_from(&log.rotations[i]);
-        j.fixed_view_mut::<3, 3>(0, 3).copy_from(&(-Mat3::identity()));
+        j.fixed_view_mut::<3, 3>(0, 3)
+            .copy_from(&(-Mat3::identity()));
         j
     };
     let a: Mat6 = rows
@@ -430,7 +440,8 @@ fn four_point_tests(
     let Some(a_inv) = a.cholesky().map(|c| c.inverse()) else {
         return;
     };
-    let misfit = |i: usize| log.rotations[i] * result.tcp + log.positions[i] - result.reference_point;
+    let misfit =
+        |i: usize| log.rotations[i] * result.tcp + log.positions[i] - result.reference_point;
     let ssr: f64 = rows.iter().map(|&(_, i)| misfit(i).norm_squared()).sum();
     for &(gi, i) in &rows {
         let j = jacobian(i);
@@ -441,7 +452,11 @@ fn four_point_tests(
         let e = misfit(i);
         let q = e.dot(&m.solve(&e));
         let s2 = (ssr - q).max(0.0) / (nu - 3) as f64;
-        let f = if s2 > 0.0 { q / 3.0 / s2 } else { f64::INFINITY };
+        let f = if s2 > 0.0 {
+            q / 3.0 / s2
+        } else {
+            f64::INFINITY
+        };
         tests.push(Test {
             stylus: k,
             group: gi,
@@ -499,8 +514,7 @@ pub fn outlier_warnings(outliers: &[Outlier], warnings: &mut super::warnings::Wa
 
 /// `--robust`: an iteratively trimmed refit. While the outlier test locates a touch, the
 /// worst one (smallest p-value) is removed and the log recalibrated, at most a tenth of the
-/// method's touches, never leaving a sphere group below 5 touches (4 would leave its fit no
-/// redundancy). Trimming rather than Huber weights: a clean log's result is then exactly the
+/// method's touches, never leaving a sphere group below the 4 touches a sphere fit needs. Trimming rather than Huber weights: a clean log's result is then exactly the
 /// plain one (no touch passes the test at its 1 % family-wise rate, so nothing is removed),
 /// the covariance stays the ordinary least-squares one of the kept touches, and what was
 /// removed is a list of lines the user can check and reproduce with `--exclude`. A group
@@ -533,7 +547,7 @@ pub fn robust_refit(log: &TouchLog, options: &CalibrationOptions) -> Result<Cali
                     .groups
                     .iter()
                     .find(|g| (g.start..g.end).contains(&row))
-                    .is_some_and(|g| g.len() > 5)
+                    .is_some_and(|g| g.len() > 4)
         });
         let Some((outlier, row)) = worst else { break };
         if removed.len() >= cap {

@@ -55,6 +55,15 @@ pub struct CalibrateArgs {
     /// Columns of the file to skip (a controller's timestamp, say).
     #[arg(long, value_name = "a,b", value_delimiter = ',')]
     pub ignore_columns: Vec<String>,
+    /// Leave out the touches on these lines of the file (an outlier a warning names):
+    /// `--exclude 17,23`; the report lists them.
+    #[arg(long, value_name = "LINE,...", value_delimiter = ',')]
+    pub exclude: Vec<u64>,
+    /// Refit without the outliers the test locates: iteratively trimmed, worst first, at
+    /// most a tenth of the touches; the report lists the removed lines. A clean log's
+    /// result is unchanged.
+    #[arg(long)]
+    pub robust: bool,
 }
 
 impl CalibrateArgs {
@@ -133,6 +142,32 @@ pub fn apply_radius_flags(
     Ok(())
 }
 
+/// Applies `--exclude`: drops the touches on `lines` from the log; returns them ascending.
+///
+/// # Errors
+/// [`Error::Usage`] naming the lines that are no touch of the log.
+fn exclude_lines(log: &mut TouchLog, lines: &[u64]) -> Result<Vec<u64>> {
+    if lines.is_empty() {
+        return Ok(Vec::new());
+    }
+    *log = log.without_lines(lines).map_err(|unknown| {
+        let list: Vec<String> = unknown.iter().map(u64::to_string).collect();
+        Error::Usage {
+            flag: "--exclude".into(),
+            message: format!(
+                "{} {} of {} holds no touch (comments, the header and blank lines hold none)",
+                if unknown.len() == 1 { "line" } else { "lines" },
+                list.join(", "),
+                log.source.display()
+            ),
+        }
+    })?;
+    let mut lines = lines.to_vec();
+    lines.sort_unstable();
+    lines.dedup();
+    Ok(lines)
+}
+
 /// Runs `calibrate` and returns what to print.
 ///
 /// # Errors
@@ -148,6 +183,7 @@ pub fn calibrate(args: &CalibrateArgs) -> Result<String> {
         ignore: args.ignore_columns.clone(),
     };
     let mut log = read_touch_log_with(&args.touches, &read)?;
+    let excluded = exclude_lines(&mut log, &args.exclude)?;
     crate::touchlog::plausible::check_plausible(&log)?;
     apply_radius_flags(
         &mut log,
@@ -174,9 +210,11 @@ pub fn calibrate(args: &CalibrateArgs) -> Result<String> {
     }
     let options = CalibrationOptions {
         point_sigma: args.point_sigma_mm.map(mm),
+        robust: args.robust,
         ..options
     };
-    let result = run_calibration(&log, &options)?;
+    let mut result = run_calibration(&log, &options)?;
+    result.excluded_lines = excluded;
     let format = args.output_format();
     let Some(tcp) = args.tcp_format else {
         return Ok(format.get().render(&log, &result));

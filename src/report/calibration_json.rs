@@ -4,12 +4,17 @@
 //!   "styli": [{"name", "tcp_mm", "std_mm", "covariance_mm2", "dof", "std_from_scatter_mm",
 //!   "dof_from_scatter", "misfit_included", "between_group_sigma_mm", "consistency",
 //!   "rms_residual_mm", "sphere_center_mm" | "reference_point_mm", "rho_mm", "design",
-//!   "groups", "touches": [{"line", "group", "residual_mm"}], "controller_tcp"?, ...}]}`.
+//!   "groups", "touches": [{"line", "group", "residual_mm"}], "controller_tcp"?, ...}],
+//!   "outliers"?: [{"stylus", "group", "line" (null: the group as a whole), "residual_mm",
+//!   "test": "t" | "F", "statistic", "dof", "critical", "p_value", "tests"}],
+//!   "excluded_lines"?: [...], "robust"?: {"refit": "iteratively trimmed",
+//!   "removed_lines": [...], "stopped"}}`; the keys marked `?` appear only when there is
+//!   something to say (an outlier, `--exclude`, `--robust`).
 //! Lengths in millimetres, angles in degrees; a value that cannot be estimated is `null`.
 
 use super::tcp_format::{ControllerFormat, half_width_95};
 use crate::calibration::consistency::{Consistency, ConsistencyTest};
-use crate::calibration::{Calibration, StylusCalibration};
+use crate::calibration::{Calibration, Outlier, StylusCalibration};
 use crate::math::{Mat3, Vec3, to_mm};
 use crate::touchlog::TouchLog;
 use serde_json::{Value, json};
@@ -54,6 +59,22 @@ fn touches(s: &StylusCalibration) -> Value {
             })
         })
         .collect()
+}
+
+/// One flagged outlier (see [`crate::calibration::outliers`]).
+fn outlier_json(o: &Outlier) -> Value {
+    json!({
+        "stylus": o.stylus,
+        "group": o.group,
+        "line": o.line(),
+        "residual_mm": to_mm(o.residual),
+        "test": if o.is_t { "t" } else { "F" },
+        "statistic": o.statistic,
+        "dof": if o.is_t { json!(o.dof.1) } else { json!([o.dof.0, o.dof.1]) },
+        "critical": o.critical,
+        "p_value": o.p_value,
+        "tests": o.tests,
+    })
 }
 
 /// A stylus's TCP in a controller's syntax: `{"format", "text", "half_width_95_mm",
@@ -146,6 +167,19 @@ pub fn calibration_json_with_tcp(
         "warnings": calibration.warnings,
         "styli": styli,
     });
+    if !calibration.outliers.is_empty() {
+        out["outliers"] = calibration.outliers.iter().map(outlier_json).collect();
+    }
+    if !calibration.excluded_lines.is_empty() {
+        out["excluded_lines"] = json!(calibration.excluded_lines);
+    }
+    if let Some(r) = &calibration.robust {
+        out["robust"] = json!({
+            "refit": "iteratively trimmed",
+            "removed_lines": r.removed_lines(),
+            "stopped": r.stopped,
+        });
+    }
     if let Some(fit) = calibration.sphere_fit {
         out["sphere_fit"] = json!(fit.name());
     }

@@ -38,6 +38,22 @@ pub fn calibration_text(log: &TouchLog, c: &Calibration) -> String {
         },
         c.method
     );
+    if !c.excluded_lines.is_empty() {
+        let lines: Vec<String> = c.excluded_lines.iter().map(u64::to_string).collect();
+        let _ = writeln!(out, "excluded lines: {} (--exclude)", lines.join(", "));
+    }
+    if let Some(robust) = &c.robust {
+        let lines: Vec<String> = robust.removed_lines().iter().map(u64::to_string).collect();
+        let _ = writeln!(
+            out,
+            "robust refit (iteratively trimmed): {}",
+            if lines.is_empty() {
+                "no touch removed".to_string()
+            } else {
+                format!("removed lines {}", lines.join(", "))
+            }
+        );
+    }
     if let Some(center) = &c.sphere_center {
         let _ = writeln!(out, "shared sphere centre (mm): {}", v3(center, 4));
     }
