@@ -326,6 +326,21 @@ fn cli_exclude_and_robust_are_reported() {
 #[test]
 #[ignore]
 fn false_alarm_rate_on_5000_logs() {
+    let n = 5000u64;
+    let flagged = (0..n)
+        .filter(|&seed| {
+            let spec = CellSpec {
+                orientations: 6 + (seed % 3) as usize,
+                noise_m: mm(0.005),
+                points: true,
+                ..CellSpec::default()
+            };
+            !run(&cell(seed + 10_000, &spec), "four-point", false)
+                .outliers
+                .is_empty()
+        })
+        .count();
+    eprintln!("four-point: {flagged} of {n} clean logs flagged");
     for touches in [5, 6, 9] {
         for name in ["virtual-reference", "joint"] {
             let n = 5000;
@@ -340,4 +355,40 @@ fn false_alarm_rate_on_5000_logs() {
             assert!(flagged <= n as usize * 3 / 200, "{flagged} of {n}");
         }
     }
+}
+
+/// `four-point`: each alignment's misfit vector against the others' scatter (F on 3 and
+/// `3n − 9` degrees of freedom): clean logs at the stated rate, a 0.2 mm misalignment named
+/// by its line.
+#[test]
+fn four_point_outliers_are_calibrated_and_named() {
+    let spec = |seed: u64| CellSpec {
+        orientations: 6 + (seed % 3) as usize,
+        noise_m: mm(0.005),
+        points: true,
+        ..CellSpec::default()
+    };
+    let mut flagged = 0;
+    let mut hits = 0;
+    for seed in 0..300 {
+        let mut c = cell(seed, &spec(seed));
+        c.log.lines = (2..2 + c.log.len() as u64).collect();
+        flagged += usize::from(!run(&c, "four-point", false).outliers.is_empty());
+        if seed < 40 {
+            let g = c
+                .log
+                .groups
+                .iter()
+                .position(|g| g.kind == tcpcal::touchlog::TouchKind::Point)
+                .unwrap()
+                + 2 * (seed as usize % 3);
+            let i = c.log.groups[g].start;
+            c.log.positions[i] += tcpcal::math::Vec3::new(0.6, -0.8, 0.0) * mm(0.2);
+            let r = run(&c, "four-point", false);
+            hits += usize::from(named(&r) == Some(Ok(c.log.lines[i])));
+        }
+    }
+    eprintln!("four-point: {flagged} of 300 clean logs flagged; planted named in {hits} of 40");
+    assert!(flagged <= 6, "{flagged} of 300");
+    assert!(hits >= 38, "{hits} of 40");
 }

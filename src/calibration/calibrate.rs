@@ -5,7 +5,7 @@
 use super::consistency::{Consistency, ConsistencyTest, INCLUDE_MISFIT_P};
 use super::diagnostics::{check_design, check_groups, small_cap_warning};
 use super::group_fit::{cap_half_angle, center_information_inverse, fit_group};
-use super::outliers::{confirm, detect, outlier_warnings, robust_refit};
+use super::outliers::{detect, outlier_warnings, robust_refit};
 use super::warnings::Warnings;
 use super::{
     Calibration, CalibrationOptions, FittedGroup, MethodInput, SphereFit, StylusCalibration,
@@ -53,7 +53,7 @@ pub fn calibrate(log: &TouchLog, options: &CalibrationOptions) -> Result<Calibra
     for r in &mut output.styli {
         include_misfit(r, &mut warnings);
     }
-    let outliers = confirm(log, options, detect(&input, &output));
+    let outliers = detect(&input, &output);
     outlier_warnings(&outliers, &mut warnings);
     Ok(Calibration {
         method,

@@ -44,9 +44,9 @@ use super::{
     StylusInput,
 };
 use crate::error::Result;
-use crate::math::{Mat3, Mat4, Mat6, Vec3, Vec4};
+use crate::math::{Mat3, Vec3};
 use crate::touchlog::{TouchKind, TouchLog};
-use nalgebra::{DMatrix, DVector, Matrix3x6};
+use nalgebra::{DMatrix, DVector};
 
 /// The family-wise false-alarm rate of the outlier test: the probability that a clean log
 /// raises any outlier warning (Bonferroni over every test of the log).
@@ -128,6 +128,73 @@ impl RobustRefit {
     }
 }
 
+/// One touch (or alignment) in the linearised fit: its residual components `e` (1, or 3
+/// for an alignment) and their rows `J` of its block's Jacobian.
+struct Unit {
+    stylus: usize,
+    group: usize,
+    row: usize,
+    j: DMatrix<f64>,
+    e: DVector<f64>,
+    alive: bool,
+}
+
+/// Touches that share unknowns: one group's own sphere fit (`own_group`), or the whole
+/// joint or four-point problem.
+struct Block {
+    own_group: bool,
+    params: usize,
+    units: Vec<Unit>,
+    a_inv: Option<DMatrix<f64>>,
+}
+
+impl Block {
+    fn new(own_group: bool, params: usize, units: Vec<Unit>) -> Self {
+        let mut b = Block {
+            own_group,
+            params,
+            units,
+            a_inv: None,
+        };
+        b.refresh();
+        b
+    }
+
+    fn alive(&self) -> impl Iterator<Item = &Unit> {
+        self.units.iter().filter(|u| u.alive)
+    }
+
+    /// Residual components of the alive touches.
+    fn components(&self) -> usize {
+        self.alive().map(|u| u.e.len()).sum()
+    }
+
+    /// `(JᵀJ)⁻¹` over the alive touches (`None` when singular).
+    fn refresh(&mut self) {
+        let mut a = DMatrix::<f64>::zeros(self.params, self.params);
+        for u in self.alive() {
+            a += u.j.transpose() * &u.j;
+        }
+        self.a_inv = a.cholesky().map(|c| c.inverse());
+    }
+
+    /// Removes touch `i` and refits the rest by one Gauss–Newton step of the linearised
+    /// problem (exact for a linear one): `δ = −(JᵀJ)⁻¹Jᵀe`, `e ← e + J·δ`.
+    fn delete(&mut self, i: usize) {
+        self.units[i].alive = false;
+        self.refresh();
+        let Some(a_inv) = &self.a_inv else { return };
+        let mut g = DVector::<f64>::zeros(self.params);
+        for u in self.alive() {
+            g += u.j.transpose() * &u.e;
+        }
+        let delta = -(a_inv * g);
+        for u in self.units.iter_mut().filter(|u| u.alive) {
+            u.e += &u.j * &delta;
+        }
+    }
+}
+
 /// One test before the threshold is known.
 struct Test {
     stylus: usize,
@@ -138,40 +205,176 @@ struct Test {
     is_t: bool,
     dof: (usize, usize),
     p_value: f64,
+    /// `(block, unit)` of a located touch.
+    unit: Option<(usize, usize)>,
 }
 
-/// Runs the outlier test on a method's output (see the module documentation).
+/// Blocks whose scatter is pooled: one stylus of a two-step method or `four-point`, or
+/// every stylus of `joint`.
+struct Model {
+    blocks: Vec<Block>,
+}
+
+impl Model {
+    /// Every test of the model as its touches stand (see the module documentation).
+    fn tests(&self) -> Vec<Test> {
+        let ssr: f64 = self
+            .blocks
+            .iter()
+            .flat_map(Block::alive)
+            .map(|u| u.e.norm_squared())
+            .sum();
+        let nu = self
+            .blocks
+            .iter()
+            .map(|b| b.components().saturating_sub(b.params))
+            .sum::<usize>();
+        let mut tests = Vec::new();
+        for (bi, b) in self.blocks.iter().enumerate() {
+            let dof_b = b.components().saturating_sub(b.params);
+            let Some(first) = b.alive().next() else {
+                continue;
+            };
+            if b.own_group && dof_b == 1 && nu >= 2 {
+                // One residual dof: every touch has the same |t|; test the group.
+                let ssr_b: f64 = b.alive().map(|u| u.e.norm_squared()).sum();
+                let others = (ssr - ssr_b).max(0.0) / (nu - 1) as f64;
+                let f = if others > 0.0 {
+                    ssr_b / others
+                } else {
+                    f64::INFINITY
+                };
+                tests.push(Test {
+                    stylus: first.stylus,
+                    group: first.group,
+                    location: OutlierLocation::Group { dof: 1 },
+                    residual: (ssr_b / b.alive().count() as f64).sqrt(),
+                    statistic: f,
+                    is_t: false,
+                    dof: (1, nu - 1),
+                    p_value: f_upper_tail(f, 1, nu - 1),
+                    unit: None,
+                });
+                continue;
+            }
+            if b.own_group && dof_b < 2 {
+                continue;
+            }
+            let Some(a_inv) = &b.a_inv else { continue };
+            for (ui, u) in b.units.iter().enumerate().filter(|(_, u)| u.alive) {
+                let r = u.e.len();
+                if nu <= r {
+                    continue;
+                }
+                let m = DMatrix::<f64>::identity(r, r) - &u.j * a_inv * u.j.transpose();
+                // A touch that alone determines an unknown has no residual to test.
+                if m.clone().symmetric_eigenvalues().min() < 1e-9 {
+                    continue;
+                }
+                let Some(m) = m.cholesky() else { continue };
+                let q = u.e.dot(&m.solve(&u.e));
+                let s2 = (ssr - q).max(0.0) / (nu - r) as f64;
+                let f = if s2 > 0.0 {
+                    q / r as f64 / s2
+                } else {
+                    f64::INFINITY
+                };
+                tests.push(Test {
+                    stylus: u.stylus,
+                    group: u.group,
+                    location: OutlierLocation::Touch {
+                        line: 0,
+                        row: u.row,
+                    },
+                    residual: u.e.norm(),
+                    statistic: if r == 1 { f.sqrt() } else { f },
+                    is_t: r == 1,
+                    dof: (r, nu - r),
+                    p_value: f_upper_tail(f, r, nu - r),
+                    unit: Some((bi, ui)),
+                });
+            }
+        }
+        tests
+    }
+
+    /// The alive touches.
+    fn touches(&self) -> usize {
+        self.blocks.iter().map(|b| b.alive().count()).sum()
+    }
+}
+
+/// Runs the outlier test on a method's output (see the module documentation), with
+/// sequential identification: while the test locates more than one touch of a model, the
+/// worst (smallest p-value) is named, removed from the linearised fit (one Gauss–Newton
+/// step of the rest), and the rest tested again, at most a tenth of the model's touches.
+/// One gross outlier pulls a small fit toward itself and makes its neighbours' residuals
+/// too large for the noise as well ("swamping"); named from one pass they would be false
+/// alarms. The threshold stays that of the first pass (`α/m`).
 pub fn detect(input: &MethodInput<'_>, output: &MethodOutput) -> Vec<Outlier> {
     let log = input.log;
-    let mut tests = Vec::new();
-    for (k, s) in input.styli.iter().enumerate() {
-        let Some(result) = output.styli.get(k) else {
-            continue;
-        };
-        if s.fits.is_empty() {
-            four_point_tests(log, k, s, result, &mut tests);
-        } else if output.shared_sphere_center.is_none() {
-            group_fit_tests(log, k, s, &mut tests);
+    let mut models = Vec::new();
+    if let Some(center) = output.shared_sphere_center {
+        models.extend(joint_model(input, &output.styli, &center));
+    } else {
+        for (k, s) in input.styli.iter().enumerate() {
+            let Some(result) = output.styli.get(k) else {
+                continue;
+            };
+            models.push(if s.fits.is_empty() {
+                four_point_model(log, k, s, result)
+            } else {
+                group_fit_model(log, k, s)
+            });
         }
     }
-    if let Some(center) = output.shared_sphere_center {
-        joint_tests(input, &output.styli, &center, &mut tests);
-    }
-    let m = tests.len();
+    let m: usize = models.iter().map(|model| model.tests().len()).sum();
     let level = OUTLIER_FALSE_ALARM_RATE / m.max(1) as f64;
-    tests
+    let flags = |t: &Test| t.p_value < level && t.residual > OUTLIER_FLOOR_M;
+    let mut found = Vec::new();
+    for mut model in models {
+        let cap = model.touches() / 10;
+        let mut removed = 0;
+        loop {
+            let mut flagged: Vec<Test> = model.tests().into_iter().filter(flags).collect();
+            let worst = flagged
+                .iter()
+                .enumerate()
+                .filter(|(_, t)| t.unit.is_some())
+                .min_by(|a, b| a.1.p_value.total_cmp(&b.1.p_value))
+                .map(|(i, _)| i);
+            let located = flagged.iter().filter(|t| t.unit.is_some()).count();
+            let Some(worst) = worst.filter(|_| located >= 2 && removed < cap) else {
+                found.append(&mut flagged);
+                break;
+            };
+            let t = flagged.swap_remove(worst);
+            if let Some((bi, ui)) = t.unit {
+                model.blocks[bi].delete(ui);
+            }
+            removed += 1;
+            found.push(t);
+        }
+    }
+    found
         .into_iter()
-        .filter(|t| t.p_value < level && t.residual > OUTLIER_FLOOR_M)
         .map(|t| {
             let s = &input.styli[t.stylus];
             let g = s.groups[t.group];
             let f = crate::stats::f_quantile(1.0 - level, t.dof.0 as f64, t.dof.1 as f64);
+            let location = match t.location {
+                OutlierLocation::Touch { row, .. } => OutlierLocation::Touch {
+                    line: log.lines.get(row).copied().unwrap_or(0),
+                    row,
+                },
+                group => group,
+            };
             Outlier {
                 stylus: log.styli[s.index].name.clone(),
                 group: g.label.clone(),
                 group_line: log.group_line(g),
                 group_touches: g.len(),
-                location: t.location,
+                location,
                 residual: t.residual,
                 statistic: t.statistic,
                 is_t: t.is_t,
@@ -182,37 +385,6 @@ pub fn detect(input: &MethodInput<'_>, output: &MethodOutput) -> Vec<Outlier> {
             }
         })
         .collect()
-}
-
-/// Sequential identification: when the test locates more than one touch, the worst
-/// (smallest p-value) is named and the rest are the outliers of the log recalibrated
-/// without it, and so on. One gross outlier pulls a small fit toward itself and makes its
-/// neighbours' residuals too large for the noise as well ("swamping"); named from one pass
-/// they would be false alarms, after the worst is removed they are not. `first` is
-/// [`detect`]'s single pass on `log`; a refit that fails keeps it.
-pub fn confirm(log: &TouchLog, options: &CalibrationOptions, first: Vec<Outlier>) -> Vec<Outlier> {
-    let located = first.iter().filter(|o| o.line().is_some()).count();
-    if located < 2 {
-        return first;
-    }
-    let Some((worst, row)) = worst_touch(&first, |_| true) else {
-        return first;
-    };
-    let plain = CalibrationOptions {
-        robust: false,
-        ..*options
-    };
-    let Ok(rest) = calibrate(&log.without_rows(&[row]), &plain) else {
-        return first;
-    };
-    let mut out = vec![worst.clone()];
-    out.extend(rest.outliers.into_iter().map(|mut o| {
-        if let OutlierLocation::Touch { row: r, .. } = &mut o.location {
-            *r += usize::from(*r >= row);
-        }
-        o
-    }));
-    out
 }
 
 /// The located outlier with the smallest p-value among those `keep` accepts, with its row.
@@ -229,247 +401,128 @@ fn worst_touch(outliers: &[Outlier], keep: impl Fn(usize) -> bool) -> Option<(&O
 
 /// `P(F > f)` for `F(d1, d2)`.
 fn f_upper_tail(f: f64, d1: usize, d2: usize) -> f64 {
-    if f.is_nan() {
-        return 1.0;
-    }
-    if f <= 0.0 {
+    if f.is_nan() || f <= 0.0 {
         return 1.0;
     }
     let (d1, d2) = (d1 as f64, d2 as f64);
     crate::stats::incomplete_beta(d2 / (d2 + d1 * f), d2 / 2.0, d1 / 2.0)
 }
 
-/// The externally studentized residual test of one touch: `(|t|, p)` on `ν − 1`
-/// degrees of freedom, or `None` when the touch alone determines a parameter.
-fn t_test(e: f64, h: f64, ssr: f64, nu: usize) -> Option<(f64, f64)> {
-    let one_minus_h = 1.0 - h;
-    if nu < 2 || one_minus_h < 1e-9 {
-        return None;
-    }
-    let q = e * e / one_minus_h;
-    let s2 = (ssr - q).max(0.0) / (nu - 1) as f64;
-    let t2 = if s2 > 0.0 { q / s2 } else { f64::INFINITY };
-    Some((t2.sqrt(), f_upper_tail(t2, 1, nu - 1)))
-}
-
-/// Two-step methods: every group's own sphere fit (see the module documentation).
-fn group_fit_tests(log: &TouchLog, k: usize, s: &StylusInput<'_>, tests: &mut Vec<Test>) {
-    let mut ssr = 0.0;
-    let mut nu = 0usize;
-    for f in &s.fits {
-        ssr += f
-            .fit
-            .sphere
-            .residuals(log.group_positions(f.group))
-            .map(|e| e * e)
-            .sum::<f64>();
-        nu += f.group.len().saturating_sub(f.fit.parameters());
-    }
-    if nu < 2 {
-        return;
-    }
-    for (gi, f) in s.fits.iter().enumerate() {
-        let points = log.group_positions(f.group);
-        let sphere = &f.fit.sphere;
-        let dof_g = f.group.len().saturating_sub(f.fit.parameters());
-        if dof_g == 0 {
-            continue;
-        }
-        let residuals: Vec<f64> = sphere.residuals(points).collect();
-        let ssr_g: f64 = residuals.iter().map(|e| e * e).sum();
-        if dof_g == 1 {
-            let others = (ssr - ssr_g).max(0.0) / (nu - 1) as f64;
-            let f_stat = if others > 0.0 {
-                ssr_g / others
-            } else {
-                f64::INFINITY
-            };
-            tests.push(Test {
-                stylus: k,
-                group: gi,
-                location: OutlierLocation::Group { dof: dof_g },
-                residual: (ssr_g / points.len() as f64).sqrt(),
-                statistic: f_stat,
-                is_t: false,
-                dof: (1, nu - 1),
-                p_value: f_upper_tail(f_stat, 1, nu - 1),
-            });
-            continue;
-        }
-        let free = if f.fit.free_radius { 1.0 } else { 0.0 };
-        let rows: Vec<Vec4> = points
-            .iter()
-            .map(|p| {
-                let u = (p - sphere.center).normalize();
-                Vec4::new(u.x, u.y, u.z, free)
-            })
-            .collect();
-        let mut a: Mat4 = rows.iter().map(|r| r * r.transpose()).sum();
-        if !f.fit.free_radius {
-            a[(3, 3)] = 1.0;
-        }
-        let Some(a_inv) = a.cholesky().map(|c| c.inverse()) else {
-            continue;
-        };
-        for (j, (row, e)) in rows.iter().zip(&residuals).enumerate() {
-            let h = row.dot(&(a_inv * row));
-            if let Some((t, p)) = t_test(*e, h, ssr, nu) {
-                let i = f.group.start + j;
-                tests.push(Test {
-                    stylus: k,
-                    group: gi,
-                    location: OutlierLocation::Touch {
-                        line: log.lines[i],
+/// Two-step methods: each group's own sphere fit is a block, rows `[u_iᵀ, −1]` (`[u_iᵀ]`
+/// with a known radius), residuals about the fitted sphere.
+fn group_fit_model(log: &TouchLog, k: usize, s: &StylusInput<'_>) -> Model {
+    let blocks = s
+        .fits
+        .iter()
+        .enumerate()
+        .map(|(gi, f)| {
+            let sphere = &f.fit.sphere;
+            let params = f.fit.parameters();
+            let units = (f.group.start..f.group.end)
+                .map(|i| {
+                    let p = log.positions[i];
+                    let u = (p - sphere.center).normalize();
+                    let mut j = DMatrix::zeros(1, params);
+                    for a in 0..3 {
+                        j[(0, a)] = -u[a];
+                    }
+                    if params == 4 {
+                        j[(0, 3)] = -1.0;
+                    }
+                    Unit {
+                        stylus: k,
+                        group: gi,
                         row: i,
-                    },
-                    residual: e.abs(),
-                    statistic: t,
-                    is_t: true,
-                    dof: (1, nu - 1),
-                    p_value: p,
-                });
-            }
-        }
-    }
+                        j,
+                        e: DVector::from_element(1, sphere.residual(&p)),
+                        alive: true,
+                    }
+                })
+                .collect();
+            Block::new(true, params, units)
+        })
+        .collect();
+    Model { blocks }
 }
 
-/// `joint`: the pooled residuals of the one problem over every stylus, with the leverages
-/// of its Jacobian (`ρ_k` estimated exactly when `joint` estimates it: `--free-radius` or
-/// an unknown radius).
-fn joint_tests(
+/// `joint`: one block over every stylus, rows `[−u_jᵀ | (R_jᵀu_j)ᵀ, −1]` for the shared
+/// centre and stylus `k`'s TCP and `ρ_k` (`ρ_k` a column exactly when `joint` estimates
+/// it: `--free-radius` or an unknown radius).
+fn joint_model(
     input: &MethodInput<'_>,
     results: &[StylusCalibration],
     center: &Vec3,
-    tests: &mut Vec<Test>,
-) {
+) -> Option<Model> {
     let log = input.log;
     let free = input.options.radius == RadiusMode::Free;
-    // Column layout: the centre, then per stylus its TCP and (when free) its ρ.
     let mut offsets = Vec::with_capacity(input.styli.len());
-    let mut unknowns = 3;
+    let mut params = 3;
     for s in &input.styli {
         let rho_free = free || s.known_rho(log).is_none();
-        offsets.push((unknowns, rho_free));
-        unknowns += 3 + usize::from(rho_free);
+        offsets.push((params, rho_free));
+        params += 3 + usize::from(rho_free);
     }
-    let mut rows: Vec<(usize, usize, usize, DVector<f64>, f64)> = Vec::new();
+    let mut units = Vec::new();
     for (k, s) in input.styli.iter().enumerate() {
-        let (Some(r), (off, rho_free)) = (results.get(k), offsets[k]) else {
-            return;
-        };
-        let Some(rho) = r.rho else { return };
+        let (off, rho_free) = offsets[k];
+        let r = results.get(k)?;
+        let rho = r.rho?;
         for (gi, f) in s.fits.iter().enumerate() {
             for i in f.group.start..f.group.end {
                 let d = log.rotations[i] * r.tcp + log.positions[i] - center;
                 let u = d.normalize();
                 let dt = log.rotations[i].transpose() * u;
-                let mut row = DVector::zeros(unknowns);
+                let mut j = DMatrix::zeros(1, params);
                 for a in 0..3 {
-                    row[a] = -u[a];
-                    row[off + a] = dt[a];
+                    j[(0, a)] = -u[a];
+                    j[(0, off + a)] = dt[a];
                 }
                 if rho_free {
-                    row[off + 3] = -1.0;
+                    j[(0, off + 3)] = -1.0;
                 }
-                rows.push((k, gi, i, row, d.norm() - rho));
+                units.push(Unit {
+                    stylus: k,
+                    group: gi,
+                    row: i,
+                    j,
+                    e: DVector::from_element(1, d.norm() - rho),
+                    alive: true,
+                });
             }
         }
     }
-    let n = rows.len();
-    if n < unknowns + 2 {
-        return;
-    }
-    let nu = n - unknowns;
-    let mut a = DMatrix::<f64>::zeros(unknowns, unknowns);
-    for (.., row, _) in &rows {
-        a += row * row.transpose();
-    }
-    let Some(a_inv) = a.cholesky().map(|c| c.inverse()) else {
-        return;
-    };
-    let ssr: f64 = rows.iter().map(|r| r.4 * r.4).sum();
-    for (k, gi, i, row, e) in &rows {
-        let h = row.dot(&(&a_inv * row));
-        if let Some((t, p)) = t_test(*e, h, ssr, nu) {
-            tests.push(Test {
-                stylus: *k,
-                group: *gi,
-                location: OutlierLocation::Touch {
-                    line: log.lines[*i],
-                    row: *i,
-                },
-                residual: e.abs(),
-                statistic: t,
-                is_t: true,
-                dof: (1, nu - 1),
-                p_value: p,
-            });
-        }
-    }
+    Some(Model {
+        blocks: vec![Block::new(false, params, units)],
+    })
 }
 
-/// `four-point`: the linear model `[R_j  −I]·[t; q] = −p_j` with 3×3 leverage blocks.
-fn four_point_tests(
+/// `four-point`: the linear model `[R_j  −I]·[t; q] = −p_j`, one block, each alignment a
+/// 3-component residual `R_j·t + p_j − q`.
+fn four_point_model(
     log: &TouchLog,
     k: usize,
     s: &StylusInput<'_>,
     result: &StylusCalibration,
-    tests: &mut Vec<Test>,
-) {
-    let rows: Vec<(usize, usize)> = s
-        .groups
-        .iter()
-        .enumerate()
-        .flat_map(|(gi, g)| (g.start..g.end).map(move |i| (gi, i)))
-        .collect();
-    let nu = (3 * rows.len()).saturating_sub(6);
-    if nu < 4 {
-        return;
-    }
-    let jacobian = |i: usize| {
-        let mut j = Matrix3x6::<f64>::zeros();
-        j.fixed_view_mut::<3, 3>(0, 0).copy_from(&log.rotations[i]);
-        j.fixed_view_mut::<3, 3>(0, 3)
-            .copy_from(&(-Mat3::identity()));
-        j
-    };
-    let a: Mat6 = rows
-        .iter()
-        .map(|&(_, i)| jacobian(i).transpose() * jacobian(i))
-        .sum();
-    let Some(a_inv) = a.cholesky().map(|c| c.inverse()) else {
-        return;
-    };
-    let misfit =
-        |i: usize| log.rotations[i] * result.tcp + log.positions[i] - result.reference_point;
-    let ssr: f64 = rows.iter().map(|&(_, i)| misfit(i).norm_squared()).sum();
-    for &(gi, i) in &rows {
-        let j = jacobian(i);
-        let h = j * a_inv * j.transpose();
-        let Some(m) = (Mat3::identity() - h).cholesky() else {
-            continue;
-        };
-        let e = misfit(i);
-        let q = e.dot(&m.solve(&e));
-        let s2 = (ssr - q).max(0.0) / (nu - 3) as f64;
-        let f = if s2 > 0.0 {
-            q / 3.0 / s2
-        } else {
-            f64::INFINITY
-        };
-        tests.push(Test {
-            stylus: k,
-            group: gi,
-            location: OutlierLocation::Touch {
-                line: log.lines[i],
+) -> Model {
+    let mut units = Vec::new();
+    for (gi, g) in s.groups.iter().enumerate() {
+        for i in g.start..g.end {
+            let mut j = DMatrix::zeros(3, 6);
+            j.view_mut((0, 0), (3, 3)).copy_from(&log.rotations[i]);
+            j.view_mut((0, 3), (3, 3)).copy_from(&(-Mat3::identity()));
+            let e = log.rotations[i] * result.tcp + log.positions[i] - result.reference_point;
+            units.push(Unit {
+                stylus: k,
+                group: gi,
                 row: i,
-            },
-            residual: e.norm(),
-            statistic: f,
-            is_t: false,
-            dof: (3, nu - 3),
-            p_value: f_upper_tail(f, 3, nu - 3),
-        });
+                j,
+                e: DVector::from_column_slice(e.as_slice()),
+                alive: true,
+            });
+        }
+    }
+    Model {
+        blocks: vec![Block::new(false, 6, units)],
     }
 }
 
