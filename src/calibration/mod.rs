@@ -45,6 +45,7 @@ pub mod group_fit;
 pub mod levenberg_marquardt;
 mod method;
 pub mod methods;
+pub mod outliers;
 pub mod pose_design;
 mod result;
 pub mod sphere_fit_algebraic;
@@ -57,6 +58,7 @@ pub mod warnings;
 
 pub use calibrate::{calibrate, describe_test};
 pub use method::{CalibrationMethod, FittedGroup, Method, MethodInput, MethodOutput, StylusInput};
+pub use outliers::{Outlier, OutlierLocation, RobustRefit};
 pub use pose_design::PoseDesign;
 pub use result::{Calibration, GroupReport, StylusCalibration, TouchResidual};
 pub use sphere_fit_algebraic::{JacobiOptions, Sphere};
@@ -149,6 +151,10 @@ pub struct CalibrationOptions {
     /// metres, when the user knows it; it allows a χ² consistency test, which the
     /// alignments alone cannot give (default: none).
     pub point_sigma: Option<f64>,
+    /// Refit without the touches the outlier test locates, one at a time, worst first, at
+    /// most a tenth of the touches (`calibrate --robust`; see [`calibrate`]) (default:
+    /// off).
+    pub robust: bool,
 }
 
 impl CalibrationOptions {

@@ -1,0 +1,664 @@
+//! The outlier test of every method, calibrated to a stated false-alarm rate, and the
+//! robust refit that acts on it.
+//!
+//! **The statistic.** A touch's residual `e_i` is compared with the scatter of the
+//! others through its leverage `h_ii` in the fit it belongs to: the externally
+//! studentized residual
+//!
+//! ```text
+//! t_i = e_i / (s_(i)·√(1 − h_ii)),   s_(i)² = (SSR − e_i²/(1 − h_ii)) / (ν − 1),
+//! ```
+//!
+//! which for a linear(ised) least-squares fit with Gaussian noise follows Student's `t`
+//! on `ν − 1` degrees of freedom (`ν` the fit's residual degrees of freedom). A robust
+//! sigma from the median of all residuals is wrong here: the residuals of a small group
+//! are few, strongly correlated and shrunk by the fit (`Var e_i = σ²(1 − h_ii)`).
+//!
+//! **The fits.** Two-step methods (`virtual-reference`, `stacked`): each group's own
+//! sphere fit, rows `[u_iᵀ, −1]` (a free radius; `[u_iᵀ]` with a known one), `u_i` the
+//! unit vector from the fitted centre to the touch; `s²` pooled over the stylus's groups,
+//! `ν = Σ(n_g − p_g)`. `joint`: the one problem over every touch of every stylus, rows
+//! `[(R_jᵀu_j)ᵀ, −1, −u_jᵀ]` for `t_k`, `ρ_k` (when estimated) and the shared centre,
+//! `ν = N − unknowns`. `four-point`: each alignment's misfit vector `R_j·t + p_j − q` in
+//! the linear model `[R_j  −I]·[t; q] = −p_j`, with the 3×3 leverage block `H_jj`:
+//! `F_j = (e_jᵀ(I − H_jj)⁻¹e_j / 3) / s_(j)²` on `3` and `ν − 3` degrees of freedom.
+//!
+//! **Where a line and where a group is named.** A group whose own fit leaves
+//! `n_g − p_g ≤ 1` residual degrees of freedom (5 touches, free radius) cannot locate an
+//! outlier: its residuals are one number times a fixed vector, so every touch has the same
+//! `|t_i|`. Such a group is tested as a whole, `F = SSR_g / s_(g)²` on `1` and `ν − 1`
+//! degrees of freedom with `s_(g)²` the other groups' pooled scatter, and the *group* is
+//! named. Where the group's fit has `≥ 2` residual degrees of freedom (and always for
+//! `joint`, whose pooled residuals share the group's unknowns with every other group), each
+//! touch is tested and its *line* named.
+//!
+//! **The threshold.** Bonferroni over every test of the log: a test flags when its
+//! `p < α/m`, `α` = [`OUTLIER_FALSE_ALARM_RATE`] (1 %) and `m` the number of tests (touches
+//! and groups), so that a clean log raises any outlier warning with probability at most
+//! 1 % (measured: `tests/outliers.rs`). Residuals below [`OUTLIER_FLOOR_M`] never flag
+//! (round-off on noise-free data).
+
+use super::calibrate::calibrate;
+use super::{
+    Calibration, CalibrationOptions, MethodInput, MethodOutput, RadiusMode, StylusCalibration,
+    StylusInput,
+};
+use crate::error::Result;
+use crate::math::{Mat3, Vec3};
+use crate::touchlog::{TouchKind, TouchLog};
+use nalgebra::{DMatrix, DVector};
+
+/// The family-wise false-alarm rate of the outlier test: the probability that a clean log
+/// raises any outlier warning (Bonferroni over every test of the log).
+pub const OUTLIER_FALSE_ALARM_RATE: f64 = 0.01;
+/// Residuals below this never count as outliers (metres; 1 µm), so that round-off on
+/// noise-free data is not flagged.
+pub const OUTLIER_FLOOR_M: f64 = 1e-6;
+
+/// Where an outlier is.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum OutlierLocation {
+    /// One touch (or alignment), located by its studentized residual.
+    Touch {
+        /// Its line in the file (0 when not from a file).
+        line: u64,
+        /// Its index into the log's touch arrays.
+        row: usize,
+    },
+    /// Somewhere in a group whose own fit cannot locate it (`n − p ≤ 1`).
+    Group {
+        /// The residual degrees of freedom of the group's own fit.
+        dof: usize,
+    },
+}
+
+/// A touch or group the outlier test flags.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Outlier {
+    /// The stylus's name.
+    pub stylus: String,
+    /// The group's label.
+    pub group: String,
+    /// The line of the group's first touch.
+    pub group_line: u64,
+    /// The number of touches of the group.
+    pub group_touches: usize,
+    /// A touch or the group.
+    pub location: OutlierLocation,
+    /// The touch's residual (its misfit's length for `four-point`), or the group's rms,
+    /// metres.
+    pub residual: f64,
+    /// The test statistic: `|t|` for a touch of a sphere method, `F` otherwise.
+    pub statistic: f64,
+    /// Whether [`Outlier::statistic`] is a `t` (else an `F`).
+    pub is_t: bool,
+    /// Its degrees of freedom (`t`: the second only; `F`: both).
+    pub dof: (usize, usize),
+    /// The critical value of the statistic at `α/m`.
+    pub critical: f64,
+    /// Its p-value.
+    pub p_value: f64,
+    /// The number of tests `m` in the log.
+    pub tests: usize,
+}
+
+impl Outlier {
+    /// The line of the touch, when the test located one.
+    pub fn line(&self) -> Option<u64> {
+        match self.location {
+            OutlierLocation::Touch { line, .. } => Some(line),
+            OutlierLocation::Group { .. } => None,
+        }
+    }
+}
+
+/// What `--robust` did: the touches its iteratively trimmed refit removed.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RobustRefit {
+    /// The removed touches, in the order removed (each the worst of its refit).
+    pub removed: Vec<Outlier>,
+    /// Why it stopped, when not because no located outlier remained.
+    pub stopped: Option<String>,
+}
+
+impl RobustRefit {
+    /// The lines of the removed touches.
+    pub fn removed_lines(&self) -> Vec<u64> {
+        self.removed.iter().filter_map(Outlier::line).collect()
+    }
+}
+
+/// One touch (or alignment) in the linearised fit: its residual components `e` (1, or 3
+/// for an alignment) and their rows `J` of its block's Jacobian.
+struct Unit {
+    stylus: usize,
+    group: usize,
+    row: usize,
+    j: DMatrix<f64>,
+    e: DVector<f64>,
+    alive: bool,
+}
+
+/// Touches that share unknowns: one group's own sphere fit (`own_group`), or the whole
+/// joint or four-point problem.
+struct Block {
+    own_group: bool,
+    params: usize,
+    units: Vec<Unit>,
+    a_inv: Option<DMatrix<f64>>,
+}
+
+impl Block {
+    fn new(own_group: bool, params: usize, units: Vec<Unit>) -> Self {
+        let mut b = Block {
+            own_group,
+            params,
+            units,
+            a_inv: None,
+        };
+        b.refresh();
+        b
+    }
+
+    fn alive(&self) -> impl Iterator<Item = &Unit> {
+        self.units.iter().filter(|u| u.alive)
+    }
+
+    /// Residual components of the alive touches.
+    fn components(&self) -> usize {
+        self.alive().map(|u| u.e.len()).sum()
+    }
+
+    /// `(JᵀJ)⁻¹` over the alive touches (`None` when singular).
+    fn refresh(&mut self) {
+        let mut a = DMatrix::<f64>::zeros(self.params, self.params);
+        for u in self.alive() {
+            a += u.j.transpose() * &u.j;
+        }
+        self.a_inv = a.cholesky().map(|c| c.inverse());
+    }
+
+    /// Removes touch `i` and refits the rest by one Gauss–Newton step of the linearised
+    /// problem (exact for a linear one): `δ = −(JᵀJ)⁻¹Jᵀe`, `e ← e + J·δ`.
+    fn delete(&mut self, i: usize) {
+        self.units[i].alive = false;
+        self.refresh();
+        let Some(a_inv) = &self.a_inv else { return };
+        let mut g = DVector::<f64>::zeros(self.params);
+        for u in self.alive() {
+            g += u.j.transpose() * &u.e;
+        }
+        let delta = -(a_inv * g);
+        for u in self.units.iter_mut().filter(|u| u.alive) {
+            u.e += &u.j * &delta;
+        }
+    }
+}
+
+/// One test before the threshold is known.
+struct Test {
+    stylus: usize,
+    group: usize,
+    location: OutlierLocation,
+    residual: f64,
+    statistic: f64,
+    is_t: bool,
+    dof: (usize, usize),
+    p_value: f64,
+    /// `(block, unit)` of a located touch.
+    unit: Option<(usize, usize)>,
+}
+
+/// Blocks whose scatter is pooled: one stylus of a two-step method or `four-point`, or
+/// every stylus of `joint`.
+struct Model {
+    blocks: Vec<Block>,
+}
+
+impl Model {
+    /// Every test of the model as its touches stand (see the module documentation).
+    fn tests(&self) -> Vec<Test> {
+        let ssr: f64 = self
+            .blocks
+            .iter()
+            .flat_map(Block::alive)
+            .map(|u| u.e.norm_squared())
+            .sum();
+        let nu = self
+            .blocks
+            .iter()
+            .map(|b| b.components().saturating_sub(b.params))
+            .sum::<usize>();
+        let mut tests = Vec::new();
+        for (bi, b) in self.blocks.iter().enumerate() {
+            let dof_b = b.components().saturating_sub(b.params);
+            let Some(first) = b.alive().next() else {
+                continue;
+            };
+            if b.own_group && dof_b == 1 && nu >= 2 {
+                // One residual dof: every touch has the same |t|; test the group.
+                let ssr_b: f64 = b.alive().map(|u| u.e.norm_squared()).sum();
+                let others = (ssr - ssr_b).max(0.0) / (nu - 1) as f64;
+                let f = if others > 0.0 {
+                    ssr_b / others
+                } else {
+                    f64::INFINITY
+                };
+                tests.push(Test {
+                    stylus: first.stylus,
+                    group: first.group,
+                    location: OutlierLocation::Group { dof: 1 },
+                    residual: (ssr_b / b.alive().count() as f64).sqrt(),
+                    statistic: f,
+                    is_t: false,
+                    dof: (1, nu - 1),
+                    p_value: f_upper_tail(f, 1, nu - 1),
+                    unit: None,
+                });
+                continue;
+            }
+            if b.own_group && dof_b < 2 {
+                continue;
+            }
+            let Some(a_inv) = &b.a_inv else { continue };
+            for (ui, u) in b.units.iter().enumerate().filter(|(_, u)| u.alive) {
+                let r = u.e.len();
+                if nu <= r {
+                    continue;
+                }
+                let m = DMatrix::<f64>::identity(r, r) - &u.j * a_inv * u.j.transpose();
+                // A touch that alone determines an unknown has no residual to test.
+                if m.clone().symmetric_eigenvalues().min() < 1e-9 {
+                    continue;
+                }
+                let Some(m) = m.cholesky() else { continue };
+                let q = u.e.dot(&m.solve(&u.e));
+                let s2 = (ssr - q).max(0.0) / (nu - r) as f64;
+                let f = if s2 > 0.0 {
+                    q / r as f64 / s2
+                } else {
+                    f64::INFINITY
+                };
+                tests.push(Test {
+                    stylus: u.stylus,
+                    group: u.group,
+                    location: OutlierLocation::Touch {
+                        line: 0,
+                        row: u.row,
+                    },
+                    residual: u.e.norm(),
+                    statistic: if r == 1 { f.sqrt() } else { f },
+                    is_t: r == 1,
+                    dof: (r, nu - r),
+                    p_value: f_upper_tail(f, r, nu - r),
+                    unit: Some((bi, ui)),
+                });
+            }
+        }
+        tests
+    }
+
+    /// The alive touches.
+    fn touches(&self) -> usize {
+        self.blocks.iter().map(|b| b.alive().count()).sum()
+    }
+}
+
+/// Runs the outlier test on a method's output (see the module documentation), with
+/// sequential identification: while the test locates more than one touch of a model, the
+/// worst (smallest p-value) is named, removed from the linearised fit (one Gauss–Newton
+/// step of the rest), and the rest tested again, at most a tenth of the model's touches.
+/// One gross outlier pulls a small fit toward itself and makes its neighbours' residuals
+/// too large for the noise as well ("swamping"); named from one pass they would be false
+/// alarms. The threshold stays that of the first pass (`α/m`).
+pub fn detect(input: &MethodInput<'_>, output: &MethodOutput) -> Vec<Outlier> {
+    let log = input.log;
+    let mut models = Vec::new();
+    if let Some(center) = output.shared_sphere_center {
+        models.extend(joint_model(input, &output.styli, &center));
+    } else {
+        for (k, s) in input.styli.iter().enumerate() {
+            let Some(result) = output.styli.get(k) else {
+                continue;
+            };
+            models.push(if s.fits.is_empty() {
+                four_point_model(log, k, s, result)
+            } else {
+                group_fit_model(log, k, s)
+            });
+        }
+    }
+    let m: usize = models.iter().map(|model| model.tests().len()).sum();
+    let level = OUTLIER_FALSE_ALARM_RATE / m.max(1) as f64;
+    let flags = |t: &Test| t.p_value < level && t.residual > OUTLIER_FLOOR_M;
+    let mut found = Vec::new();
+    for mut model in models {
+        let cap = model.touches() / 10;
+        let mut removed = 0;
+        loop {
+            let mut flagged: Vec<Test> = model.tests().into_iter().filter(flags).collect();
+            let worst = flagged
+                .iter()
+                .enumerate()
+                .filter(|(_, t)| t.unit.is_some())
+                .min_by(|a, b| a.1.p_value.total_cmp(&b.1.p_value))
+                .map(|(i, _)| i);
+            let located = flagged.iter().filter(|t| t.unit.is_some()).count();
+            let Some(worst) = worst.filter(|_| located >= 2 && removed < cap) else {
+                found.append(&mut flagged);
+                break;
+            };
+            let t = flagged.swap_remove(worst);
+            if let Some((bi, ui)) = t.unit {
+                model.blocks[bi].delete(ui);
+            }
+            removed += 1;
+            found.push(t);
+        }
+    }
+    found
+        .into_iter()
+        .map(|t| {
+            let s = &input.styli[t.stylus];
+            let g = s.groups[t.group];
+            let f = crate::stats::f_quantile(1.0 - level, t.dof.0 as f64, t.dof.1 as f64);
+            let location = match t.location {
+                OutlierLocation::Touch { row, .. } => OutlierLocation::Touch {
+                    line: log.lines.get(row).copied().unwrap_or(0),
+                    row,
+                },
+                group => group,
+            };
+            Outlier {
+                stylus: log.styli[s.index].name.clone(),
+                group: g.label.clone(),
+                group_line: log.group_line(g),
+                group_touches: g.len(),
+                location,
+                residual: t.residual,
+                statistic: t.statistic,
+                is_t: t.is_t,
+                dof: t.dof,
+                critical: if t.is_t { f.sqrt() } else { f },
+                p_value: t.p_value,
+                tests: m,
+            }
+        })
+        .collect()
+}
+
+/// The located outlier with the smallest p-value among those `keep` accepts, with its row.
+fn worst_touch(outliers: &[Outlier], keep: impl Fn(usize) -> bool) -> Option<(&Outlier, usize)> {
+    outliers
+        .iter()
+        .filter_map(|o| match o.location {
+            OutlierLocation::Touch { row, .. } => Some((o, row)),
+            OutlierLocation::Group { .. } => None,
+        })
+        .filter(|(_, row)| keep(*row))
+        .min_by(|a, b| a.0.p_value.total_cmp(&b.0.p_value))
+}
+
+/// `P(F > f)` for `F(d1, d2)`.
+fn f_upper_tail(f: f64, d1: usize, d2: usize) -> f64 {
+    if f.is_nan() || f <= 0.0 {
+        return 1.0;
+    }
+    let (d1, d2) = (d1 as f64, d2 as f64);
+    crate::stats::incomplete_beta(d2 / (d2 + d1 * f), d2 / 2.0, d1 / 2.0)
+}
+
+/// Two-step methods: each group's own sphere fit is a block, rows `[u_iᵀ, −1]` (`[u_iᵀ]`
+/// with a known radius), residuals about the fitted sphere.
+fn group_fit_model(log: &TouchLog, k: usize, s: &StylusInput<'_>) -> Model {
+    let blocks = s
+        .fits
+        .iter()
+        .enumerate()
+        .map(|(gi, f)| {
+            let sphere = &f.fit.sphere;
+            let params = f.fit.parameters();
+            let units = (f.group.start..f.group.end)
+                .map(|i| {
+                    let p = log.positions[i];
+                    let u = (p - sphere.center).normalize();
+                    let mut j = DMatrix::zeros(1, params);
+                    for a in 0..3 {
+                        j[(0, a)] = -u[a];
+                    }
+                    if params == 4 {
+                        j[(0, 3)] = -1.0;
+                    }
+                    Unit {
+                        stylus: k,
+                        group: gi,
+                        row: i,
+                        j,
+                        e: DVector::from_element(1, sphere.residual(&p)),
+                        alive: true,
+                    }
+                })
+                .collect();
+            Block::new(true, params, units)
+        })
+        .collect();
+    Model { blocks }
+}
+
+/// `joint`: one block over every stylus, rows `[−u_jᵀ | (R_jᵀu_j)ᵀ, −1]` for the shared
+/// centre and stylus `k`'s TCP and `ρ_k` (`ρ_k` a column exactly when `joint` estimates
+/// it: `--free-radius` or an unknown radius).
+fn joint_model(
+    input: &MethodInput<'_>,
+    results: &[StylusCalibration],
+    center: &Vec3,
+) -> Option<Model> {
+    let log = input.log;
+    let free = input.options.radius == RadiusMode::Free;
+    let mut offsets = Vec::with_capacity(input.styli.len());
+    let mut params = 3;
+    for s in &input.styli {
+        let rho_free = free || s.known_rho(log).is_none();
+        offsets.push((params, rho_free));
+        params += 3 + usize::from(rho_free);
+    }
+    let mut units = Vec::new();
+    for (k, s) in input.styli.iter().enumerate() {
+        let (off, rho_free) = offsets[k];
+        let r = results.get(k)?;
+        let rho = r.rho?;
+        for (gi, f) in s.fits.iter().enumerate() {
+            for i in f.group.start..f.group.end {
+                let d = log.rotations[i] * r.tcp + log.positions[i] - center;
+                let u = d.normalize();
+                let dt = log.rotations[i].transpose() * u;
+                let mut j = DMatrix::zeros(1, params);
+                for a in 0..3 {
+                    j[(0, a)] = -u[a];
+                    j[(0, off + a)] = dt[a];
+                }
+                if rho_free {
+                    j[(0, off + 3)] = -1.0;
+                }
+                units.push(Unit {
+                    stylus: k,
+                    group: gi,
+                    row: i,
+                    j,
+                    e: DVector::from_element(1, d.norm() - rho),
+                    alive: true,
+                });
+            }
+        }
+    }
+    Some(Model {
+        blocks: vec![Block::new(false, params, units)],
+    })
+}
+
+/// `four-point`: the linear model `[R_j  −I]·[t; q] = −p_j`, one block, each alignment a
+/// 3-component residual `R_j·t + p_j − q`.
+fn four_point_model(
+    log: &TouchLog,
+    k: usize,
+    s: &StylusInput<'_>,
+    result: &StylusCalibration,
+) -> Model {
+    let mut units = Vec::new();
+    for (gi, g) in s.groups.iter().enumerate() {
+        for i in g.start..g.end {
+            let mut j = DMatrix::zeros(3, 6);
+            j.view_mut((0, 0), (3, 3)).copy_from(&log.rotations[i]);
+            j.view_mut((0, 3), (3, 3)).copy_from(&(-Mat3::identity()));
+            let e = log.rotations[i] * result.tcp + log.positions[i] - result.reference_point;
+            units.push(Unit {
+                stylus: k,
+                group: gi,
+                row: i,
+                j,
+                e: DVector::from_column_slice(e.as_slice()),
+                alive: true,
+            });
+        }
+    }
+    Model {
+        blocks: vec![Block::new(false, 6, units)],
+    }
+}
+
+/// One warning per outlier: the line where the test locates it, else the group.
+pub fn outlier_warnings(outliers: &[Outlier], warnings: &mut super::warnings::Warnings) {
+    for o in outliers {
+        let test = if o.is_t {
+            format!(
+                "studentized residual |t| = {:.1} > {:.1} (t on {} degrees of freedom, p = {:.1e})",
+                o.statistic, o.critical, o.dof.1, o.p_value
+            )
+        } else {
+            format!(
+                "F = {:.1} > {:.1} on {} and {} degrees of freedom, p = {:.1e}",
+                o.statistic, o.critical, o.dof.0, o.dof.1, o.p_value
+            )
+        };
+        let rate = format!(
+            "{} % false-alarm rate per log over {} tests",
+            OUTLIER_FALSE_ALARM_RATE * 100.0,
+            o.tests
+        );
+        let message = match o.location {
+            OutlierLocation::Touch { line, .. } => format!(
+                "stylus `{}`: touch at line {line} (group `{}`) is an outlier: residual {:.4} mm, {test}, at a {rate}; check it, drop it with `--exclude {line}`, or refit with `--robust`",
+                o.stylus,
+                o.group,
+                o.residual * 1e3,
+            ),
+            OutlierLocation::Group { dof } => format!(
+                "stylus `{}`: group `{}` (line {}) holds an outlier: its touches' rms {:.4} mm against the other groups' scatter, {test}, at a {rate}; with {} touches its own fit leaves {dof} residual degree of freedom, so no touch of it can be located: check its touches, drop them with `--exclude`, or calibrate with `joint`, whose pooled residuals can locate it",
+                o.stylus,
+                o.group,
+                o.group_line,
+                o.residual * 1e3,
+                o.group_touches,
+            ),
+        };
+        warnings.push(&format!("outlier {}", o.stylus), message);
+    }
+}
+
+/// `--robust`: an iteratively trimmed refit. While the outlier test locates a touch, the
+/// worst one (smallest p-value) is removed and the log recalibrated, at most a tenth of the
+/// method's touches, never leaving a sphere group below the 4 touches a sphere fit needs. Trimming rather than Huber weights: a clean log's result is then exactly the
+/// plain one (no touch passes the test at its 1 % family-wise rate, so nothing is removed),
+/// the covariance stays the ordinary least-squares one of the kept touches, and what was
+/// removed is a list of lines the user can check and reproduce with `--exclude`. A group
+/// whose fit cannot locate its outlier is left alone (its warning stays).
+///
+/// # Errors
+/// The errors of the first calibration; a later refit's error stops the trimming (the
+/// last good result is returned, saying why).
+pub fn robust_refit(log: &TouchLog, options: &CalibrationOptions) -> Result<Calibration> {
+    let plain = CalibrationOptions {
+        robust: false,
+        ..*options
+    };
+    let kind = options.method.touch_kind();
+    let touches: usize = log
+        .groups
+        .iter()
+        .filter(|g| g.kind == kind)
+        .map(|g| g.len())
+        .sum();
+    let cap = touches / 10;
+    let mut current = log.clone();
+    let mut result = calibrate(&current, &plain)?;
+    let mut removed = Vec::new();
+    let mut stopped = None;
+    loop {
+        let worst = worst_touch(&result.outliers, |row| {
+            kind == TouchKind::Point
+                || current
+                    .groups
+                    .iter()
+                    .find(|g| (g.start..g.end).contains(&row))
+                    .is_some_and(|g| g.len() > 4)
+        });
+        let Some((outlier, row)) = worst else { break };
+        if removed.len() >= cap {
+            stopped = Some(format!(
+                "it removes at most a tenth of the {touches} touches ({cap})"
+            ));
+            break;
+        }
+        let outlier = outlier.clone();
+        let trimmed = current.without_rows(&[row]);
+        match calibrate(&trimmed, &plain) {
+            Ok(r) => {
+                removed.push(outlier);
+                current = trimmed;
+                result = r;
+            }
+            Err(e) => {
+                stopped = Some(format!(
+                    "removing line {} fails the refit ({e})",
+                    outlier.line().unwrap_or(0)
+                ));
+                break;
+            }
+        }
+    }
+    let refit = RobustRefit { removed, stopped };
+    result.warnings.push(robust_warning(&refit, touches));
+    result.robust = Some(refit);
+    Ok(result)
+}
+
+fn robust_warning(refit: &RobustRefit, touches: usize) -> String {
+    let stopped = refit
+        .stopped
+        .as_ref()
+        .map_or(String::new(), |s| format!("; it stopped because {s}"));
+    if refit.removed.is_empty() {
+        return format!(
+            "robust refit (iteratively trimmed): no touch removed, the result is the ordinary fit of all {touches} touches{stopped}"
+        );
+    }
+    let lines: Vec<String> = refit
+        .removed
+        .iter()
+        .map(|o| {
+            format!(
+                "line {} (stylus `{}`, group `{}`, residual {:.4} mm, p = {:.1e})",
+                o.line().unwrap_or(0),
+                o.stylus,
+                o.group,
+                o.residual * 1e3,
+                o.p_value
+            )
+        })
+        .collect();
+    format!(
+        "robust refit (iteratively trimmed): removed {} of {touches} touches, worst first: {}; the result is the fit of the rest{stopped}",
+        refit.removed.len(),
+        lines.join(", ")
+    )
+}
