@@ -38,6 +38,18 @@ pub fn calibrate(log: &TouchLog, options: &CalibrationOptions) -> Result<Calibra
             )
         })
         .collect::<Result<Vec<_>>>()?;
+    // Before the method, so that a wrong convention is named even when the method fails
+    // (the CLI then runs `suspect_convention` itself).
+    let suspicion = if options.detect_convention && method.uses_sphere() {
+        super::convention::detect(log, &styli, options)
+    } else if options.detect_convention {
+        super::convention::suspect_convention(log, options)
+    } else {
+        None
+    };
+    if let Some(s) = &suspicion {
+        warnings.push("convention", s.message.clone());
+    }
     let input = MethodInput {
         log,
         options,
@@ -54,6 +66,7 @@ pub fn calibrate(log: &TouchLog, options: &CalibrationOptions) -> Result<Calibra
         styli: output.styli,
         sphere_center: output.shared_sphere_center,
         warnings: warnings.finish(),
+        suspected_convention: suspicion.map(|s| s.columns),
     })
 }
 

@@ -40,6 +40,7 @@
 
 mod calibrate;
 pub mod consistency;
+pub mod convention;
 mod diagnostics;
 pub mod group_fit;
 pub mod levenberg_marquardt;
@@ -56,6 +57,7 @@ mod two_step;
 pub mod warnings;
 
 pub use calibrate::{calibrate, describe_test};
+pub use convention::{Suspicion, suspect_convention};
 pub use method::{CalibrationMethod, FittedGroup, Method, MethodInput, MethodOutput, StylusInput};
 pub use pose_design::PoseDesign;
 pub use result::{Calibration, GroupReport, StylusCalibration, TouchResidual};
@@ -134,7 +136,7 @@ pub enum RadiusMode {
 }
 
 /// How to calibrate.
-#[derive(Debug, Clone, Copy, Default)]
+#[derive(Debug, Clone, Copy)]
 pub struct CalibrationOptions {
     /// The method (default: `joint`).
     pub method: Method,
@@ -149,6 +151,25 @@ pub struct CalibrationOptions {
     /// metres, when the user knows it; it allows a χ² consistency test, which the
     /// alignments alone cannot give (default: none).
     pub point_sigma: Option<f64>,
+    /// Whether to check the log under the other plausible orientation conventions and
+    /// position units ([`convention`]; the result's
+    /// [`Calibration::suspected_convention`]) (default: true; a study's simulated logs
+    /// are built in the right convention, so [`CalibrationOptions::from_spec`] sets it
+    /// false).
+    pub detect_convention: bool,
+}
+
+impl Default for CalibrationOptions {
+    fn default() -> Self {
+        CalibrationOptions {
+            method: Method::default(),
+            sphere_fit: SphereFit::default(),
+            jacobi: JacobiOptions::default(),
+            radius: RadiusMode::default(),
+            point_sigma: None,
+            detect_convention: true,
+        }
+    }
 }
 
 impl CalibrationOptions {
@@ -163,6 +184,7 @@ impl CalibrationOptions {
         let method: Method = name.parse()?;
         let mut options = CalibrationOptions {
             method,
+            detect_convention: false,
             ..CalibrationOptions::default()
         };
         method.get().apply_variant(variant, &mut options)?;

@@ -137,6 +137,12 @@ pub struct Calibration {
     pub sphere_center: Option<Vec3>,
     /// Warnings about the data, each naming the stylus, group or line and with numbers.
     pub warnings: Vec<String>,
+    /// The header that would read the log's columns correctly when another orientation
+    /// convention or position unit fits significantly better
+    /// ([`super::convention`]; the changed columns in the file's order, e.g.
+    /// `roll_deg,pitch_deg,yaw_deg`); `None` when the columns as given fit best or the
+    /// detection was off.
+    pub suspected_convention: Option<String>,
 }
 
 impl Calibration {

@@ -19,7 +19,12 @@ pub use read::{
 };
 pub use write::{format_touch_log, write_touch_log};
 
-use crate::math::{Mat3, Vec3, nearest_rotation, rotation_angle_between};
+use crate::math::{
+    Mat3, Vec3, abc_to_matrix, deg, euler_xyz_to_matrix, euler_zyz_to_matrix, matrix_to_abc,
+    matrix_to_euler_xyz, matrix_to_euler_zyz, matrix_to_quaternion, matrix_to_rotvec,
+    matrix_to_rpy, matrix_to_wpr, nearest_rotation, quaternion_to_matrix, rotation_angle_between,
+    rotvec_to_matrix, rpy_to_matrix, wpr_to_matrix,
+};
 use std::collections::HashMap;
 use std::path::PathBuf;
 
@@ -111,6 +116,101 @@ impl OrientationFormat {
         }
     }
 
+    /// The format's name on the command line (`calibrate --orientation rpy`).
+    pub fn name(self) -> &'static str {
+        match self {
+            OrientationFormat::Abc => "abc",
+            OrientationFormat::Rpy => "rpy",
+            OrientationFormat::Wpr => "wpr",
+            OrientationFormat::Quaternion => "quaternion",
+            OrientationFormat::AbbQuaternion => "abb-quaternion",
+            OrientationFormat::EulerXyz => "euler-xyz",
+            OrientationFormat::EulerZyz => "euler-zyz",
+            OrientationFormat::RotationVector => "rotvec",
+            OrientationFormat::RotationVectorDeg => "rotvec-deg",
+        }
+    }
+
+    /// The format called `name` ([`OrientationFormat::name`], any case).
+    pub fn by_name(name: &str) -> Option<Self> {
+        Self::ALL
+            .into_iter()
+            .find(|f| f.name().eq_ignore_ascii_case(name.trim()))
+    }
+
+    /// The number of orientation columns (3 or 4).
+    pub fn column_count(self) -> usize {
+        self.columns().len()
+    }
+
+    /// The rotation that the numbers `v` (in the order of [`OrientationFormat::columns`],
+    /// as written: degrees, radians or quaternion components; the fourth slot unused by
+    /// three columns) stand for. `None` for a quaternion whose norm is not 1 (within
+    /// 1e-4).
+    pub fn matrix(self, v: &[f64; 4]) -> Option<Mat3> {
+        let d = |i: usize| deg(v[i]);
+        Some(match self {
+            OrientationFormat::Abc => abc_to_matrix(d(0), d(1), d(2)),
+            OrientationFormat::Rpy => rpy_to_matrix(d(0), d(1), d(2)),
+            OrientationFormat::Wpr => wpr_to_matrix(d(0), d(1), d(2)),
+            OrientationFormat::EulerXyz => euler_xyz_to_matrix(d(0), d(1), d(2)),
+            OrientationFormat::EulerZyz => euler_zyz_to_matrix(d(0), d(1), d(2)),
+            // Both scalar first: qw,qx,qy,qz and ABB's q1,q2,q3,q4.
+            OrientationFormat::Quaternion | OrientationFormat::AbbQuaternion => {
+                quaternion_to_matrix(v[0], v[1], v[2], v[3])?
+            }
+            OrientationFormat::RotationVector => rotvec_to_matrix(&Vec3::new(v[0], v[1], v[2])),
+            OrientationFormat::RotationVectorDeg => {
+                rotvec_to_matrix(&(Vec3::new(v[0], v[1], v[2]) * deg(1.0)))
+            }
+        })
+    }
+
+    /// The numbers this format writes for `r` (the inverse of [`OrientationFormat::matrix`],
+    /// in the format's canonical ranges).
+    pub fn values(self, r: &Mat3) -> [f64; 4] {
+        let d = |(a, b, c): (f64, f64, f64)| [a.to_degrees(), b.to_degrees(), c.to_degrees(), 0.0];
+        match self {
+            OrientationFormat::Abc => d(matrix_to_abc(r)),
+            OrientationFormat::Rpy => d(matrix_to_rpy(r)),
+            OrientationFormat::Wpr => d(matrix_to_wpr(r)),
+            OrientationFormat::EulerXyz => d(matrix_to_euler_xyz(r)),
+            OrientationFormat::EulerZyz => d(matrix_to_euler_zyz(r)),
+            OrientationFormat::Quaternion | OrientationFormat::AbbQuaternion => {
+                let (w, x, y, z) = matrix_to_quaternion(r);
+                [w, x, y, z]
+            }
+            OrientationFormat::RotationVector => {
+                let v = matrix_to_rotvec(r);
+                [v.x, v.y, v.z, 0.0]
+            }
+            OrientationFormat::RotationVectorDeg => {
+                let v = matrix_to_rotvec(r).map(f64::to_degrees);
+                [v.x, v.y, v.z, 0.0]
+            }
+        }
+    }
+
+    /// `v` moved next to `reference` without changing the rotation it stands for: angles
+    /// by whole turns (Euler formats), a quaternion's sign; so that a group's rows
+    /// average without wrapping (179.9° and −179.9° average to 180°, not 0°).
+    fn unwrapped(self, v: [f64; 4], reference: &[f64; 4]) -> [f64; 4] {
+        match self {
+            OrientationFormat::Quaternion | OrientationFormat::AbbQuaternion => {
+                let dot: f64 = v.iter().zip(reference).map(|(a, b)| a * b).sum();
+                if dot < 0.0 { v.map(|x| -x) } else { v }
+            }
+            OrientationFormat::RotationVector | OrientationFormat::RotationVectorDeg => v,
+            _ => {
+                let mut out = v;
+                for (x, r) in out.iter_mut().zip(reference).take(3) {
+                    *x -= 360.0 * ((*x - r) / 360.0).round();
+                }
+                out
+            }
+        }
+    }
+
     /// The columns of every format, `a,b,c | …` (for messages).
     pub fn all_columns() -> String {
         Self::ALL
@@ -150,6 +250,27 @@ impl PositionUnit {
             PositionUnit::Metre => 1.0,
         }
     }
+}
+
+/// Where a log's pose columns came from in its file, and the orientation numbers as the
+/// file wrote them (per group), so that the log can be re-read under another convention
+/// or unit without the file (convention detection, `calibrate --orientation`).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct SourceColumns {
+    /// The unit the position columns were read in.
+    pub position_unit: PositionUnit,
+    /// The file's position columns (x, y, z): their index in a row and their header name
+    /// as written.
+    pub position: [(usize, String); 3],
+    /// The file's orientation columns in the order of the log's
+    /// [`OrientationFormat::columns`]: index in a row and header name as written.
+    pub orientation: Vec<(usize, String)>,
+    /// Per group (parallel to [`TouchLog::groups`]): the mean of its rows' orientation
+    /// numbers as written, in the order of [`OrientationFormat::columns`] (angles moved by
+    /// whole turns and quaternion signs flipped next to the group's first row before
+    /// averaging; the fourth slot 0 for three columns). One entry per group, not per row,
+    /// so that a million-row log stays small.
+    pub group_orientation: Vec<[f64; 4]>,
 }
 
 /// One stylus of the probe as the log knows it.
@@ -229,6 +350,9 @@ pub struct TouchLog {
     pub sphere_radius: Option<f64>,
     /// The orientation columns the log was read with (and is written with).
     pub orientation_format: OrientationFormat,
+    /// The file's pose columns and orientation numbers as written (`None` for a log not
+    /// read from a file).
+    pub source_columns: Option<SourceColumns>,
     /// Truth statements of a simulated log (empty for a measured one).
     pub truth: Truth,
     /// Other comment lines, without the leading `#`, kept for writing back.
@@ -318,6 +442,11 @@ struct PendingGroup {
     label: String,
     kind: TouchKind,
     rows: usize,
+    /// The orientation numbers as written: the first row's and the sum of all (each moved
+    /// next to the first), and how many rows gave them.
+    raw_first: [f64; 4],
+    raw_sum: [f64; 4],
+    raw_rows: usize,
 }
 
 /// Builds a [`TouchLog`] from rows in any order; groups keep their order of first
@@ -401,6 +530,9 @@ impl TouchLogBuilder {
             label: label.to_string(),
             kind,
             rows: 0,
+            raw_first: [0.0; 4],
+            raw_sum: [0.0; 4],
+            raw_rows: 0,
         });
         self.group_index[stylus].insert(label.to_string(), g);
         g
@@ -435,6 +567,35 @@ impl TouchLogBuilder {
         self.approach.push(row.approach);
         self.stop.push(row.stop);
         self.joints.push(row.joints);
+        Ok(())
+    }
+
+    /// [`TouchLogBuilder::push`] that also keeps the row's orientation numbers as written
+    /// (`raw`, in the order of `format.columns()`), averaged per group into
+    /// [`SourceColumns::group_orientation`] (a reader calls this for every row, or never).
+    ///
+    /// # Errors
+    /// As [`TouchLogBuilder::push`].
+    pub fn push_with_orientation(
+        &mut self,
+        stylus: &str,
+        group: &str,
+        kind: TouchKind,
+        row: TouchRow,
+        raw: [f64; 4],
+        format: OrientationFormat,
+    ) -> Result<(), BuildError> {
+        self.push(stylus, group, kind, row)?;
+        let g = self.last_group.expect("a row was just pushed");
+        let pending = &mut self.groups[g];
+        if pending.raw_rows == 0 {
+            pending.raw_first = raw;
+        }
+        let v = format.unwrapped(raw, &pending.raw_first);
+        for (s, x) in pending.raw_sum.iter_mut().zip(v) {
+            *s += x;
+        }
+        pending.raw_rows += 1;
         Ok(())
     }
 
@@ -473,6 +634,18 @@ impl TouchLogBuilder {
         )?;
         let stop = extra(permuted(self.stop, order), "stop_x_mm,stop_y_mm,stop_z_mm")?;
         let joints = extra(permuted(self.joints, order), "j1_deg..j6_deg")?;
+        let source_columns = self
+            .groups
+            .iter()
+            .all(|g| g.raw_rows == g.rows && g.rows > 0)
+            .then(|| SourceColumns {
+                group_orientation: self
+                    .groups
+                    .iter()
+                    .map(|g| g.raw_sum.map(|s| s / g.raw_rows as f64))
+                    .collect(),
+                ..SourceColumns::default()
+            });
         let mut groups = Vec::with_capacity(self.groups.len());
         for (pending, start) in self.groups.into_iter().zip(starts) {
             let end = start + pending.rows;
@@ -509,6 +682,7 @@ impl TouchLogBuilder {
             approach,
             stop,
             joints,
+            source_columns,
             ..TouchLog::default()
         })
     }

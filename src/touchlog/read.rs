@@ -13,10 +13,7 @@ use super::{
     BuildError, OrientationFormat, PositionUnit, TouchKind, TouchLog, TouchLogBuilder, TouchRow,
 };
 use crate::error::{Error, Result};
-use crate::math::{
-    Mat3, Vec3, abc_to_matrix, deg, euler_xyz_to_matrix, euler_zyz_to_matrix, mm,
-    quaternion_to_matrix, rotvec_to_matrix, rpy_to_matrix, to_mm, wpr_to_matrix,
-};
+use crate::math::{Mat3, Vec3, deg, mm, to_mm};
 use std::path::{Path, PathBuf};
 
 const REQUIRED: [&str; 3] = ["stylus", "group", "kind"];
@@ -161,6 +158,8 @@ struct Layout {
     group: usize,
     kind: usize,
     position: [usize; 3],
+    /// The unit of the position columns.
+    position_unit: PositionUnit,
     /// Metres per unit of the position columns.
     position_metres: f64,
     format: OrientationFormat,
@@ -232,6 +231,15 @@ pub fn parse_touch_log_with(bytes: &[u8], file: &Path, options: &ReadOptions) ->
         .map_err(|_| err(header_line, None, "optional columns are incomplete".into()))?;
     log.source = PathBuf::from(file);
     log.orientation_format = layout.format;
+    if let Some(sources) = &mut log.source_columns {
+        let column = |i: usize| (i, layout.names[i].clone());
+        sources.position_unit = layout.position_unit;
+        sources.position = layout.position.map(column);
+        sources.orientation = layout.orientation[..layout.format.column_count()]
+            .iter()
+            .map(|&i| column(i))
+            .collect();
+    }
     log.sphere_radius = comments.sphere;
     log.truth = comments.truth;
     log.comments = comments.others;
@@ -427,9 +435,11 @@ fn read_rows(
                 ),
             ));
         }
-        let (stylus, group, kind, row) =
+        let (stylus, group, kind, row, raw) =
             parse_row(layout, &record, line).map_err(|(c, m)| err(line, Some(&c), m))?;
-        builder.push(stylus, group, kind, row).map_err(|e| match e {
+        builder
+            .push_with_orientation(stylus, group, kind, row, raw, layout.format)
+            .map_err(|e| match e {
             BuildError::MixedKinds { group, first } => err(
                 line,
                 Some("kind"),
@@ -493,6 +503,7 @@ fn parse_header(
         group: required[1],
         kind: required[2],
         position,
+        position_unit: unit,
         position_metres: unit.metres(),
         format,
         orientation,
@@ -699,8 +710,14 @@ fn orientation_columns(
             ));
         }
     };
+    // An orientation column named by --column says what it is, whatever the preset says.
+    let mapped = options
+        .columns
+        .iter()
+        .any(|(n, _)| format.columns().contains(&n.to_lowercase().as_str()));
     if let Some(p) = preset
         && p.orientation != format
+        && !mapped
     {
         return Err((
             None,
@@ -813,7 +830,7 @@ fn parse_row<'r>(
     layout: &Layout,
     record: &'r csv::StringRecord,
     line: u64,
-) -> Result<(&'r str, &'r str, TouchKind, TouchRow), RowError> {
+) -> Result<(&'r str, &'r str, TouchKind, TouchRow, [f64; 4]), RowError> {
     let stylus = &record[layout.stylus];
     if stylus.is_empty() {
         return Err(("stylus".into(), "empty stylus name".into()));
@@ -833,7 +850,7 @@ fn parse_row<'r>(
         }
     };
     let position = vec3(layout, record, layout.position)? * layout.position_metres;
-    let rotation = parse_rotation(layout, record)?;
+    let (rotation, raw) = parse_rotation(layout, record)?;
     let approach = match layout.approach {
         Some(cols) => Some(parse_approach(layout, record, cols)?),
         None => None,
@@ -864,61 +881,33 @@ fn parse_row<'r>(
             stop,
             joints,
         },
+        raw,
     ))
 }
 
-/// The row's flange orientation from its orientation columns, in the header's format.
-fn parse_rotation(layout: &Layout, record: &csv::StringRecord) -> Result<Mat3, RowError> {
+/// The row's flange orientation from its orientation columns, in the header's format,
+/// and the numbers as written (in the order of the format's columns).
+fn parse_rotation(
+    layout: &Layout,
+    record: &csv::StringRecord,
+) -> Result<(Mat3, [f64; 4]), RowError> {
     let o = layout.orientation;
-    Ok(match layout.format {
-        OrientationFormat::Abc => abc_to_matrix(
-            deg(number(layout, record, o[0])?),
-            deg(number(layout, record, o[1])?),
-            deg(number(layout, record, o[2])?),
-        ),
-        OrientationFormat::Rpy => rpy_to_matrix(
-            deg(number(layout, record, o[0])?),
-            deg(number(layout, record, o[1])?),
-            deg(number(layout, record, o[2])?),
-        ),
-        OrientationFormat::Wpr => wpr_to_matrix(
-            deg(number(layout, record, o[0])?),
-            deg(number(layout, record, o[1])?),
-            deg(number(layout, record, o[2])?),
-        ),
-        OrientationFormat::EulerXyz => euler_xyz_to_matrix(
-            deg(number(layout, record, o[0])?),
-            deg(number(layout, record, o[1])?),
-            deg(number(layout, record, o[2])?),
-        ),
-        OrientationFormat::EulerZyz => euler_zyz_to_matrix(
-            deg(number(layout, record, o[0])?),
-            deg(number(layout, record, o[1])?),
-            deg(number(layout, record, o[2])?),
-        ),
-        // Both scalar first: qw,qx,qy,qz and ABB's q1,q2,q3,q4.
-        OrientationFormat::Quaternion | OrientationFormat::AbbQuaternion => {
-            let (w, x, y, z) = (
-                number(layout, record, o[0])?,
-                number(layout, record, o[1])?,
-                number(layout, record, o[2])?,
-                number(layout, record, o[3])?,
-            );
-            quaternion_to_matrix(w, x, y, z).ok_or_else(|| {
-                let n = (w * w + x * x + y * y + z * z).sqrt();
-                (
-                    layout.names[o[0]].clone(),
-                    format!("quaternion norm {n} is not 1 (within 1e-4)"),
-                )
-            })?
-        }
-        OrientationFormat::RotationVector => {
-            rotvec_to_matrix(&vec3(layout, record, [o[0], o[1], o[2]])?)
-        }
-        OrientationFormat::RotationVectorDeg => {
-            rotvec_to_matrix(&(vec3(layout, record, [o[0], o[1], o[2]])? * deg(1.0)))
-        }
-    })
+    let mut raw = [0.0; 4];
+    for (v, &c) in raw
+        .iter_mut()
+        .zip(&o)
+        .take(layout.format.column_count())
+    {
+        *v = number(layout, record, c)?;
+    }
+    let rotation = layout.format.matrix(&raw).ok_or_else(|| {
+        let n = raw.iter().map(|v| v * v).sum::<f64>().sqrt();
+        (
+            layout.names[o[0]].clone(),
+            format!("quaternion norm {n} is not 1 (within 1e-4)"),
+        )
+    })?;
+    Ok((rotation, raw))
 }
 
 /// The approach direction in columns `cols`, normalised; its length must be within
