@@ -10,6 +10,7 @@ mod allocation;
 mod calibration;
 mod cli;
 mod controllers;
+mod convention;
 mod probing;
 mod reference_logs;
 mod robot;

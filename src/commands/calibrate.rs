@@ -1,12 +1,16 @@
 //! `tcpcal calibrate TOUCHES.csv`: calibrate a recorded touch log.
 
-use crate::calibration::{CalibrationOptions, Method, SphereFit, calibrate as run_calibration};
+use crate::calibration::{
+    CalibrationOptions, Method, SphereFit, calibrate as run_calibration, suspect_convention,
+};
 use crate::error::{Error, Result};
 use crate::math::mm;
 use crate::report::calibration_json::calibration_json_with_tcp;
 use crate::report::calibration_text::controller_tcp_text;
 use crate::report::{ControllerFormat, OutputFormat};
-use crate::touchlog::{Controller, ReadOptions, TouchLog, read_touch_log_with};
+use crate::touchlog::{
+    Controller, OrientationFormat, ReadOptions, TouchLog, read_touch_log_with,
+};
 use std::path::PathBuf;
 
 /// The arguments of `calibrate` (its clap definition: `tcpcal calibrate --help`).
@@ -55,6 +59,13 @@ pub struct CalibrateArgs {
     /// Columns of the file to skip (a controller's timestamp, say).
     #[arg(long, value_name = "a,b", value_delimiter = ',')]
     pub ignore_columns: Vec<String>,
+    /// How to read the orientation columns: `auto` (the convention detection's reading
+    /// when another convention or position unit fits significantly better; a warning says
+    /// so), a format (abc, rpy, wpr, quaternion, abb-quaternion, euler-xyz, euler-zyz,
+    /// rotvec, rotvec-deg: the file's orientation columns, in the file's order, are read
+    /// as its columns) or column names in the file's order (`qx,qy,qz,qw`).
+    #[arg(long, value_name = "auto|FORMAT|COLUMNS")]
+    pub orientation: Option<String>,
 }
 
 impl CalibrateArgs {
@@ -133,12 +144,108 @@ pub fn apply_radius_flags(
     Ok(())
 }
 
+/// `--orientation FORMAT|COLUMNS` as `(NAME, SOURCE)` pairs: the file's orientation
+/// columns, in the file's order, read as the named columns.
+///
+/// # Errors
+/// [`Error::Usage`] when the count differs from the file's orientation columns.
+fn orientation_mapping(log: &TouchLog, spec: &str) -> Result<Vec<(String, String)>> {
+    let names: Vec<String> = match OrientationFormat::by_name(spec) {
+        Some(f) => f.columns().iter().map(|c| c.to_string()).collect(),
+        None => spec.split(',').map(|c| c.trim().to_lowercase()).collect(),
+    };
+    let mut sources: Vec<(usize, String)> = log
+        .source_columns
+        .as_ref()
+        .map(|s| s.orientation.clone())
+        .unwrap_or_default();
+    sources.sort_by_key(|c| c.0);
+    if names.len() != sources.len() {
+        return Err(Error::Usage {
+            flag: "--orientation".into(),
+            message: format!(
+                "`{spec}` names {} columns, the file has {} orientation columns ({}); give auto, a format ({}) or {} column names in the file's order",
+                names.len(),
+                sources.len(),
+                sources.iter().map(|c| c.1.as_str()).collect::<Vec<_>>().join(","),
+                OrientationFormat::ALL.map(OrientationFormat::name).join(", "),
+                sources.len()
+            ),
+        });
+    }
+    Ok(names
+        .into_iter()
+        .zip(sources)
+        .map(|(name, (_, source))| (name, source))
+        .collect())
+}
+
+/// `columns` with `mapping` taking over the names and sources it mentions.
+fn merged(columns: &[(String, String)], mapping: &[(String, String)]) -> Vec<(String, String)> {
+    let mut out: Vec<(String, String)> = columns
+        .iter()
+        .filter(|(n, s)| {
+            !mapping
+                .iter()
+                .any(|(mn, ms)| mn.eq_ignore_ascii_case(n) || ms.eq_ignore_ascii_case(s))
+        })
+        .cloned()
+        .collect();
+    out.extend(mapping.iter().cloned());
+    out
+}
+
+/// A failed calibration's error, with the suspected convention when the detection finds
+/// one: appended to its message, and noted for the JSON error object.
+fn with_suspicion(e: Error, log: &TouchLog, options: &CalibrationOptions) -> Error {
+    let Some(s) = options
+        .detect_convention
+        .then(|| suspect_convention(log, options))
+        .flatten()
+    else {
+        return e;
+    };
+    let hint = format!(" ({})", s.message);
+    let e = match e {
+        Error::Table {
+            file,
+            line,
+            column,
+            message,
+        } => Error::Table {
+            file,
+            line,
+            column,
+            message: message + &hint,
+        },
+        Error::Degenerate { at, message } => Error::Degenerate {
+            at,
+            message: message + &hint,
+        },
+        Error::NotConverged {
+            what,
+            at,
+            iterations,
+            message,
+        } => Error::NotConverged {
+            what,
+            at,
+            iterations,
+            message: message + &hint,
+        },
+        e => e,
+    };
+    crate::report::error_json::note_suspected_convention(&e, &s.columns, &s.message);
+    e
+}
+
 /// Runs `calibrate` and returns what to print.
 ///
 /// # Errors
 /// Any error of reading the log or calibrating it.
 pub fn calibrate(args: &CalibrateArgs) -> Result<String> {
-    let read = ReadOptions {
+    crate::report::error_json::clear_suspected_convention();
+    let mut read = ReadOptions {
         controller: args.controller,
         columns: args
             .columns
@@ -147,13 +254,16 @@ pub fn calibrate(args: &CalibrateArgs) -> Result<String> {
             .collect::<Result<_>>()?,
         ignore: args.ignore_columns.clone(),
     };
-    let mut log = read_touch_log_with(&args.touches, &read)?;
-    crate::touchlog::plausible::check_plausible(&log)?;
-    apply_radius_flags(
-        &mut log,
-        args.sphere_radius_mm,
-        args.ball_radius_mm.as_deref(),
-    )?;
+    let load = |read: &ReadOptions| -> Result<TouchLog> {
+        let mut log = read_touch_log_with(&args.touches, read)?;
+        apply_radius_flags(
+            &mut log,
+            args.sphere_radius_mm,
+            args.ball_radius_mm.as_deref(),
+        )?;
+        Ok(log)
+    };
+    let mut log = load(&read)?;
     let options = CalibrationOptions {
         method: args.method,
         sphere_fit: args.sphere_fit,
@@ -176,7 +286,36 @@ pub fn calibrate(args: &CalibrateArgs) -> Result<String> {
         point_sigma: args.point_sigma_mm.map(mm),
         ..options
     };
-    let result = run_calibration(&log, &options)?;
+    let mut notes = Vec::new();
+    if let Some(spec) = args.orientation.as_deref() {
+        let reading = if spec.trim().eq_ignore_ascii_case("auto") {
+            suspect_convention(&log, &options).map(|s| (s.mapping, s.columns, s.message))
+        } else {
+            let mapping = orientation_mapping(&log, spec)?;
+            let columns = mapping
+                .iter()
+                .map(|(n, _)| n.as_str())
+                .collect::<Vec<_>>()
+                .join(",");
+            Some((mapping, columns, "as asked".to_string()))
+        };
+        if let Some((mapping, columns, why)) = reading {
+            read.columns = merged(&read.columns, &mapping);
+            log = load(&read)?;
+            let sources = mapping
+                .iter()
+                .map(|(n, s)| format!("{s} as {n}"))
+                .collect::<Vec<_>>()
+                .join(", ");
+            notes.push(format!(
+                "--orientation {spec}: the columns were read as {columns} ({sources}); {why}"
+            ));
+        }
+    }
+    let result = crate::touchlog::plausible::check_plausible(&log)
+        .and_then(|()| run_calibration(&log, &options));
+    let mut result = result.map_err(|e| with_suspicion(e, &log, &options))?;
+    result.warnings.splice(0..0, notes);
     let format = args.output_format();
     let Some(tcp) = args.tcp_format else {
         return Ok(format.get().render(&log, &result));

@@ -1,11 +1,16 @@
 //! The `calibrate --json` object (a contract other tools read; see `shared/design.md`).
 //!
-//! `{"method", "sphere_fit", "source", "warnings": [...], "sphere_center_mm"?,
+//! `{"method", "sphere_fit", "source", "warnings": [...], "suspected_convention",
+//!   "sphere_center_mm"?,
 //!   "styli": [{"name", "tcp_mm", "std_mm", "covariance_mm2", "dof", "std_from_scatter_mm",
 //!   "dof_from_scatter", "misfit_included", "between_group_sigma_mm", "consistency",
 //!   "rms_residual_mm", "sphere_center_mm" | "reference_point_mm", "rho_mm", "design",
 //!   "groups", "touches": [{"line", "group", "residual_mm"}], "controller_tcp"?, ...}]}`.
 //! Lengths in millimetres, angles in degrees; a value that cannot be estimated is `null`.
+//! `suspected_convention` is `null`, or the header that would read the log's columns
+//! correctly when another orientation convention or position unit fits significantly
+//! better (`"roll_deg,pitch_deg,yaw_deg"`, `"qx,qy,qz,qw"`, `"x_m,y_m,z_m"`; a warning
+//! says how much better).
 
 use super::tcp_format::{ControllerFormat, half_width_95};
 use crate::calibration::consistency::{Consistency, ConsistencyTest};
@@ -144,6 +149,7 @@ pub fn calibration_json_with_tcp(
         "method": calibration.method.name(),
         "source": log.source.display().to_string(),
         "warnings": calibration.warnings,
+        "suspected_convention": calibration.suspected_convention,
         "styli": styli,
     });
     if let Some(fit) = calibration.sphere_fit {

@@ -38,6 +38,12 @@ pub fn calibration_text(log: &TouchLog, c: &Calibration) -> String {
         },
         c.method
     );
+    if let Some(columns) = &c.suspected_convention {
+        let _ = writeln!(
+            out,
+            "suspected convention: {columns} (see the warnings; --orientation auto reads it so)"
+        );
+    }
     if let Some(center) = &c.sphere_center {
         let _ = writeln!(out, "shared sphere centre (mm): {}", v3(center, 4));
     }

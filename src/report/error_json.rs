@@ -6,10 +6,34 @@
 //! plain report prints after `error: `; the variant's context fields follow, present
 //! only when known: `file`, `action` (io); `file`, `line`, `column` (table); `file`,
 //! `key` (config); `flag` (usage); `stylus`, `group`, `group_line` (degenerate,
-//! not_converged); `solver`, `iterations` (not_converged); `pose` (pose).
+//! not_converged); `solver`, `iterations` (not_converged); `pose` (pose). When
+//! `calibrate` failed on a log that another orientation convention or position unit
+//! fits significantly better, `suspected_convention` (the header that reads the columns
+//! correctly, as in the calibration's JSON) and `suspected_convention_warning` follow.
 
 use crate::error::{DataContext, Error};
 use serde_json::{Map, Value, json};
+use std::cell::RefCell;
+
+thread_local! {
+    /// The suspected convention of the error `calibrate` last returned on this thread:
+    /// (the error's message, the columns, the warning). An [`Error`] cannot carry it, and
+    /// the command's error reaches [`error_json`] through `main`.
+    static SUSPECTED: RefCell<Option<(String, String, String)>> = const { RefCell::new(None) };
+}
+
+/// Notes that the error `e` came with a suspected convention (`columns`, `warning`):
+/// [`error_json`] of the same error (same message) on this thread then names it, once.
+pub fn note_suspected_convention(e: &Error, columns: &str, warning: &str) {
+    SUSPECTED.with(|s| {
+        *s.borrow_mut() = Some((e.to_string(), columns.to_string(), warning.to_string()));
+    });
+}
+
+/// Forgets a noted suspected convention (a new command starts).
+pub fn clear_suspected_convention() {
+    SUSPECTED.with(|s| *s.borrow_mut() = None);
+}
 
 /// The stylus and group of a data problem, as fields.
 fn data_context(o: &mut Map<String, Value>, at: &DataContext) {
@@ -80,6 +104,14 @@ pub fn error_json(e: &Error) -> Value {
         }
         Error::Cancelled => {}
     }
+    let message = e.to_string();
+    if let Some((_, columns, warning)) = SUSPECTED
+        .with(|s| s.borrow_mut().take())
+        .filter(|(m, _, _)| *m == message)
+    {
+        o.insert("suspected_convention".into(), json!(columns));
+        o.insert("suspected_convention_warning".into(), json!(warning));
+    }
     json!({ "error": Value::Object(o) })
 }
 
@@ -101,6 +133,19 @@ mod tests {
         assert_eq!(v["error"]["line"], 7);
         assert_eq!(v["error"]["column"], "x_mm");
         assert_eq!(v["error"]["message"], e.to_string());
+    }
+
+    #[test]
+    fn a_noted_suspicion_is_named_once_and_only_for_its_error() {
+        let e = Error::degenerate("main", "coplanar");
+        note_suspected_convention(&e, "x_m,y_m,z_m", "metres");
+        let other = Error::degenerate("main", "something else");
+        assert!(error_json(&other)["error"].get("suspected_convention").is_none());
+        note_suspected_convention(&e, "x_m,y_m,z_m", "metres");
+        let v = error_json(&e);
+        assert_eq!(v["error"]["suspected_convention"], "x_m,y_m,z_m");
+        assert_eq!(v["error"]["suspected_convention_warning"], "metres");
+        assert!(error_json(&e)["error"].get("suspected_convention").is_none());
     }
 
     #[test]
