@@ -481,16 +481,27 @@ fn reading_formula(reading: Reading) -> &'static str {
 
 fn orientation_message(log: &TouchLog, reading: Reading, s: &OrientationSuspicion) -> String {
     format!(
-        "the orientation columns, read as {} ({}) instead of {}, fit {} times better (the groups' closures' mean square; consistency F = {:.3}, p = {:.2} against F = {:.3e}, p = {:.1e} as given)",
+        "the orientation columns fit {} times better read as {} ({}) than as {} (the groups' closures' mean square; consistency F = {:.3}, p = {}, against F = {:.3e}, p = {} as given)",
+        factor(s.improvement),
         s.columns,
         reading_formula(reading),
         log.orientation_format.columns().join(","),
-        factor(s.improvement),
         s.alternative.statistic,
-        s.alternative.p_value,
+        p_value(s.alternative.p_value),
         s.given.statistic,
-        s.given.p_value
+        p_value(s.given.p_value)
     )
+}
+
+/// A p-value as people read it: `0.67`, `3.2e-5`, `< 1e-16`.
+fn p_value(p: f64) -> String {
+    if p < 1e-16 {
+        "< 1e-16".into()
+    } else if p < 0.01 {
+        format!("{p:.1e}")
+    } else {
+        format!("{p:.2}")
+    }
 }
 
 /// A large factor as people read it: `12.5`, `3.4e5`.
