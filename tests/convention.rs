@@ -170,7 +170,9 @@ fn cases() -> Vec<Case> {
         });
         cases.push(Case {
             name: format!("millimetres under x_m (radii known: {radii})"),
-            text: Box::new(move |log| strip(rename(&csv(log, Abc, 1.0), "x_mm,y_mm,z_mm", "x_m,y_m,z_m"))),
+            text: Box::new(move |log| {
+                strip(rename(&csv(log, Abc, 1.0), "x_mm,y_mm,z_mm", "x_m,y_m,z_m"))
+            }),
             expected: "x_mm,y_mm,z_mm".into(),
         });
     }
@@ -233,11 +235,9 @@ fn the_calibration_carries_the_suspicion_and_a_warning() {
             "{method}"
         );
         assert!(
-            result
-                .warnings
-                .iter()
-                .any(|w| w.contains("suspected convention roll_deg,pitch_deg,yaw_deg")
-                    && w.contains("times better")),
+            result.warnings.iter().any(|w| w
+                .contains("suspected convention roll_deg,pitch_deg,yaw_deg")
+                && w.contains("times better")),
             "{:?}",
             result.warnings
         );
@@ -316,7 +316,8 @@ fn cli_names_the_suspected_convention_and_orientation_auto_reads_it() {
     assert!((tcp_mm(&v) - truth).norm() < 0.05, "{}", tcp_mm(&v));
     let warnings = v["warnings"].to_string();
     assert!(
-        warnings.contains("--orientation auto: the columns were read as roll_deg,pitch_deg,yaw_deg"),
+        warnings
+            .contains("--orientation auto: the columns were read as roll_deg,pitch_deg,yaw_deg"),
         "{warnings}"
     );
 
@@ -325,7 +326,13 @@ fn cli_names_the_suspected_convention_and_orientation_auto_reads_it() {
     assert!((tcp_mm(&json(&out)) - truth).norm() < 0.05);
     let good = dir.join("good.csv");
     std::fs::write(&good, csv(&c.log, OrientationFormat::Abc, 1.0)).unwrap();
-    let out = tcpcal(&["calibrate", good.to_str().unwrap(), "--orientation", "auto", "--json"]);
+    let out = tcpcal(&[
+        "calibrate",
+        good.to_str().unwrap(),
+        "--orientation",
+        "auto",
+        "--json",
+    ]);
     let v = json(&out);
     assert_eq!(v["suspected_convention"], serde_json::Value::Null);
     assert!(!v["warnings"].to_string().contains("--orientation"));
@@ -354,7 +361,11 @@ fn cli_json_error_names_the_suspected_convention() {
     let path = dir.join("mm-as-m.csv");
     std::fs::write(
         &path,
-        rename(&csv(&c.log, OrientationFormat::Abc, 1.0), "x_mm,y_mm,z_mm", "x_m,y_m,z_m"),
+        rename(
+            &csv(&c.log, OrientationFormat::Abc, 1.0),
+            "x_mm,y_mm,z_mm",
+            "x_m,y_m,z_m",
+        ),
     )
     .unwrap();
     let p = path.to_str().unwrap();
@@ -386,12 +397,30 @@ fn cli_json_error_names_the_suspected_convention() {
         ),
     )
     .unwrap();
-    let out = tcpcal(&["calibrate", path.to_str().unwrap(), "--method", "four-point", "--json"]);
+    let out = tcpcal(&[
+        "calibrate",
+        path.to_str().unwrap(),
+        "--method",
+        "four-point",
+        "--json",
+    ]);
     assert_eq!(out.status.code(), Some(2), "{:?}", text(&out));
     let v = json(&out);
     assert_eq!(v["error"]["kind"], "degenerate");
-    assert_eq!(v["error"]["suspected_convention"], "zyz1_deg,zyz2_deg,zyz3_deg");
+    assert_eq!(
+        v["error"]["suspected_convention"],
+        "zyz1_deg,zyz2_deg,zyz3_deg"
+    );
     // Without --json the message says it.
-    let out = tcpcal(&["calibrate", path.to_str().unwrap(), "--method", "four-point"]);
-    assert!(text(&out).1.contains("suspected convention zyz1_deg,zyz2_deg,zyz3_deg"));
+    let out = tcpcal(&[
+        "calibrate",
+        path.to_str().unwrap(),
+        "--method",
+        "four-point",
+    ]);
+    assert!(
+        text(&out)
+            .1
+            .contains("suspected convention zyz1_deg,zyz2_deg,zyz3_deg")
+    );
 }

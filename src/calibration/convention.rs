@@ -293,9 +293,7 @@ fn alternatives(given: OrientationFormat, order: &[usize]) -> Vec<Reading> {
 fn raw_orientation(log: &TouchLog, group: usize) -> [f64; 4] {
     match &log.source_columns {
         Some(s) if s.group_orientation.len() == log.groups.len() => s.group_orientation[group],
-        _ => log
-            .orientation_format
-            .values(&log.groups[group].rotation),
+        _ => log.orientation_format.values(&log.groups[group].rotation),
     }
 }
 
@@ -305,9 +303,12 @@ fn reread(log: &TouchLog, group: usize, reading: Reading) -> Option<Mat3> {
     reading.format.matrix(&reading.perm.map(|k| v[k]))
 }
 
+/// A column of the file: its index in a row and a name.
+type FileColumn = (usize, String);
+
 /// The file's orientation columns renamed for a reading (file index, new name), and the
 /// `(NAME, SOURCE)` pairs that re-read them.
-fn reading_columns(log: &TouchLog, reading: Reading) -> (Vec<(usize, String)>, Vec<(String, String)>) {
+fn reading_columns(log: &TouchLog, reading: Reading) -> (Vec<FileColumn>, Vec<(String, String)>) {
     let given = log.orientation_format;
     let n = given.column_count();
     let source = |c: usize| -> (usize, String) {
@@ -338,12 +339,8 @@ fn closures(styli: &[Vec<GroupData>], rotations: &[Vec<Mat3>]) -> Option<(f64, f
         if n < 3 {
             continue;
         }
-        let (t, c) = super::tcp_stacked::solve(
-            rotations
-                .iter()
-                .zip(groups)
-                .map(|(r, g)| (*r, g.center)),
-        )?;
+        let (t, c) =
+            super::tcp_stacked::solve(rotations.iter().zip(groups).map(|(r, g)| (*r, g.center)))?;
         plain += groups
             .iter()
             .zip(rotations)
@@ -593,10 +590,7 @@ fn suspect_unit(log: &TouchLog, styli: &[Vec<GroupData>]) -> Option<(PositionUni
         .filter(|(groups, _)| !groups.is_empty())
         .filter_map(|(_, s)| Some(log.sphere_radius? + s.ball_radius?))
         .collect();
-    if known
-        .iter()
-        .any(|&r| !(0.5..=2.0).contains(&(rho * k / r)))
-    {
+    if known.iter().any(|&r| !(0.5..=2.0).contains(&(rho * k / r))) {
         return None;
     }
     let stated = match known.first() {

@@ -8,9 +8,7 @@ use crate::math::mm;
 use crate::report::calibration_json::calibration_json_with_tcp;
 use crate::report::calibration_text::controller_tcp_text;
 use crate::report::{ControllerFormat, OutputFormat};
-use crate::touchlog::{
-    Controller, OrientationFormat, ReadOptions, TouchLog, read_touch_log_with,
-};
+use crate::touchlog::{Controller, OrientationFormat, ReadOptions, TouchLog, read_touch_log_with};
 use std::path::PathBuf;
 
 /// The arguments of `calibrate` (its clap definition: `tcpcal calibrate --help`).
@@ -167,8 +165,14 @@ fn orientation_mapping(log: &TouchLog, spec: &str) -> Result<Vec<(String, String
                 "`{spec}` names {} columns, the file has {} orientation columns ({}); give auto, a format ({}) or {} column names in the file's order",
                 names.len(),
                 sources.len(),
-                sources.iter().map(|c| c.1.as_str()).collect::<Vec<_>>().join(","),
-                OrientationFormat::ALL.map(OrientationFormat::name).join(", "),
+                sources
+                    .iter()
+                    .map(|c| c.1.as_str())
+                    .collect::<Vec<_>>()
+                    .join(","),
+                OrientationFormat::ALL
+                    .map(OrientationFormat::name)
+                    .join(", "),
                 sources.len()
             ),
         });

@@ -140,12 +140,20 @@ mod tests {
         let e = Error::degenerate("main", "coplanar");
         note_suspected_convention(&e, "x_m,y_m,z_m", "metres");
         let other = Error::degenerate("main", "something else");
-        assert!(error_json(&other)["error"].get("suspected_convention").is_none());
+        assert!(
+            error_json(&other)["error"]
+                .get("suspected_convention")
+                .is_none()
+        );
         note_suspected_convention(&e, "x_m,y_m,z_m", "metres");
         let v = error_json(&e);
         assert_eq!(v["error"]["suspected_convention"], "x_m,y_m,z_m");
         assert_eq!(v["error"]["suspected_convention_warning"], "metres");
-        assert!(error_json(&e)["error"].get("suspected_convention").is_none());
+        assert!(
+            error_json(&e)["error"]
+                .get("suspected_convention")
+                .is_none()
+        );
     }
 
     #[test]

@@ -679,7 +679,7 @@ fn position_columns(
 
 /// The one orientation format whose columns the header has, and where they are (`find`
 /// gives a column's index by name); unused slots stay 0. With a controller preset, the
-/// format must be the preset's.
+/// format must be the preset's, unless `--column` names an orientation column.
 fn orientation_columns(
     find: &impl Fn(&str) -> Option<usize>,
     options: &ReadOptions,
@@ -893,11 +893,7 @@ fn parse_rotation(
 ) -> Result<(Mat3, [f64; 4]), RowError> {
     let o = layout.orientation;
     let mut raw = [0.0; 4];
-    for (v, &c) in raw
-        .iter_mut()
-        .zip(&o)
-        .take(layout.format.column_count())
-    {
+    for (v, &c) in raw.iter_mut().zip(&o).take(layout.format.column_count()) {
         *v = number(layout, record, c)?;
     }
     let rotation = layout.format.matrix(&raw).ok_or_else(|| {
