@@ -424,3 +424,24 @@ fn cli_json_error_names_the_suspected_convention() {
             .contains("suspected convention zyz1_deg,zyz2_deg,zyz3_deg")
     );
 }
+
+#[test]
+fn a_log_changed_after_reading_is_judged_by_its_rotations() {
+    // The numbers kept from the file are Abc's; the log now says roll,pitch,yaw with the
+    // same rotations: the detection re-derives the numbers and finds nothing.
+    let c = paper_like(21);
+    let mut log = read(&csv(&c.log, OrientationFormat::Abc, 1.0));
+    log.orientation_format = OrientationFormat::Rpy;
+    assert_eq!(
+        suspect_convention(&log, &CalibrationOptions::default()),
+        None
+    );
+    // A simulated log (no file) in a wrong convention is still caught from its rotations.
+    let mut sim = c.log.clone();
+    for g in &mut sim.groups {
+        let (a, b, cc) = tcpcal::math::matrix_to_abc(&g.rotation);
+        g.rotation = tcpcal::math::rpy_to_matrix(a, b, cc);
+    }
+    let s = suspect_convention(&sim, &CalibrationOptions::default()).expect("suspected");
+    assert_eq!(s.columns, "roll_deg,pitch_deg,yaw_deg");
+}

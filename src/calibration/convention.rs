@@ -42,7 +42,7 @@
 use super::consistency::Consistency;
 use super::group_fit::{center_information_inverse, fit_group};
 use super::{CalibrationOptions, SphereFit, StylusInput};
-use crate::math::{Mat3, Mat6, Vec3, Vec6, to_mm};
+use crate::math::{Mat3, Mat6, Vec3, Vec6, rotation_angle_between, to_mm};
 use crate::touchlog::{OrientationFormat, PositionUnit, TouchKind, TouchLog};
 
 /// The factor by which an alternative reading must reduce the closures' mean square.
@@ -155,7 +155,15 @@ pub(crate) fn detect(
 
 /// The index of the group starting at touch `start` (groups are laid out in order).
 fn group_index(log: &TouchLog, start: usize) -> usize {
-    log.groups.partition_point(|g| g.start < start)
+    let i = log.groups.partition_point(|g| g.start < start);
+    if log.groups.get(i).is_some_and(|g| g.start == start) {
+        i
+    } else {
+        log.groups
+            .iter()
+            .position(|g| g.start == start)
+            .unwrap_or(i)
+    }
 }
 
 fn own_fits(log: &TouchLog, stylus: usize, options: &CalibrationOptions) -> Vec<GroupData> {
@@ -288,13 +296,24 @@ fn alternatives(given: OrientationFormat, order: &[usize]) -> Vec<Reading> {
     }
 }
 
-/// A group's orientation numbers as written (re-derived from its rotation when the log
-/// was not read from a file).
+/// A group's orientation numbers as written; re-derived from its rotation (in the
+/// format's canonical ranges) when the log was not read from a file or its rotations no
+/// longer match the numbers kept (a log changed after reading).
 fn raw_orientation(log: &TouchLog, group: usize) -> [f64; 4] {
-    match &log.source_columns {
-        Some(s) if s.group_orientation.len() == log.groups.len() => s.group_orientation[group],
-        _ => log.orientation_format.values(&log.groups[group].rotation),
+    let g = &log.groups[group];
+    let format = log.orientation_format;
+    if let Some(v) = log
+        .source_columns
+        .as_ref()
+        .filter(|s| s.group_orientation.len() == log.groups.len())
+        .map(|s| s.group_orientation[group])
+        && format
+            .matrix(&v)
+            .is_some_and(|r| rotation_angle_between(&r, &g.rotation) <= 1e-9 + g.rotation_spread)
+    {
+        return v;
     }
+    format.values(&g.rotation)
 }
 
 /// The rotation of a group under a reading.
