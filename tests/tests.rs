@@ -10,6 +10,7 @@ mod allocation;
 mod calibration;
 mod cli;
 mod controllers;
+mod convention;
 mod outliers;
 mod probing;
 mod reference_logs;

@@ -44,6 +44,18 @@ pub fn calibrate(log: &TouchLog, options: &CalibrationOptions) -> Result<Calibra
             )
         })
         .collect::<Result<Vec<_>>>()?;
+    // Before the method, so that a wrong convention is named even when the method fails
+    // (the CLI then runs `suspect_convention` itself).
+    let suspicion = if options.detect_convention && method.uses_sphere() {
+        super::convention::detect(log, &styli, options)
+    } else if options.detect_convention {
+        super::convention::suspect_convention(log, options)
+    } else {
+        None
+    };
+    if let Some(s) = &suspicion {
+        warnings.push("convention", s.message.clone());
+    }
     let input = MethodInput {
         log,
         options,
@@ -64,6 +76,7 @@ pub fn calibrate(log: &TouchLog, options: &CalibrationOptions) -> Result<Calibra
         outliers,
         excluded_lines: Vec::new(),
         robust: None,
+        suspected_convention: suspicion.map(|s| s.columns),
     })
 }
 

@@ -145,6 +145,12 @@ pub struct Calibration {
     pub excluded_lines: Vec<u64>,
     /// What the robust refit removed, when asked for ([`super::CalibrationOptions::robust`]).
     pub robust: Option<RobustRefit>,
+    /// The header that would read the log's columns correctly when another orientation
+    /// convention or position unit fits significantly better
+    /// ([`super::convention`]; the changed columns in the file's order, e.g.
+    /// `roll_deg,pitch_deg,yaw_deg`); `None` when the columns as given fit best or the
+    /// detection was off.
+    pub suspected_convention: Option<String>,
 }
 
 impl Calibration {
