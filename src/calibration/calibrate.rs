@@ -65,7 +65,11 @@ pub fn calibrate(log: &TouchLog, options: &CalibrationOptions) -> Result<Calibra
     for r in &mut output.styli {
         include_misfit(r, &mut warnings);
     }
-    let outliers = detect(&input, &output);
+    let outliers = if options.diagnose_outliers {
+        detect(&input, &output)
+    } else {
+        Vec::new()
+    };
     outlier_warnings(&outliers, &mut warnings);
     Ok(Calibration {
         method,

@@ -163,6 +163,10 @@ pub struct CalibrationOptions {
     /// are built in the right convention, so [`CalibrationOptions::from_spec`] sets it
     /// false).
     pub detect_convention: bool,
+    /// Whether to run the outlier test ([`outliers`]; the result's
+    /// [`Calibration::outliers`] and their warnings) (default: true; a study reads only
+    /// TCPs and covariances, so [`CalibrationOptions::from_spec`] sets it false).
+    pub diagnose_outliers: bool,
 }
 
 impl Default for CalibrationOptions {
@@ -175,6 +179,7 @@ impl Default for CalibrationOptions {
             point_sigma: None,
             detect_convention: true,
             robust: false,
+            diagnose_outliers: true,
         }
     }
 }
@@ -192,6 +197,7 @@ impl CalibrationOptions {
         let mut options = CalibrationOptions {
             method,
             detect_convention: false,
+            diagnose_outliers: false,
             ..CalibrationOptions::default()
         };
         method.get().apply_variant(variant, &mut options)?;
