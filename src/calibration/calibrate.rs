@@ -126,10 +126,10 @@ fn include_misfit(r: &mut StylusCalibration, warnings: &mut Warnings) {
     warnings.push(
         "inconsistent",
         format!(
-            "stylus `{}`: the groups disagree more than the touches' scatter allows ({}, p = {:.1e}, Birge ratio {:.1}): the uncertainty now includes the misfit{tau}, std {} mm, from the scatter alone {} mm. Likely causes, most likely first: a kinematic error of the robot or a sphere that moved; a wrong orientation convention or position unit; a wrong sphere or ball radius. Groups that disagree most (closure): {}",
+            "stylus `{}`: the groups disagree more than the touches' scatter allows ({}, p {}, Birge ratio {:.1}): the uncertainty now includes the misfit{tau}, std {} mm, from the scatter alone {} mm. Likely causes, most likely first: a kinematic error of the robot or a sphere that moved; a wrong orientation convention or position unit; a wrong sphere or ball radius. Groups that disagree most (closure): {}",
             r.name,
             describe_test(&test),
-            test.p_value,
+            test.p_value_text(),
             test.birge_ratio,
             mm(r.std()),
             mm(r.std_from_scatter()),

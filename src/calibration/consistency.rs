@@ -110,6 +110,17 @@ impl Consistency {
         })
     }
 
+    /// The p-value as people read it: `0.412`, `3.2e-5`, or `< 1e-16` where it rounds to 0.
+    pub fn p_value_text(&self) -> String {
+        if self.p_value < 1e-16 {
+            "< 1e-16".into()
+        } else if self.p_value < 1e-3 {
+            format!("= {:.1e}", self.p_value)
+        } else {
+            format!("= {:.3}", self.p_value)
+        }
+    }
+
     /// Whether the data disagree with the model (`p < REJECT_P`).
     pub fn rejects(&self) -> bool {
         self.p_value < REJECT_P

@@ -153,9 +153,9 @@ fn write_stylus(out: &mut String, log: &TouchLog, c: &Calibration, s: &StylusCal
 fn consistency_line(s: &StylusCalibration) -> String {
     match &s.consistency {
         Some(c) => format!(
-            "{}, p = {:.3}, Birge ratio {:.2}{}",
+            "{}, p {}, Birge ratio {:.2}{}",
             describe_test(c),
-            c.p_value,
+            c.p_value_text(),
             c.birge_ratio,
             if c.rejects() {
                 ": the groups disagree (see the warnings)"
