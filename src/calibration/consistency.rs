@@ -245,21 +245,31 @@ pub fn between_group_misfit(
         .map(|i| (q(i, i) * fits[i].info_inv.unwrap_or_else(Mat3::zeros)).trace())
         .sum::<f64>()
         * noise_variance;
-    let mut shared_trace = 0.0;
+    // Σ_o Σ_{i,j∈o} tr(Q_ij) = Σ_o [tr((Σ_{i∈o} R_i)(Σ_{j∈o} K_j)) − |o|·Σ_{j∈o} tr(L_j) + 3|o|],
+    // linear in the number of groups (clusters can hold thousands of repeats).
+    let mut sums: Vec<(Mat3, Mat3, f64, f64)> = vec![(Mat3::zeros(), Mat3::zeros(), 0.0, 0.0); n];
     for i in 0..n {
-        for j in (0..n).filter(|&j| cluster[j] == cluster[i]) {
-            shared_trace += q(i, j).trace();
-        }
+        let (ks, ls) = &stacked[i];
+        let entry = &mut sums[cluster[i]];
+        entry.0 += rotations[i];
+        entry.1 += ks;
+        entry.2 += ls.trace();
+        entry.3 += 1.0;
     }
+    let shared_trace: f64 = sums
+        .iter()
+        .filter(|e| e.3 > 0.0)
+        .map(|(r, k, l, count)| (r * k).trace() - count * l + 3.0 * count)
+        .sum();
     if shared_trace <= 0.0 {
         return None;
     }
     let tau2 = ((closures - explained) / shared_trace).max(0.0);
-    let mut kk = Mat3::zeros();
-    for o in (0..n).filter(|&i| cluster[i] == i) {
-        let ko: Mat3 = (0..n).filter(|&i| cluster[i] == o).map(|i| k[i]).sum();
-        kk += ko * ko.transpose();
+    let mut k_sums = vec![Mat3::zeros(); n];
+    for i in 0..n {
+        k_sums[cluster[i]] += k[i];
     }
+    let kk: Mat3 = k_sums.iter().map(|ko| ko * ko.transpose()).sum();
     Some(BetweenGroupMisfit {
         sigma: tau2.sqrt(),
         covariance: kk * tau2,

@@ -217,7 +217,32 @@ struct Model {
 
 impl Model {
     /// Every test of the model as its touches stand (see the module documentation).
-    fn tests(&self) -> Vec<Test> {
+    /// Every test of the model. Only a statistic beyond the critical value at `level` gets
+    /// its exact p-value (the incomplete beta function is the costly part on a big log);
+    /// the others get 1.
+    fn tests(&self, level: f64) -> Vec<Test> {
+        let mut critical: Vec<((usize, usize), f64)> = Vec::new();
+        let mut p_value = |f: f64, d1: usize, d2: usize| {
+            let crit = match critical.iter().find(|(d, _)| *d == (d1, d2)) {
+                Some((_, c)) => *c,
+                None => {
+                    let c = if level > 0.0 {
+                        crate::stats::f_quantile(1.0 - level, d1 as f64, d2 as f64)
+                    } else {
+                        f64::INFINITY
+                    };
+                    critical.push(((d1, d2), c));
+                    c
+                }
+            };
+            // Slightly inside the critical value, so that the bisection's tolerance never
+            // hides a p-value just below the level.
+            if f >= crit * (1.0 - 1e-9) {
+                f_upper_tail(f, d1, d2)
+            } else {
+                1.0
+            }
+        };
         let ssr: f64 = self
             .blocks
             .iter()
@@ -252,7 +277,7 @@ impl Model {
                     statistic: f,
                     is_t: false,
                     dof: (1, nu - 1),
-                    p_value: f_upper_tail(f, 1, nu - 1),
+                    p_value: p_value(f, 1, nu - 1),
                     unit: None,
                 });
                 continue;
@@ -290,7 +315,7 @@ impl Model {
                     statistic: if r == 1 { f.sqrt() } else { f },
                     is_t: r == 1,
                     dof: (r, nu - r),
-                    p_value: f_upper_tail(f, r, nu - r),
+                    p_value: p_value(f, r, nu - r),
                     unit: Some((bi, ui)),
                 });
             }
@@ -328,7 +353,7 @@ pub fn detect(input: &MethodInput<'_>, output: &MethodOutput) -> Vec<Outlier> {
             });
         }
     }
-    let m: usize = models.iter().map(|model| model.tests().len()).sum();
+    let m: usize = models.iter().map(|model| model.tests(0.0).len()).sum();
     let level = OUTLIER_FALSE_ALARM_RATE / m.max(1) as f64;
     let flags = |t: &Test| t.p_value < level && t.residual > OUTLIER_FLOOR_M;
     let mut found = Vec::new();
@@ -336,7 +361,7 @@ pub fn detect(input: &MethodInput<'_>, output: &MethodOutput) -> Vec<Outlier> {
         let cap = model.touches() / 10;
         let mut removed = 0;
         loop {
-            let mut flagged: Vec<Test> = model.tests().into_iter().filter(flags).collect();
+            let mut flagged: Vec<Test> = model.tests(level).into_iter().filter(flags).collect();
             let worst = flagged
                 .iter()
                 .enumerate()
