@@ -144,13 +144,32 @@ pub fn closure_test(
         .iter()
         .map(|f| f.info_inv.and_then(|v| v.try_inverse()))
         .collect::<Option<_>>()?;
-    // Normal equations of min Σ (A_i·x + P_i)ᵀ·W_i·(A_i·x + P_i), A_i = [R_i  −I],
-    // in blocks: [Σ RᵀWR  −Σ RᵀW; −Σ WR  Σ W]·[t; c] = [−Σ RᵀWP; Σ WP].
+    let (t, c) = weighted_stacked(
+        fits.iter()
+            .zip(&weights)
+            .map(|(f, w)| (f.group.rotation, f.fit.sphere.center, *w)),
+    )?;
+    let s: f64 = fits
+        .iter()
+        .zip(&weights)
+        .map(|(f, w)| {
+            let r = f.group.rotation * t + f.fit.sphere.center - c;
+            r.dot(&(w * r))
+        })
+        .sum();
+    Consistency::f_test(s, 3 * n - 6, noise_ss, noise_dof)
+}
+
+/// The weighted stacked solve: `(t, c)` minimising `Σ (R_i·t + P_i − c)ᵀ·W_i·(R_i·t + P_i − c)`
+/// over triples `(R_i, P_i, W_i)`; `None` when the normal matrix is singular.
+pub fn weighted_stacked(
+    groups: impl IntoIterator<Item = (Mat3, Vec3, Mat3)>,
+) -> Option<(Vec3, Vec3)> {
+    // Normal equations in blocks, A_i = [R_i  −I]:
+    // [Σ RᵀWR  −Σ RᵀW; −Σ WR  Σ W]·[t; c] = [−Σ RᵀWP; Σ WP].
     let (mut tt, mut tc, mut cc) = (Mat3::zeros(), Mat3::zeros(), Mat3::zeros());
     let (mut bt, mut bc) = (Vec3::zeros(), Vec3::zeros());
-    for (f, w) in fits.iter().zip(&weights) {
-        let r = f.group.rotation;
-        let p = f.fit.sphere.center;
+    for (r, p, w) in groups {
         let rtw = r.transpose() * w;
         tt += rtw * r;
         tc -= rtw;
@@ -166,17 +185,10 @@ pub fn closure_test(
     });
     let rhs = Vec6::from_fn(|i, _| if i < 3 { bt[i] } else { bc[i - 3] });
     let x = normal.cholesky()?.solve(&rhs);
-    let t: Vec3 = x.fixed_rows::<3>(0).into_owned();
-    let c: Vec3 = x.fixed_rows::<3>(3).into_owned();
-    let s: f64 = fits
-        .iter()
-        .zip(&weights)
-        .map(|(f, w)| {
-            let r = f.group.rotation * t + f.fit.sphere.center - c;
-            r.dot(&(w * r))
-        })
-        .sum();
-    Consistency::f_test(s, 3 * n - 6, noise_ss, noise_dof)
+    Some((
+        x.fixed_rows::<3>(0).into_owned(),
+        x.fixed_rows::<3>(3).into_owned(),
+    ))
 }
 
 /// The between-group scatter of a random-effects model and what it adds to the TCP's

@@ -42,7 +42,7 @@
 use super::consistency::Consistency;
 use super::group_fit::{center_information_inverse, fit_group};
 use super::{CalibrationOptions, SphereFit, StylusInput};
-use crate::math::{Mat3, Mat6, Vec3, Vec6, rotation_angle_between, to_mm};
+use crate::math::{Mat3, Vec3, rotation_angle_between, to_mm};
 use crate::touchlog::{OrientationFormat, PositionUnit, TouchKind, TouchLog};
 
 /// The factor by which an alternative reading must reduce the closures' mean square.
@@ -374,28 +374,14 @@ fn closures(styli: &[Vec<GroupData>], rotations: &[Vec<Mat3>]) -> Option<(f64, f
 /// `Σ r_iᵀ·W_i·r_i` at the weighted stacked solution (as in
 /// [`super::consistency::closure_test`], with any rotations).
 fn weighted_closure(groups: &[GroupData], rotations: &[Mat3]) -> Option<f64> {
-    let (mut tt, mut tc, mut cc) = (Mat3::zeros(), Mat3::zeros(), Mat3::zeros());
-    let (mut bt, mut bc) = (Vec3::zeros(), Vec3::zeros());
-    for (g, r) in groups.iter().zip(rotations) {
-        let w = g.weight?;
-        let p = g.center;
-        let rtw = r.transpose() * w;
-        tt += rtw * r;
-        tc -= rtw;
-        cc += w;
-        bt -= rtw * p;
-        bc += w * p;
-    }
-    let normal = Mat6::from_fn(|i, j| match (i < 3, j < 3) {
-        (true, true) => tt[(i, j)],
-        (true, false) => tc[(i, j - 3)],
-        (false, true) => tc[(j, i - 3)],
-        (false, false) => cc[(i - 3, j - 3)],
-    });
-    let rhs = Vec6::from_fn(|i, _| if i < 3 { bt[i] } else { bc[i - 3] });
-    let x = normal.cholesky()?.solve(&rhs);
-    let t: Vec3 = x.fixed_rows::<3>(0).into_owned();
-    let c: Vec3 = x.fixed_rows::<3>(3).into_owned();
+    let weights: Vec<Mat3> = groups.iter().map(|g| g.weight).collect::<Option<_>>()?;
+    let (t, c) = super::consistency::weighted_stacked(
+        groups
+            .iter()
+            .zip(rotations)
+            .zip(&weights)
+            .map(|((g, r), w)| (*r, g.center, *w)),
+    )?;
     Some(
         groups
             .iter()
