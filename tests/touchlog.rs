@@ -390,3 +390,22 @@ fn a_radius_given_twice_must_agree() {
     .unwrap();
     assert_eq!(log.sphere_radius, Some(mm(12.7)));
 }
+
+/// A simulated log's truth names the effective TCP and, where the robot's error moved it,
+/// the tool file's; both survive a write and a read.
+#[test]
+fn truth_lines_carry_the_effective_and_the_tool_file_tcp() {
+    let text = "# truth: stylus=main tcp_mm=1,2,3.5 tool_file_tcp_mm=1,2,3\n# sphere_radius_mm=12.5, ball_radius_mm=1.0\nstylus,group,kind,x_mm,y_mm,z_mm,a_deg,b_deg,c_deg\nmain,1,point,0,0,0,0,0,0\n";
+    let log =
+        tcpcal::touchlog::parse_touch_log(text.as_bytes(), std::path::Path::new("t.csv")).unwrap();
+    assert_eq!(log.truth.tcp[0].1, tcpcal::math::vec_mm(1.0, 2.0, 3.5));
+    assert_eq!(
+        log.truth.tool_file_tcp[0].1,
+        tcpcal::math::vec_mm(1.0, 2.0, 3.0)
+    );
+    let written = tcpcal::touchlog::format_touch_log(&log);
+    assert!(
+        written.contains("# truth: stylus=main tcp_mm=1,2,3.5 tool_file_tcp_mm=1,2,3"),
+        "{written}"
+    );
+}

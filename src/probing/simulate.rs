@@ -78,7 +78,16 @@ pub fn simulate_calibration<R: Rng + ?Sized>(
     for s in &mut log.styli {
         if let Some((_, t)) = world.tool.stylus(&s.name) {
             s.ball_radius = Some(t.ball_radius);
-            log.truth.tcp.push((s.name.clone(), t.ball_center));
+            let effective = world
+                .robot
+                .errors
+                .effective_tcp(&world.robot.nominal, &t.ball_center);
+            if effective != t.ball_center {
+                log.truth
+                    .tool_file_tcp
+                    .push((s.name.clone(), t.ball_center));
+            }
+            log.truth.tcp.push((s.name.clone(), effective));
         }
     }
     log.truth.sphere_center = Some(world.scene.sphere_center);

@@ -98,6 +98,10 @@ impl KinematicErrors {
         let along_axis =
             (nominal.origins[last].rotation.transpose() * self.origin_translation_m[last]).z;
         let about_axis = self.joint_zero_offset_rad[last] + self.origin_rotation_rad[last].z;
+        if along_axis == 0.0 && about_axis == 0.0 {
+            // Exactly the tool file's TCP, not the same through rounding.
+            return *tcp;
+        }
         let error = Pose::from_translation(Vec3::new(0.0, 0.0, along_axis))
             * Pose::from_rotation(crate::math::rot_z(about_axis));
         let flange = nominal.flange;

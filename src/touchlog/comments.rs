@@ -38,7 +38,7 @@ pub enum CommentLine {
     /// A radii line: its items in order.
     Radii(Vec<RadiusItem>),
     /// `# truth: stylus=NAME tcp_mm=x,y,z`.
-    TruthTcp(String, Vec3),
+    TruthTcp(String, Vec3, Option<Vec3>),
     /// `# truth: sphere_center_mm=x,y,z`.
     TruthSphereCenter(Vec3),
     /// Any other comment, kept verbatim.
@@ -169,6 +169,7 @@ pub fn parse_positive_mm(key: &str, value: &str) -> Result<f64, String> {
 fn parse_truth(text: &str) -> Result<CommentLine, String> {
     let mut stylus = None;
     let mut tcp = None;
+    let mut tool_file = None;
     for item in text.split_whitespace() {
         let (key, value) = item
             .split_once('=')
@@ -176,18 +177,19 @@ fn parse_truth(text: &str) -> Result<CommentLine, String> {
         match key {
             "stylus" => stylus = Some(value.to_string()),
             "tcp_mm" => tcp = Some(parse_vec_mm(key, value)?),
+            "tool_file_tcp_mm" => tool_file = Some(parse_vec_mm(key, value)?),
             "sphere_center_mm" => {
                 return Ok(CommentLine::TruthSphereCenter(parse_vec_mm(key, value)?));
             }
             _ => {
                 return Err(format!(
-                    "truth: unknown key `{key}` (known: stylus, tcp_mm, sphere_center_mm)"
+                    "truth: unknown key `{key}` (known: stylus, tcp_mm, tool_file_tcp_mm, sphere_center_mm)"
                 ));
             }
         }
     }
     match (stylus, tcp) {
-        (Some(s), Some(t)) => Ok(CommentLine::TruthTcp(s, t)),
+        (Some(s), Some(t)) => Ok(CommentLine::TruthTcp(s, t, tool_file)),
         _ => Err("truth: expected `stylus=NAME tcp_mm=x,y,z` or `sphere_center_mm=x,y,z`".into()),
     }
 }

@@ -316,8 +316,12 @@ impl Group {
 /// Statements about the truth behind a simulated log (`# truth:` comment lines).
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Truth {
-    /// True TCPs (metres) by stylus name.
+    /// True TCPs (metres) by stylus name: the effective TCP of a simulated robot (the tool
+    /// file's TCP with the part of the robot's error that no data can tell from a TCP
+    /// absorbed), which a calibration converges to.
     pub tcp: Vec<(String, Vec3)>,
+    /// The tool file's TCPs (metres) by stylus name, when they differ from `tcp`.
+    pub tool_file_tcp: Vec<(String, Vec3)>,
     /// The true sphere centre (metres).
     pub sphere_center: Option<Vec3>,
 }

@@ -380,7 +380,12 @@ fn read_comments(text: &str, file: &Path) -> Result<Comments> {
                     }
                 }
             }
-            CommentLine::TruthTcp(name, t) => truth.tcp.push((name, t)),
+            CommentLine::TruthTcp(name, t, tool_file) => {
+                if let Some(f) = tool_file {
+                    truth.tool_file_tcp.push((name.clone(), f));
+                }
+                truth.tcp.push((name, t));
+            }
             CommentLine::TruthSphereCenter(c) => truth.sphere_center = Some(c),
             CommentLine::Other(s) => others.push(s),
         }

@@ -18,7 +18,15 @@ pub fn format_touch_log(log: &TouchLog) -> String {
         let _ = writeln!(out, "#{c}");
     }
     for (name, t) in &log.truth.tcp {
-        let _ = writeln!(out, "# truth: stylus={name} tcp_mm={}", mm3(t));
+        let tool_file = log
+            .truth
+            .tool_file_tcp
+            .iter()
+            .find(|(n, _)| n == name)
+            .map_or(String::new(), |(_, f)| {
+                format!(" tool_file_tcp_mm={}", mm3(f))
+            });
+        let _ = writeln!(out, "# truth: stylus={name} tcp_mm={}{tool_file}", mm3(t));
     }
     if let Some(c) = &log.truth.sphere_center {
         let _ = writeln!(out, "# truth: sphere_center_mm={}", mm3(c));
