@@ -249,10 +249,7 @@ fn fit_groups<'a>(
     options: &CalibrationOptions,
 ) -> Result<Vec<FittedGroup<'a>>> {
     let name = &log.styli[stylus].name;
-    let rho = log
-        .sphere_radius
-        .zip(log.styli[stylus].ball_radius)
-        .map(|(a, b)| a + b);
+    let rho = super::method::known_rho(log, stylus);
     if fit == SphereFit::KnownRadius && rho.is_none() {
         return Err(Error::degenerate(
             name.clone(),

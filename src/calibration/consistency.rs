@@ -211,17 +211,17 @@ pub struct BetweenGroupMisfit {
 /// orientations to groups, `E[Σ|r_i|²] = s²·Σ tr(Q_ii·V_i) + τ²·tr(Q·Z·Zᵀ)`, so
 /// `τ² = max(0, (Σ|r_i|² − s²·Σ tr(Q_ii·V_i)) / tr(Q·Z·Zᵀ))` on `3m − 6` degrees of
 /// freedom for `m` distinct orientations. `k` are the method's maps from each `P_i` to
-/// `t` (`t = Σ K_i·P_i + …`), so the misfit adds `τ²·Σ_o (Σ_{i∈o} K_i)(Σ_{i∈o} K_i)ᵀ`.
+/// `t` (`t = Σ K_i·P_i + …`; `None`: the stacked solve's), so the misfit adds `τ²·Σ_o (Σ_{i∈o} K_i)(Σ_{i∈o} K_i)ᵀ`.
 /// `duplicates` are the sets of groups at one orientation ([`super::PoseDesign`]).
 /// `None` with fewer than 3 distinct orientations or a singular design.
 pub fn between_group_misfit(
     fits: &[FittedGroup<'_>],
     noise_variance: f64,
-    k: &[Mat3],
+    k: Option<&[Mat3]>,
     duplicates: &[Vec<usize>],
 ) -> Option<BetweenGroupMisfit> {
     let n = fits.len();
-    if k.len() != n {
+    if k.is_some_and(|k| k.len() != n) {
         return None;
     }
     // The orientation (cluster) of every group.
@@ -279,7 +279,7 @@ pub fn between_group_misfit(
     let tau2 = ((closures - explained) / shared_trace).max(0.0);
     let mut k_sums = vec![Mat3::zeros(); n];
     for i in 0..n {
-        k_sums[cluster[i]] += k[i];
+        k_sums[cluster[i]] += k.map_or(stacked[i].0, |k| k[i]);
     }
     let kk: Mat3 = k_sums.iter().map(|ko| ko * ko.transpose()).sum();
     Some(BetweenGroupMisfit {

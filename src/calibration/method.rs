@@ -95,8 +95,14 @@ pub struct StylusInput<'a> {
 impl StylusInput<'_> {
     /// `ρ = sphere radius + ball radius` when both are known, metres.
     pub fn known_rho(&self, log: &TouchLog) -> Option<f64> {
-        Some(log.sphere_radius? + log.styli[self.index].ball_radius?)
+        known_rho(log, self.index)
     }
+}
+
+/// `ρ = sphere radius + ball radius` of `log`'s stylus `stylus` when both are known,
+/// metres.
+pub fn known_rho(log: &TouchLog, stylus: usize) -> Option<f64> {
+    Some(log.sphere_radius? + log.styli[stylus].ball_radius?)
 }
 
 /// What a method gets: the log, the options and every stylus it is to calibrate.

@@ -62,11 +62,16 @@ fn two_step_stylus(
     let (tcp, center, coefficients) = step2
         .solve(&pairs)
         .ok_or_else(|| degenerate_design(&name))?;
-    let covariance = propagated_covariance(&name, fits, &coefficients, warnings);
     let (ssr, dof) = within_group_scatter(fits);
     let variance = if dof > 0 { ssr / dof as f64 } else { f64::NAN };
+    let covariance = propagated_covariance(&name, fits, &coefficients, variance, warnings);
     let consistency = closure_test(fits, ssr, dof);
-    let misfit = between_group_misfit(fits, variance, &coefficients, &stylus.design.duplicates);
+    let misfit = between_group_misfit(
+        fits,
+        variance,
+        Some(&coefficients),
+        &stylus.design.duplicates,
+    );
     let mut groups = Vec::with_capacity(fits.len());
     let mut residuals = Vec::with_capacity(log.len());
     for (gi, f) in fits.iter().enumerate() {
@@ -120,11 +125,10 @@ fn propagated_covariance(
     name: &str,
     fits: &[FittedGroup<'_>],
     coefficients: &[Mat3],
+    variance: f64,
     warnings: &mut Warnings,
 ) -> Mat3 {
-    let (ssr, dof) = within_group_scatter(fits);
-    let variance = if dof > 0 { ssr / dof as f64 } else { f64::NAN };
-    if dof == 0 {
+    if variance.is_nan() {
         warnings.push("no redundancy", format!(
             "stylus `{name}`: every group has exactly as many touches as its sphere fit has unknowns, so nothing is left to estimate the noise: the uncertainty is unknown (add touches)"
         ));

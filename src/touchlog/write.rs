@@ -100,26 +100,8 @@ fn mm3(v: &crate::math::Vec3) -> String {
 
 fn write_orientation(out: &mut String, format: OrientationFormat, r: &Mat3) {
     let _ = match format {
-        OrientationFormat::Abc => {
-            let (a, b, c) = matrix_to_abc(r);
-            write!(
-                out,
-                "{},{},{}",
-                a.to_degrees(),
-                b.to_degrees(),
-                c.to_degrees()
-            )
-        }
-        OrientationFormat::Rpy => {
-            let (roll, pitch, yaw) = matrix_to_rpy(r);
-            write!(
-                out,
-                "{},{},{}",
-                roll.to_degrees(),
-                pitch.to_degrees(),
-                yaw.to_degrees()
-            )
-        }
+        OrientationFormat::Abc => degrees(out, matrix_to_abc(r)),
+        OrientationFormat::Rpy => degrees(out, matrix_to_rpy(r)),
         OrientationFormat::Wpr => degrees(out, matrix_to_wpr(r)),
         OrientationFormat::EulerXyz => degrees(out, matrix_to_euler_xyz(r)),
         OrientationFormat::EulerZyz => degrees(out, matrix_to_euler_zyz(r)),
@@ -133,13 +115,7 @@ fn write_orientation(out: &mut String, format: OrientationFormat, r: &Mat3) {
         }
         OrientationFormat::RotationVectorDeg => {
             let v = matrix_to_rotvec(r);
-            write!(
-                out,
-                "{},{},{}",
-                v.x.to_degrees(),
-                v.y.to_degrees(),
-                v.z.to_degrees()
-            )
+            degrees(out, (v.x, v.y, v.z))
         }
     };
 }

@@ -67,7 +67,13 @@ impl CalibrationMethod for Joint {
         } else {
             f64::NAN
         };
-        let consistency = pooled_test(input, solution.cost, dof);
+        // Each stylus's groups' own scatter (sum of squares, dof), computed once.
+        let scatter: Vec<(f64, usize)> = input
+            .styli
+            .iter()
+            .map(|s| within_group_scatter(&s.fits))
+            .collect();
+        let consistency = pooled_test(&scatter, solution.cost, dof);
         let styli = input
             .styli
             .iter()
@@ -81,7 +87,7 @@ impl CalibrationMethod for Joint {
                 if consistency.is_some_and(|c| c.rejects()) {
                     // The pooled residual then holds the misfit too: the scatter is the
                     // groups' own, and the driver adds the misfit once.
-                    let (ss, within_dof) = within_group_scatter(&s.fits);
+                    let (ss, within_dof) = scatter[k];
                     if within_dof > 0 {
                         result.covariance_from_scatter =
                             solver.tcp_information_inverse(k) * (ss / within_dof as f64);
@@ -89,7 +95,7 @@ impl CalibrationMethod for Joint {
                     }
                 }
                 result.consistency = consistency;
-                result.misfit = stylus_misfit(s);
+                result.misfit = stylus_misfit(s, scatter[k]);
                 result
             })
             .collect();
@@ -107,28 +113,18 @@ impl CalibrationMethod for Joint {
 /// of freedom is the misfit: it grows with a robot error, a moved sphere, a wrong
 /// convention, and a wrong nominal radius. One test for the whole log (the centre is
 /// shared), reported for every stylus.
-fn pooled_test(input: &MethodInput<'_>, joint_ss: f64, joint_dof: usize) -> Option<Consistency> {
-    let (mut ss, mut dof) = (0.0, 0);
-    for s in &input.styli {
-        let (a, b) = within_group_scatter(&s.fits);
-        ss += a;
-        dof += b;
-    }
+fn pooled_test(scatter: &[(f64, usize)], joint_ss: f64, joint_dof: usize) -> Option<Consistency> {
+    let ss: f64 = scatter.iter().map(|(a, _)| a).sum();
+    let dof: usize = scatter.iter().map(|(_, b)| b).sum();
     Consistency::f_test(joint_ss - ss, joint_dof.checked_sub(dof)?, ss, dof)
 }
 
 /// The between-group misfit of a stylus's groups, propagated to its TCP as the stacked
 /// solve of the same groups would (the joint estimate moves with a group's offset as
 /// the stacked one does, to first order).
-fn stylus_misfit(s: &StylusInput<'_>) -> Option<BetweenGroupMisfit> {
-    let (ss, dof) = within_group_scatter(&s.fits);
+fn stylus_misfit(s: &StylusInput<'_>, (ss, dof): (f64, usize)) -> Option<BetweenGroupMisfit> {
     let variance = if dof > 0 { ss / dof as f64 } else { f64::NAN };
-    let rotations: Vec<_> = s.fits.iter().map(|f| f.group.rotation).collect();
-    let k: Vec<_> = tcp_stacked::coefficients(&rotations)?
-        .into_iter()
-        .map(|(k, _)| k)
-        .collect();
-    between_group_misfit(&s.fits, variance, &k, &s.design.duplicates)
+    between_group_misfit(&s.fits, variance, None, &s.design.duplicates)
 }
 
 /// The start (each stylus's stacked solution, the mean of their centres) and the touches.
