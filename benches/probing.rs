@@ -8,16 +8,18 @@ use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use std::hint::black_box;
 use std::path::Path;
 use tcpcal::probing::simulate::{CalibrationKinds, simulate_calibration};
+use tcpcal::probing::streams::TrialStreams;
 use tcpcal::probing::touch::{ProbingModels, simulate_touch};
-use tcpcal::probing::trial_rng;
 use tcpcal::scenario::Scenario;
 
 fn benches(c: &mut Criterion) {
     let text = "[robot_noise]\nrepeatability_rp_mm = 0.05\n[controller]\ncycle_ms = 2.0\n[probe]\nrepeatability_2sigma_um = 1.0\n[robot.kinematic_errors]\norigin_translation_mm = { normal = { mean = 0.0, std = 0.1 } }\n";
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/bench.toml");
     let s = Scenario::from_toml_str(text, &path).expect("scenario");
-    let mut rng = trial_rng(1, 0);
-    let world = s.trial_world(&mut rng).expect("world");
+    let streams = TrialStreams::new(1, 0);
+    let world = s.trial_world(&mut streams.robot()).expect("world");
+    let calibration = streams.calibration(0);
+    let mut rng = calibration.touch(0, 0, 0);
     let models = ProbingModels {
         record_joints: true,
         ..ProbingModels::from(&s)
@@ -80,7 +82,7 @@ fn benches(c: &mut Criterion) {
                     sphere: true,
                     pin: true,
                 },
-                &mut rng,
+                &calibration,
             )
             .map(|c| c.log.len())
         })

@@ -406,3 +406,10 @@ fn every_registered_method_is_reachable_by_name() {
     let err = "nope".parse::<Method>().unwrap_err();
     assert!(err.contains(&names.join(", ")), "{err}");
 }
+
+#[test]
+fn the_default_joint_solver_is_the_documented_one() {
+    // `JointSolver::default()` once ran one iteration (`max_iterations` 0, raised to 1).
+    let solver = tcpcal::calibration::tcp_joint::JointSolver::default();
+    assert_eq!(solver.max_iterations, 100);
+}

@@ -3,13 +3,12 @@
 //! collision faults, unreachable poses and determinism.
 
 use crate::util::method;
-use rand::rngs::StdRng;
 use std::path::Path;
 use tcpcal::calibration::{CalibrationOptions, Method, SphereFit, calibrate};
 use tcpcal::math::{Vec3, to_mm};
 use tcpcal::probing::simulate::{CalibrationKinds, SimulatedCalibration, simulate_calibration};
+use tcpcal::probing::streams::{CalibrationStreams, TrialStreams};
 use tcpcal::probing::touch::ProbingModels;
-use tcpcal::probing::trial_rng;
 use tcpcal::scenario::Scenario;
 use tcpcal::touchlog::{TouchLog, format_touch_log};
 use tcpcal::world::World;
@@ -21,9 +20,9 @@ fn scenario(text: &str) -> Scenario {
 }
 
 fn simulate(s: &Scenario, seed: u64, trial: u64) -> SimulatedCalibration {
-    let mut rng = trial_rng(seed, trial);
-    let world = s.trial_world(&mut rng).unwrap();
-    simulate_in(&world, s, &mut rng).unwrap_or_else(|e| panic!("{e}"))
+    let streams = TrialStreams::new(seed, trial);
+    let world = s.trial_world(&mut streams.robot()).unwrap();
+    simulate_in(&world, s, &streams.calibration(0)).unwrap_or_else(|e| panic!("{e}"))
 }
 
 /// One calibration of scenario `s`'s styli in `world` (sphere touches, and pin
@@ -31,7 +30,7 @@ fn simulate(s: &Scenario, seed: u64, trial: u64) -> SimulatedCalibration {
 fn simulate_in(
     world: &World,
     s: &Scenario,
-    rng: &mut StdRng,
+    streams: &CalibrationStreams,
 ) -> tcpcal::Result<SimulatedCalibration> {
     simulate_calibration(
         world,
@@ -46,7 +45,7 @@ fn simulate_in(
             sphere: true,
             pin: s.pin_enabled,
         },
-        rng,
+        streams,
     )
 }
 
@@ -206,11 +205,11 @@ fn kinematic_errors_bias_the_tcp_while_repeats_stay_close() {
     let s = scenario(
         "[robot.kinematic_errors]\norigin_translation_mm = { normal = { mean = 0.0, std = 0.3 } }\norigin_rotation_deg = { normal = { mean = 0.0, std = 0.02 } }\n[robot_noise]\nrepeatability_rp_mm = 0.01\n[pin]\nenabled = false\n",
     );
-    let mut rng = trial_rng(7, 0);
-    let world = s.trial_world(&mut rng).unwrap();
+    let streams = TrialStreams::new(7, 0);
+    let world = s.trial_world(&mut streams.robot()).unwrap();
     let mut estimates = Vec::new();
-    for _ in 0..4 {
-        let sim = simulate_in(&world, &s, &mut rng).unwrap();
+    for repeat in 0..4 {
+        let sim = simulate_in(&world, &s, &streams.calibration(repeat)).unwrap();
         let r = calibrate(
             &sim.log,
             &CalibrationOptions {
@@ -252,9 +251,9 @@ fn a_stem_hitting_the_sphere_is_a_collision_fault() {
 #[test]
 fn an_unreachable_orientation_is_an_error_naming_it() {
     let s = scenario("[sphere]\ncenter_mm = [245.1, 1250.0, 284.0]\n[pin]\nenabled = false\n");
-    let mut rng = trial_rng(1, 0);
-    let world = s.trial_world(&mut rng).unwrap();
-    let err = simulate_in(&world, &s, &mut rng).unwrap_err();
+    let streams = TrialStreams::new(1, 0);
+    let world = s.trial_world(&mut streams.robot()).unwrap();
+    let err = simulate_in(&world, &s, &streams.calibration(0)).unwrap_err();
     let msg = err.to_string();
     assert!(
         msg.contains("orientation 1 (A, B, C = -180.0°, 0.0°, -180.0°)")
@@ -294,13 +293,13 @@ fn manual_alignment_with_operator_noise_scatters_like_its_model() {
     );
     let (lateral, depth, wobble) = (0.1_f64, 0.2_f64, 0.05_f64);
     let sigma_mm = Vec3::new(lateral.hypot(wobble), depth.hypot(wobble), lateral);
-    let world = s.trial_world(&mut trial_rng(3, 0)).unwrap();
+    let world = s.trial_world(&mut TrialStreams::new(3, 0).robot()).unwrap();
     let models = ProbingModels::from(&s);
     let t = world.tool.styli[0].ball_center;
     const N: usize = 400;
     let errors: Vec<Vec3> = (0..N)
         .map(|i| {
-            let mut rng = trial_rng(11, i as u64);
+            let mut rng = CalibrationStreams::from_seed(11).alignment(0, i);
             let rotation = s.procedure.orientations[i % s.procedure.orientations.len()];
             let mut seed = s.procedure.ik_seed;
             let (_, q) = s

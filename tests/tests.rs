@@ -9,6 +9,7 @@ mod allocation;
 
 mod calibration;
 mod cli;
+mod configuration;
 mod controllers;
 mod convention;
 mod outliers;
@@ -18,6 +19,7 @@ mod robot;
 mod rotations;
 mod snapshots;
 mod sphere_fit;
+mod streams;
 mod study;
 mod touchlog;
 mod uncertainty;

@@ -195,13 +195,20 @@ pub enum JointFailure {
 }
 
 /// A reusable joint solver (its buffers are kept between calls).
-#[derive(Debug, Default)]
+#[derive(Debug)]
 pub struct JointSolver {
     blocks: Vec<Block>,
     spare: Vec<Block>,
     trial: JointState,
     /// Maximum Levenberg–Marquardt iterations (default: 100).
     pub max_iterations: usize,
+}
+
+impl Default for JointSolver {
+    /// [`JointSolver::new`]: at most 100 iterations.
+    fn default() -> Self {
+        Self::new()
+    }
 }
 
 impl JointSolver {

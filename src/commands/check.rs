@@ -4,9 +4,10 @@
 
 use crate::calibration::pose_design::{PoseDesign, WEAK_SINGULAR_VALUE};
 use crate::error::{Error, Result};
+use crate::probing::configuration::{start_pin_alignment, start_sphere_group};
 use crate::probing::procedure::Procedure;
 use crate::probing::touch::{ProbingModels, simulate_touch};
-use crate::robot::Pose;
+use crate::robot::{ArmConfiguration, Joints, Pose, Robot, kuka_turn};
 use crate::scenario::Scenario;
 use crate::study::trial::{TrialContext, TrialWorlds};
 use crate::world::World;
@@ -48,7 +49,7 @@ pub fn check(path: &Path) -> Result<String> {
     );
     write_pose_design(&mut out, &s);
     for &k in &s.styli {
-        let ok = check_touches(
+        let (ok, starts) = check_touches(
             &world,
             &models,
             &s.procedure,
@@ -63,12 +64,19 @@ pub fn check(path: &Path) -> Result<String> {
             world.tool.styli[k].name,
             s.procedure.orientations.len() * s.procedure.touches_per_group
         );
+        write_configurations(
+            &mut out,
+            &world.robot,
+            &s.procedure,
+            &world.tool.styli[k].name,
+            &starts,
+        );
     }
     if s.study.verification_measurements > 0 {
         check_verification(&mut out, &s, &world, &models, &mut rng, &mut problems)?;
     }
     if s.pin_enabled {
-        check_pin_alignment(&s, &world, &mut problems);
+        check_pin_alignment(&mut out, &s, &world, &mut problems);
     }
     if !problems.is_empty() {
         return Err(Error::Pose {
@@ -143,7 +151,7 @@ fn check_verification(
             .iter()
             .find(|(j, _)| *j == k)
             .map_or(&context.verification, |(_, p)| p);
-        let ok = check_touches(
+        let (ok, _) = check_touches(
             station,
             models,
             procedure,
@@ -162,30 +170,98 @@ fn check_verification(
     Ok(())
 }
 
-/// Adds a problem for every orientation at which a stylus tip cannot be put on the pin.
-fn check_pin_alignment(s: &Scenario, world: &World, problems: &mut Vec<String>) {
-    let mut seed = s.procedure.ik_seed;
-    for (g, r) in s.procedure.orientations.iter().enumerate() {
-        for &k in &s.styli {
-            let target = world.scene.pin_tip - r * world.tool.styli[k].ball_center;
-            if let Err(e) = world
-                .robot
-                .inverse_nominal(&Pose::new(*r, target), &seed)
-                .map(|q| seed = q)
-            {
-                problems.push(format!(
-                    "stylus `{}`, pin alignment at orientation {}: {e}",
-                    world.tool.styli[k].name,
-                    g + 1
-                ));
+/// Adds a problem for every orientation at which a stylus tip cannot be put on the pin,
+/// and a warning line to `out` where the alignment must change the arm's configuration.
+fn check_pin_alignment(out: &mut String, s: &Scenario, world: &World, problems: &mut Vec<String>) {
+    for &k in &s.styli {
+        let name = &world.tool.styli[k].name;
+        let mut seed = s.procedure.ik_seed;
+        for (g, r) in s.procedure.orientations.iter().enumerate() {
+            seed = s.procedure.group_seed(g, &seed);
+            match start_pin_alignment(world, k, r, &mut seed) {
+                Ok(false) => {}
+                Ok(true) => {
+                    let _ = writeln!(
+                        out,
+                        "warning: stylus `{name}`, pin alignment at {}: no solution on the arm's configuration within the joint limits; it changes to {}",
+                        s.procedure.describe_orientation(g),
+                        describe_configuration(&world.robot, &seed)
+                    );
+                }
+                Err(e) => problems.push(format!(
+                    "stylus `{name}`, pin alignment at {}: {e}",
+                    s.procedure.describe_orientation(g)
+                )),
             }
         }
     }
 }
 
-/// Simulates every touch of `procedure` by stylus `k` in `world` with ideal models;
-/// returns how many are reachable and collision-free, retract pose included, and adds a
-/// line per problem (prefixed by `what`) to `problems`.
+/// The configuration of joints `q`: the three signs, and for arms other than UR the KUKA
+/// `Status`/`Turn` they give.
+fn describe_configuration(robot: &Robot, q: &Joints) -> String {
+    let c: ArmConfiguration = robot.configuration(q);
+    if robot.ur.is_some() {
+        c.describe()
+    } else {
+        format!(
+            "{} (KUKA Status 'B{:03b}', Turn 'B{:06b}')",
+            c.describe(),
+            c.kuka_status(),
+            kuka_turn(q)
+        )
+    }
+}
+
+/// One group's start: its index, the joints of its first touch's start pose, and
+/// whether the arm had to change configuration to get there.
+type GroupStart = (usize, Joints, bool);
+
+/// Writes each group's configuration for stylus `name` and a warning wherever it
+/// changes between groups (forced by a limit, or asked for by per-group seeds).
+fn write_configurations(
+    out: &mut String,
+    robot: &Robot,
+    procedure: &Procedure,
+    name: &str,
+    starts: &[GroupStart],
+) {
+    let mut previous: Option<ArmConfiguration> = None;
+    for &(g, q, forced) in starts {
+        let c = robot.configuration(&q);
+        let deg = q.map(f64::to_degrees);
+        let _ = writeln!(
+            out,
+            "  group {}: {}; joints [{:.1}, {:.1}, {:.1}, {:.1}, {:.1}, {:.1}] deg",
+            g + 1,
+            describe_configuration(robot, &q),
+            deg[0],
+            deg[1],
+            deg[2],
+            deg[3],
+            deg[4],
+            deg[5]
+        );
+        if previous.is_some_and(|p| p != c) || forced {
+            let _ = writeln!(
+                out,
+                "warning: stylus `{name}` changes the arm's configuration at {}{}: a real robot would not, and the robot's kinematic errors differ between configurations",
+                procedure.describe_orientation(g),
+                if forced {
+                    " (no solution on the previous configuration within the joint limits)"
+                } else {
+                    " (procedure.group_ik_seed_deg asks for it)"
+                }
+            );
+        }
+        previous = Some(c);
+    }
+}
+
+/// Simulates every touch of `procedure` by stylus `k` in `world` with ideal models, each
+/// group starting on the arm's configuration as the simulation does; returns how many
+/// touches are reachable and collision-free, retract pose included, and each group's
+/// start, and adds a line per problem (prefixed by `what`) to `problems`.
 fn check_touches(
     world: &World,
     models: &ProbingModels,
@@ -194,13 +270,24 @@ fn check_touches(
     what: &str,
     rng: &mut StdRng,
     problems: &mut Vec<String>,
-) -> usize {
+) -> (usize, Vec<GroupStart>) {
     let stylus = &world.tool.styli[k];
     let axis = (stylus.ball_center - stylus.stem_from).normalize();
     let mut ok = 0;
+    let mut starts = Vec::with_capacity(procedure.orientations.len());
+    let mut seed = procedure.ik_seed;
     for g in 0..procedure.orientations.len() {
-        let mut seed = procedure.ik_seed;
         let orientation = procedure.describe_orientation(g);
+        match start_sphere_group(world, procedure, k, g, &mut seed) {
+            Ok(forced) => starts.push((g, seed, forced)),
+            Err(f) => {
+                problems.push(format!(
+                    "{what}stylus `{}`, {orientation}, start of the group: {f}",
+                    stylus.name
+                ));
+                continue;
+            }
+        }
         for target in procedure.group_targets(g, &axis) {
             let name = format!(
                 "{what}stylus `{}`, {orientation}, touch {}",
@@ -223,7 +310,7 @@ fn check_touches(
                     );
                     match world
                         .robot
-                        .inverse_nominal(&retract, &touch.joints.unwrap_or(procedure.ik_seed))
+                        .inverse_nominal(&retract, &touch.joints.unwrap_or(seed))
                     {
                         Ok(_) => ok += 1,
                         Err(e) => problems.push(format!("{name}, retract pose: {e}")),
@@ -233,5 +320,5 @@ fn check_touches(
             }
         }
     }
-    ok
+    (ok, starts)
 }

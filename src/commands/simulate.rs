@@ -3,8 +3,8 @@
 
 use crate::error::{Error, Result};
 use crate::probing::simulate::{CalibrationKinds, simulate_calibration};
+use crate::probing::streams::TrialStreams;
 use crate::probing::touch::ProbingModels;
-use crate::probing::trial_rng;
 use crate::scenario::Scenario;
 use crate::touchlog::write_touch_log;
 use std::path::Path;
@@ -29,8 +29,9 @@ pub struct SimulateArgs {
 pub fn simulate(scenario_file: &Path, export: &Path, seed: Option<u64>) -> Result<String> {
     let scenario = Scenario::load(scenario_file)?;
     let seed = seed.unwrap_or(scenario.seed);
-    let mut rng = trial_rng(seed, 0);
-    let world = scenario.trial_world(&mut rng)?;
+    // The streams of trial 0 of a study with this seed: the same robot and touches.
+    let streams = TrialStreams::new(seed, 0);
+    let world = scenario.trial_world(&mut streams.robot())?;
     // An exported log carries the recorded joint angles.
     let models = ProbingModels {
         record_joints: true,
@@ -46,7 +47,7 @@ pub fn simulate(scenario_file: &Path, export: &Path, seed: Option<u64>) -> Resul
             sphere: true,
             pin: true,
         },
-        &mut rng,
+        &streams.calibration(0),
     )?;
     let mut log = sim.log;
     if log.is_empty() {

@@ -65,12 +65,7 @@ impl ControllerModel {
     /// phase `phase` in `[0, 1)` (the fraction of a cycle from the last tick to the
     /// signal's arrival): `v·(latency + (1 − phase)·cycle)`.
     pub fn tick_distance(&self, phase: f64) -> f64 {
-        let wait = if self.cycle > 0.0 {
-            (1.0 - phase) * self.cycle
-        } else {
-            0.0
-        };
-        self.approach_speed * (self.latency + wait)
+        self.approach_speed * (self.latency + (1.0 - phase) * self.cycle)
     }
 
     /// The path distance past the trigger at which the pose is recorded.
@@ -82,12 +77,10 @@ impl ControllerModel {
         }
     }
 
-    /// A uniform random tick phase (1 when there is no cycle: no wait).
+    /// A uniform random tick phase in `[0, 1)`. One draw whatever the cycle (with no
+    /// cycle the phase does not matter: [`ControllerModel::tick_distance`] ignores it),
+    /// so that the draws after it do not depend on the cycle.
     pub fn sample_phase<R: Rng + ?Sized>(&self, rng: &mut R) -> f64 {
-        if self.cycle > 0.0 {
-            rng.random::<f64>()
-        } else {
-            1.0
-        }
+        rng.random::<f64>()
     }
 }

@@ -44,10 +44,9 @@ impl Default for OperatorModel {
     }
 }
 
+/// `σ·z` for one standard normal draw `z` (drawn whatever σ, so that the draws after it
+/// do not depend on σ).
 fn gauss<R: Rng + ?Sized>(rng: &mut R, sigma: f64) -> f64 {
-    if sigma == 0.0 {
-        return 0.0;
-    }
     let z: f64 = StandardNormal.sample(rng);
     z * sigma
 }
@@ -128,9 +127,10 @@ impl OperatorModel {
                 q = jog(&p, &q)?;
             }
         }
+        // Three draws whatever the increment (uniform in [−½, ½) per axis).
+        let grid = Vec3::from_fn(|_, _| rng.random::<f64>() - 0.5);
         if self.jog_increment > 0.0 {
-            let h = self.jog_increment;
-            p += Vec3::from_fn(|_, _| rng.random_range(-0.5 * h..0.5 * h));
+            p += grid * self.jog_increment;
             q = jog(&p, &q)?;
         }
         *seed = q;

@@ -75,19 +75,15 @@ impl PretravelModel {
         (self.lateral_mean + lobe) * sin2 + self.axial * cos_t * cos_t
     }
 
-    /// The pretravel of one touch: systematic plus repeatability noise.
+    /// The pretravel of one touch: systematic plus repeatability noise (one draw).
     pub fn sample<R: Rng + ?Sized>(
         &self,
         frame: &StylusFrame,
         direction: &Vec3,
         rng: &mut R,
     ) -> f64 {
-        let noise = if self.repeatability_sigma > 0.0 {
-            let z: f64 = StandardNormal.sample(rng);
-            z * self.repeatability_sigma
-        } else {
-            0.0
-        };
-        self.systematic(frame, direction) + noise
+        // One draw whatever σ, so that the draws after it do not depend on σ.
+        let z: f64 = StandardNormal.sample(rng);
+        self.systematic(frame, direction) + z * self.repeatability_sigma
     }
 }

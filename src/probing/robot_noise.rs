@@ -24,22 +24,17 @@ impl RobotNoise {
     /// ISO 9283 RP of an isotropic 3-D Gaussian per unit per-axis σ.
     pub const RP_PER_SIGMA: f64 = 3.615;
 
-    /// The true flange's offset for one move.
+    /// The true flange's offset for one move (three draws, whatever σ: a σ of 0 still
+    /// consumes them, so that the draws after it do not depend on σ).
     pub fn sample_offset<R: Rng + ?Sized>(&self, rng: &mut R) -> Vec3 {
-        if self.flange_sigma == 0.0 {
-            return Vec3::zeros();
-        }
         Vec3::from_fn(|_, _| {
             let z: f64 = StandardNormal.sample(rng);
             z * self.flange_sigma
         })
     }
 
-    /// The encoder noise added to recorded joint angles.
+    /// The encoder noise added to recorded joint angles (six draws, whatever σ).
     pub fn sample_joint_noise<R: Rng + ?Sized>(&self, rng: &mut R) -> Joints {
-        if self.joint_sigma == 0.0 {
-            return Joints::zeros();
-        }
         Joints::from_fn(|_, _| {
             let z: f64 = StandardNormal.sample(rng);
             z * self.joint_sigma

@@ -2,14 +2,15 @@
 //! touch (and, for the manual method, one pin alignment per orientation), as the touch
 //! log a real cell would record, with the truth written beside it.
 
+use super::configuration::{start_pin_alignment, start_sphere_group};
 use super::operator::OperatorModel;
 use super::procedure::Procedure;
+use super::streams::CalibrationStreams;
 use super::touch::{ProbingModels, TouchFault, simulate_touch};
 use crate::error::{Error, Result};
 use crate::robot::Joints;
 use crate::touchlog::{TouchKind, TouchLog, TouchLogBuilder, TouchRow};
 use crate::world::World;
-use rand::Rng;
 
 /// What to simulate in one calibration.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -27,23 +28,31 @@ pub struct SimulatedCalibration {
     pub log: TouchLog,
     /// Touches that gave no pose, with what happened (never in the log).
     pub faults: Vec<String>,
+    /// Groups (and pin alignments) at which the arm had to change its configuration: no
+    /// solution on the configuration it held was within the joint limits.
+    pub configuration_changes: Vec<String>,
 }
 
-/// Simulates one calibration of `styli` (indices into the world's tool).
+/// Simulates one calibration of `styli` (indices into the world's tool), every touch
+/// and alignment drawing from its own stream of `streams`.
+///
+/// Each stylus starts from the procedure's seed pose; each group then begins on the
+/// configuration the arm holds (or on its own seed's, see [`Procedure::group_seeds`]).
+/// Sphere touches and pin alignments follow separate paths, so simulating one kind does
+/// not change the other.
 ///
 /// # Errors
 /// [`Error::Pose`] naming the stylus, orientation and touch when a pose is unreachable:
 /// the procedure cannot run on this cell. Collision faults and misses are not errors:
 /// they are counted in [`SimulatedCalibration::faults`].
-#[allow(clippy::too_many_arguments)]
-pub fn simulate_calibration<R: Rng + ?Sized>(
+pub fn simulate_calibration(
     world: &World,
     procedure: &Procedure,
     models: &ProbingModels,
     operator: &OperatorModel,
     styli: &[usize],
     kinds: CalibrationKinds,
-    rng: &mut R,
+    streams: &CalibrationStreams,
 ) -> Result<SimulatedCalibration> {
     let per_group =
         usize::from(kinds.sphere) * procedure.touches_per_group + usize::from(kinds.pin);
@@ -51,22 +60,23 @@ pub fn simulate_calibration<R: Rng + ?Sized>(
         world,
         procedure,
         models,
+        streams,
         builder: TouchLogBuilder::with_capacity(
             styli.len() * procedure.orientations.len() * per_group,
         ),
         faults: Vec::new(),
+        configuration_changes: Vec::new(),
     };
-    let mut seed;
     for &k in styli {
+        let mut sphere_seed = procedure.ik_seed;
+        let mut pin_seed = procedure.ik_seed;
         for group in 0..procedure.orientations.len() {
-            // Every group starts from the procedure's seed pose, so that one group's
-            // wrist turns do not carry over into the next group's branch choice.
-            seed = procedure.ik_seed;
             if kinds.sphere {
-                recorder.sphere_group(k, group, &mut seed, rng)?;
+                recorder.sphere_group(k, group, &mut sphere_seed)?;
             }
             if kinds.pin {
-                recorder.pin_alignment(operator, k, group, &mut seed, rng)?;
+                pin_seed = procedure.group_seed(group, &pin_seed);
+                recorder.pin_alignment(operator, k, group, &mut pin_seed)?;
             }
         }
     }
@@ -94,6 +104,7 @@ pub fn simulate_calibration<R: Rng + ?Sized>(
     Ok(SimulatedCalibration {
         log,
         faults: recorder.faults,
+        configuration_changes: recorder.configuration_changes,
     })
 }
 
@@ -102,8 +113,10 @@ struct Recorder<'a> {
     world: &'a World,
     procedure: &'a Procedure,
     models: &'a ProbingModels,
+    streams: &'a CalibrationStreams,
     builder: TouchLogBuilder,
     faults: Vec<String>,
+    configuration_changes: Vec<String>,
 }
 
 impl Recorder<'_> {
@@ -112,17 +125,28 @@ impl Recorder<'_> {
     ///
     /// # Errors
     /// [`Error::Pose`] when a touch is unreachable.
-    fn sphere_group<R: Rng + ?Sized>(
-        &mut self,
-        k: usize,
-        group: usize,
-        seed: &mut Joints,
-        rng: &mut R,
-    ) -> Result<()> {
+    fn sphere_group(&mut self, k: usize, group: usize, seed: &mut Joints) -> Result<()> {
         let (world, procedure) = (self.world, self.procedure);
         let stylus = &world.tool.styli[k];
         let axis = (stylus.ball_center - stylus.stem_from).normalize();
         let label = (group + 1).to_string();
+        let where_ = || {
+            format!(
+                "stylus `{}`, {}",
+                stylus.name,
+                procedure.describe_orientation(group)
+            )
+        };
+        match start_sphere_group(world, procedure, k, group, seed) {
+            Ok(false) => {}
+            Ok(true) => self.configuration_changes.push(where_()),
+            Err(fault) => {
+                return Err(Error::Pose {
+                    pose: format!("{}, start of the group", where_()),
+                    message: fault.to_string(),
+                });
+            }
+        }
         for target in procedure.group_targets(group, &axis) {
             match simulate_touch(
                 world,
@@ -131,7 +155,7 @@ impl Recorder<'_> {
                 &target,
                 procedure.standoff,
                 seed,
-                rng,
+                &mut self.streams.touch(k, group, target.index),
             ) {
                 Ok(touch) => {
                     let mut row =
@@ -170,19 +194,36 @@ impl Recorder<'_> {
     ///
     /// # Errors
     /// [`Error::Pose`] when the alignment pose is unreachable.
-    fn pin_alignment<R: Rng + ?Sized>(
+    fn pin_alignment(
         &mut self,
         operator: &OperatorModel,
         k: usize,
         group: usize,
         seed: &mut Joints,
-        rng: &mut R,
     ) -> Result<()> {
-        let (world, models) = (self.world, self.models);
+        let (world, models, procedure) = (self.world, self.models, self.procedure);
         let stylus = &world.tool.styli[k];
         let label = (group + 1).to_string();
-        let rotation = self.procedure.orientations[group];
-        match operator.align(world, &models.noise, k, &rotation, seed, rng) {
+        let rotation = procedure.orientations[group];
+        let where_ = || {
+            format!(
+                "stylus `{}`, pin alignment at {}",
+                stylus.name,
+                procedure.describe_orientation(group)
+            )
+        };
+        match start_pin_alignment(world, k, &rotation, seed) {
+            Ok(false) => {}
+            Ok(true) => self.configuration_changes.push(where_()),
+            Err(fault) => {
+                return Err(Error::Pose {
+                    pose: where_(),
+                    message: fault.to_string(),
+                });
+            }
+        }
+        let mut rng = self.streams.alignment(k, group);
+        match operator.align(world, &models.noise, k, &rotation, seed, &mut rng) {
             Ok((pose, joints)) => {
                 let mut row = TouchRow::pose(pose.translation, pose.rotation);
                 row.approach = Some(crate::math::Vec3::z() * -1.0);
@@ -196,11 +237,7 @@ impl Recorder<'_> {
                 Ok(())
             }
             Err(fault) => Err(Error::Pose {
-                pose: format!(
-                    "stylus `{}`, pin alignment at {}",
-                    stylus.name,
-                    self.procedure.describe_orientation(group)
-                ),
+                pose: where_(),
                 message: fault.to_string(),
             }),
         }

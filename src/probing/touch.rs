@@ -152,6 +152,13 @@ pub fn simulate_touch<R: Rng + ?Sized>(
     record(world, models, stylus, &path, &contact, rng)
 }
 
+/// The flange pose at the start of the move of `target` by stylus `stylus` (the
+/// stand-off `standoff` before the planned contact), base frame.
+pub fn start_pose(world: &World, stylus: usize, target: &TouchTarget, standoff: f64) -> Pose {
+    let path = TouchPath::plan(world, stylus, target, standoff);
+    Pose::new(path.rotation, path.start)
+}
+
 /// The planned move of one touch: a straight line of the flange at constant
 /// orientation, base frame, from the stand-off toward the nominal contact.
 struct TouchPath<'a> {

@@ -41,10 +41,14 @@ impl Default for Distribution {
 }
 
 impl Distribution {
-    /// One draw.
+    /// One draw. Every kind consumes one number from `rng` (a fixed value too), so that
+    /// the draws after it do not depend on the distribution's kind or parameters.
     pub fn sample<R: rand::Rng + ?Sized>(&self, rng: &mut R) -> f64 {
         match *self {
-            Distribution::Fixed(v) => v,
+            Distribution::Fixed(v) => {
+                let _: f64 = StandardUniform.sample(rng);
+                v
+            }
             Distribution::Normal { mean, std } => {
                 let z: f64 = StandardNormal.sample(rng);
                 mean + std * z

@@ -6,6 +6,7 @@
 //! All quantities are SI: metres and radians.
 
 pub mod chain;
+pub mod configuration;
 pub mod distribution;
 pub mod error_model;
 pub mod fast_trig;
@@ -17,6 +18,7 @@ pub mod pose;
 pub mod urdf;
 
 pub use chain::{Chain, JOINT_COUNT, Jacobian, Joints};
+pub use configuration::{ArmConfiguration, ConfigurationReference, kuka_turn};
 pub use distribution::Distribution;
 pub use error_model::{KinematicErrorModel, KinematicErrors};
 pub use ik_dls::{DlsOptions, solve_dls};
@@ -44,6 +46,8 @@ pub struct Robot {
     /// The kinematic errors that make `truth` differ from `nominal` (all zero for
     /// [`Robot::new`]).
     pub errors: KinematicErrors,
+    /// What the nominal chain's configuration signs are measured against.
+    pub configuration_reference: ConfigurationReference,
 }
 
 impl Robot {
@@ -58,6 +62,7 @@ impl Robot {
         Robot {
             truth: errors.apply(&nominal),
             ur: UrGeometry::from_chain(&nominal),
+            configuration_reference: ConfigurationReference::of(&nominal),
             nominal,
             model,
             errors,
@@ -89,6 +94,40 @@ impl Robot {
     /// [`IkError`] saying why the pose cannot be reached.
     pub fn inverse_nominal(&self, target: &Pose, seed: &Joints) -> Result<Joints, IkError> {
         inverse_nearest(&self.nominal, self.ur.as_ref(), target, seed)
+    }
+
+    /// The configuration (inverse-kinematics branch) of joint angles `q` on the nominal
+    /// chain.
+    pub fn configuration(&self, q: &Joints) -> ArmConfiguration {
+        self.configuration_reference
+            .configuration(&self.nominal, self.ur.as_ref(), q)
+    }
+
+    /// Inverse kinematics of the nominal chain that keeps the configuration of `seed`, as
+    /// a controller moving from `seed` to `target` does: for UR arms the nearest
+    /// closed-form solution on `seed`'s branch (the nearest of all when no solution on
+    /// that branch is within the limits), damped least squares from `seed` otherwise.
+    /// Returns the joints and whether the configuration changed.
+    ///
+    /// # Errors
+    /// [`IkError`] saying why the pose cannot be reached.
+    pub fn inverse_keeping_configuration(
+        &self,
+        target: &Pose,
+        seed: &Joints,
+    ) -> Result<(Joints, bool), IkError> {
+        let wanted = self.configuration(seed);
+        let q = match self.ur.as_ref() {
+            Some(g) => {
+                let solutions = solve_ur_within_limits(g, &self.nominal, target, seed)?;
+                let all = solutions.as_slice();
+                *all.iter()
+                    .find(|q| self.configuration(q) == wanted)
+                    .unwrap_or(&all[0])
+            }
+            None => solve_dls(&self.nominal, target, seed, &DlsOptions::default())?,
+        };
+        Ok((q, self.configuration(&q) != wanted))
     }
 }
 

@@ -1,10 +1,11 @@
 //! `[procedure]`: the calibration orientations and the touch pattern.
 
 use super::context::Ctx;
-use super::raw::RawProcedure;
+use super::raw::{RawConfiguration, RawProcedure};
 use crate::error::Result;
 use crate::math::{Mat3, abc_to_matrix, deg, mm, rot_x};
 use crate::probing::procedure::{Procedure, random_orientations};
+use crate::robot::Joints;
 
 /// The procedure, SI units; `seed` draws random orientations, `ik_seed_deg` is
 /// `robot.ik_seed_deg`.
@@ -32,7 +33,43 @@ pub(super) fn validate(
         standoff: mm(ctx.positive("procedure.standoff_mm", pr.standoff_mm)?),
         retract: mm(ctx.positive("procedure.retract_mm", pr.retract_mm)?),
         ik_seed: ik_seed_deg.map(deg).into(),
+        group_seeds: group_seeds(pr, ctx)?,
     })
+}
+
+/// `procedure.group_ik_seed_deg` with `configuration = "per_group"` (one seed per
+/// orientation), `None` with `keep`.
+fn group_seeds(pr: &RawProcedure, ctx: &Ctx<'_>) -> Result<Option<Vec<Joints>>> {
+    let groups = if pr.random_orientations > 0 {
+        pr.random_orientations
+    } else {
+        pr.orientations_abc_deg.len()
+    };
+    match pr.configuration {
+        RawConfiguration::Keep if pr.group_ik_seed_deg.is_empty() => Ok(None),
+        RawConfiguration::Keep => Err(ctx.bad(
+            "procedure.group_ik_seed_deg",
+            "per-group seeds need procedure.configuration = \"per_group\"".into(),
+        )),
+        RawConfiguration::PerGroup if pr.group_ik_seed_deg.len() != groups => Err(ctx.bad(
+            "procedure.group_ik_seed_deg",
+            format!(
+                "configuration = \"per_group\" needs one seed per orientation: {} given for {groups} orientations",
+                pr.group_ik_seed_deg.len()
+            ),
+        )),
+        RawConfiguration::PerGroup => pr
+            .group_ik_seed_deg
+            .iter()
+            .map(|q| {
+                for v in q {
+                    ctx.finite("procedure.group_ik_seed_deg", *v)?;
+                }
+                Ok(Joints::from(q.map(deg)))
+            })
+            .collect::<Result<Vec<_>>>()
+            .map(Some),
+    }
 }
 
 /// The flange orientations: drawn at random (`random_orientations` > 0, tool down) or the

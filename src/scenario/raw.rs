@@ -321,6 +321,11 @@ pub struct RawProcedure {
     pub standoff_mm: f64,
     /// Retract distance after the touch, mm (default: 5).
     pub retract_mm: f64,
+    /// How each group's arm configuration is chosen (default: `keep`).
+    pub configuration: RawConfiguration,
+    /// With `configuration = "per_group"`: one joint seed per orientation, deg; each
+    /// group's inverse kinematics starts from its own seed and keeps its configuration.
+    pub group_ik_seed_deg: Vec<[f64; 6]>,
 }
 
 impl Default for RawProcedure {
@@ -340,8 +345,22 @@ impl Default for RawProcedure {
             pole: RawPole::StylusAxis,
             standoff_mm: 5.0,
             retract_mm: 5.0,
+            configuration: RawConfiguration::Keep,
+            group_ik_seed_deg: Vec::new(),
         }
     }
+}
+
+/// `procedure.configuration`: how each group's arm configuration is chosen.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RawConfiguration {
+    /// `keep`: the configuration of `robot.ik_seed_deg` for every group, each group
+    /// continuing from the previous one's joints, as a controller moving from pose to
+    /// pose (the branch changes only where a limit forces it).
+    Keep,
+    /// `per_group`: each group starts from its own `procedure.group_ik_seed_deg`.
+    PerGroup,
 }
 
 /// `procedure.approach`: how a touch moves toward the sphere.

@@ -1,7 +1,8 @@
 //! Monte Carlo studies: many independent trials of a scenario, statistics streamed in
 //! bounded memory, accuracy gates.
 //!
-//! Trial `i` draws everything from its own random stream `trial_rng(seed, i)`, and every
+//! Trial `i` draws everything from its own streams `TrialStreams::new(seed, i)` (one per
+//! purpose, see [`crate::probing::streams`]), and every
 //! statistic is order-independent ([`accumulator`]), so a study gives bit-identical
 //! results on any number of threads, and shards merged give what one run gives. Trials
 //! run in chunks in parallel (rayon, one set of [`trial::TrialWorlds`] per worker thread); the outcomes of a

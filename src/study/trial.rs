@@ -4,13 +4,13 @@
 
 use crate::calibration::{calibrate, sphere_fit_algebraic::fit_algebraic};
 use crate::math::Vec3;
+use crate::probing::configuration::start_sphere_group;
 use crate::probing::procedure::Procedure;
 use crate::probing::simulate::{CalibrationKinds, simulate_calibration};
+use crate::probing::streams::{CalibrationStreams, TrialStreams};
 use crate::probing::touch::{ProbingModels, simulate_touch};
-use crate::probing::trial_rng;
 use crate::scenario::Scenario;
 use crate::world::World;
-use rand::Rng;
 
 /// One calibration of one stylus by one method.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -138,7 +138,7 @@ impl TrialWorlds {
 pub struct TrialContext<'a> {
     /// The validated scenario the trials come from.
     pub scenario: &'a Scenario,
-    /// The seed of the run: trial `i` draws from `trial_rng(seed, i)`.
+    /// The seed of the run: trial `i` draws from `TrialStreams::new(seed, i)`.
     pub seed: u64,
     /// The scenario's probing error models (recorded joints not solved: see
     /// [`ProbingModels::record_joints`]).
@@ -186,8 +186,8 @@ impl<'a> TrialContext<'a> {
     /// Runs trial `index` in `worlds` (whose true robot it replaces).
     pub fn run(&self, worlds: &mut TrialWorlds, index: u64) -> TrialOutcome {
         let s = self.scenario;
-        let mut rng = trial_rng(self.seed, index);
-        worlds.main.robot = s.true_robot(&mut rng);
+        let streams = TrialStreams::new(self.seed, index);
+        worlds.main.robot = s.true_robot(&mut streams.robot());
         if let Some(station) = worlds.station.as_mut() {
             station.robot = worlds.main.robot.clone();
         }
@@ -207,7 +207,7 @@ impl<'a> TrialContext<'a> {
                 &s.operator,
                 &s.styli,
                 self.kinds,
-                &mut rng,
+                &streams.calibration(repeat),
             ) {
                 Ok(sim) => sim,
                 Err(e) => {
@@ -238,7 +238,12 @@ impl<'a> TrialContext<'a> {
                     slot.repeats.push(result);
                     if repeat == 0 && s.study.verification_measurements > 0 {
                         if let Some(r) = result {
-                            let verified = self.verify(verify_world, k, &r.tcp, &mut rng);
+                            let verified = self.verify(
+                                verify_world,
+                                k,
+                                &r.tcp,
+                                &streams.verification(&m.name, k),
+                            );
                             slot.verification_failed = verified.is_none();
                             if let Some((centers, spread)) = verified {
                                 // The calibration's own centre is at the calibration sphere.
@@ -265,12 +270,12 @@ impl<'a> TrialContext<'a> {
     /// `tcp`: each measurement probes the verification pattern, turns the recorded flange
     /// poses into ball centres with `tcp`, and fits a sphere. Returns the measured centres
     /// and their mean distance from their mean; `None` if a measurement fails.
-    fn verify<R: Rng + ?Sized>(
+    fn verify(
         &self,
         world: &World,
         k: usize,
         tcp: &Vec3,
-        rng: &mut R,
+        streams: &CalibrationStreams,
     ) -> Option<(Vec<Vec3>, f64)> {
         let stylus = &world.tool.styli[k];
         let axis = (stylus.ball_center - stylus.stem_from).normalize();
@@ -284,8 +289,10 @@ impl<'a> TrialContext<'a> {
         let mut centers = Vec::with_capacity(n);
         let mut seed = procedure.ik_seed;
         for j in 0..n {
+            let group = j % groups;
+            start_sphere_group(world, procedure, k, group, &mut seed).ok()?;
             let mut points = Vec::with_capacity(procedure.touches_per_group);
-            for target in procedure.group_targets(j % groups, &axis) {
+            for target in procedure.group_targets(group, &axis) {
                 let touch = simulate_touch(
                     world,
                     &self.models,
@@ -293,7 +300,7 @@ impl<'a> TrialContext<'a> {
                     &target,
                     procedure.standoff,
                     &mut seed,
-                    rng,
+                    &mut streams.touch(j, group, target.index),
                 )
                 .ok()?;
                 points.push(touch.recorded.rotation * tcp + touch.recorded.translation);
