@@ -302,10 +302,11 @@ fn manual_alignment_with_operator_noise_scatters_like_its_model() {
             let mut rng = CalibrationStreams::from_seed(11).alignment(0, i);
             let rotation = s.procedure.orientations[i % s.procedure.orientations.len()];
             let mut seed = s.procedure.ik_seed;
-            let (_, q) = s
+            let q = s
                 .operator
                 .align(&world, &models.noise, 0, &rotation, &mut seed, &mut rng)
-                .unwrap_or_else(|e| panic!("alignment {i}: {e}"));
+                .unwrap_or_else(|e| panic!("alignment {i}: {e}"))
+                .joints;
             let tip = world.robot.truth.forward(&q).transform_point(&t);
             (tip - world.scene.pin_tip) * 1e3
         })

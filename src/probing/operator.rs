@@ -32,6 +32,18 @@ pub struct OperatorModel {
     pub view_direction: Vec3,
 }
 
+/// One pin alignment as the controller recorded it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Alignment {
+    /// The recorded flange pose (nominal kinematics of the recorded joints).
+    pub recorded: Pose,
+    /// The recorded joints.
+    pub joints: Joints,
+    /// Whether the arm had to leave the configuration it held (no solution on it
+    /// within the joint limits).
+    pub configuration_changed: bool,
+}
+
 impl Default for OperatorModel {
     fn default() -> Self {
         OperatorModel {
@@ -73,8 +85,9 @@ impl OperatorModel {
             )
     }
 
-    /// One alignment of stylus `stylus` on the pin at flange orientation `rotation`.
-    /// Returns the recorded flange pose and joints.
+    /// One alignment of stylus `stylus` on the pin at flange orientation `rotation`,
+    /// starting from the joints `seed` the arm holds and keeping their configuration
+    /// where the joint limits allow (`seed` is left at the aligned joints).
     ///
     /// # Errors
     /// [`TouchFault::Unreachable`] when the pose cannot be reached.
@@ -86,20 +99,18 @@ impl OperatorModel {
         rotation: &Mat3,
         seed: &mut Joints,
         rng: &mut R,
-    ) -> Result<(Pose, Joints), TouchFault> {
+    ) -> Result<Alignment, TouchFault> {
         let robot = &world.robot;
         let t = world.tool.styli[stylus].ball_center;
         let target = world.scene.pin_tip + self.sample_tip_error(rng);
         let offset = noise.sample_offset(rng);
-        let ik = |p: &Vec3, seed: &Joints| {
-            robot
-                .inverse_nominal(&Pose::new(*rotation, *p), seed)
-                .map_err(|e| TouchFault::Unreachable(e.to_string()))
-        };
         // Jog until the true tip is at the target (a fixed point: the true robot differs
-        // from the nominal one by a slowly varying offset).
+        // from the nominal one by a slowly varying offset), on the configuration the arm
+        // holds (the nearest solution when a limit forces a change).
         let mut p = target - rotation * t;
-        let mut q = ik(&p, seed)?;
+        let (mut q, configuration_changed) = robot
+            .inverse_keeping_configuration(&Pose::new(*rotation, p), seed)
+            .map_err(|e| TouchFault::Unreachable(e.to_string()))?;
         // Jogging moves the flange by micrometres: chord steps on one factorisation.
         let Some(local) = super::local_ik::LocalIk::at(robot, &q) else {
             return Err(TouchFault::Unreachable(
@@ -134,7 +145,11 @@ impl OperatorModel {
             q = jog(&p, &q)?;
         }
         *seed = q;
-        let recorded = q + noise.sample_joint_noise(rng);
-        Ok((robot.nominal.forward(&recorded), recorded))
+        let joints = q + noise.sample_joint_noise(rng);
+        Ok(Alignment {
+            recorded: robot.nominal.forward(&joints),
+            joints,
+            configuration_changed,
+        })
     }
 }

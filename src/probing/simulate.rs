@@ -2,11 +2,11 @@
 //! touch (and, for the manual method, one pin alignment per orientation), as the touch
 //! log a real cell would record, with the truth written beside it.
 
-use super::configuration::{start_pin_alignment, start_sphere_group};
+use super::configuration::start_sphere_group;
 use super::operator::OperatorModel;
 use super::procedure::Procedure;
 use super::streams::CalibrationStreams;
-use super::touch::{ProbingModels, TouchFault, simulate_touch};
+use super::touch::{ProbingModels, TouchFault, simulate_touch, simulate_touch_from};
 use crate::error::{Error, Result};
 use crate::robot::Joints;
 use crate::touchlog::{TouchKind, TouchLog, TouchLogBuilder, TouchRow};
@@ -148,15 +148,30 @@ impl Recorder<'_> {
             }
         }
         for target in procedure.group_targets(group, &axis) {
-            match simulate_touch(
-                world,
-                self.models,
-                k,
-                &target,
-                procedure.standoff,
-                seed,
-                &mut self.streams.touch(k, group, target.index),
-            ) {
+            let mut rng = self.streams.touch(k, group, target.index);
+            // The group's first touch starts where the group began.
+            let touch = if target.index == 0 {
+                simulate_touch_from(
+                    world,
+                    self.models,
+                    k,
+                    &target,
+                    procedure.standoff,
+                    seed,
+                    &mut rng,
+                )
+            } else {
+                simulate_touch(
+                    world,
+                    self.models,
+                    k,
+                    &target,
+                    procedure.standoff,
+                    seed,
+                    &mut rng,
+                )
+            };
+            match touch {
                 Ok(touch) => {
                     let mut row =
                         TouchRow::pose(touch.recorded.translation, touch.recorded.rotation);
@@ -212,19 +227,13 @@ impl Recorder<'_> {
                 procedure.describe_orientation(group)
             )
         };
-        match start_pin_alignment(world, k, &rotation, seed) {
-            Ok(false) => {}
-            Ok(true) => self.configuration_changes.push(where_()),
-            Err(fault) => {
-                return Err(Error::Pose {
-                    pose: where_(),
-                    message: fault.to_string(),
-                });
-            }
-        }
         let mut rng = self.streams.alignment(k, group);
         match operator.align(world, &models.noise, k, &rotation, seed, &mut rng) {
-            Ok((pose, joints)) => {
+            Ok(alignment) => {
+                if alignment.configuration_changed {
+                    self.configuration_changes.push(where_());
+                }
+                let (pose, joints) = (alignment.recorded, alignment.joints);
                 let mut row = TouchRow::pose(pose.translation, pose.rotation);
                 row.approach = Some(crate::math::Vec3::z() * -1.0);
                 row.stop = Some(pose.translation);

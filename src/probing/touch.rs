@@ -129,13 +129,46 @@ pub fn simulate_touch<R: Rng + ?Sized>(
     rng: &mut R,
 ) -> Result<SimulatedTouch, TouchFault> {
     let path = TouchPath::plan(world, stylus, target, standoff);
-    let robot = &world.robot;
-    let (r, d) = (path.rotation, path.direction);
     // The start pose: the general solver (closed form for UR arms), nearest the seed.
-    let q_start = robot
-        .inverse_nominal(&Pose::new(r, path.start), seed)
+    let q_start = world
+        .robot
+        .inverse_nominal(&Pose::new(path.rotation, path.start), seed)
         .map_err(unreachable)?;
     *seed = q_start;
+    touch_along(world, models, &path, stylus, &q_start, rng)
+}
+
+/// [`simulate_touch`] from known start joints `q_start`: the joints at the start pose
+/// of the move ([`start_pose`]), e.g. where a group begins on the arm's configuration
+/// (see [`super::configuration`]).
+///
+/// # Errors
+/// A [`TouchFault`] when the touch gives no usable pose.
+pub fn simulate_touch_from<R: Rng + ?Sized>(
+    world: &World,
+    models: &ProbingModels,
+    stylus: usize,
+    target: &TouchTarget,
+    standoff: f64,
+    q_start: &Joints,
+    rng: &mut R,
+) -> Result<SimulatedTouch, TouchFault> {
+    let path = TouchPath::plan(world, stylus, target, standoff);
+    touch_along(world, models, &path, stylus, q_start, rng)
+}
+
+/// The touch of `path` from the start joints `q_start`.
+#[inline]
+fn touch_along<R: Rng + ?Sized>(
+    world: &World,
+    models: &ProbingModels,
+    path: &TouchPath,
+    stylus: usize,
+    q_start: &Joints,
+    rng: &mut R,
+) -> Result<SimulatedTouch, TouchFault> {
+    let robot = &world.robot;
+    let (d, q_start) = (path.direction, *q_start);
     // The Jacobian at the start: the joint motion along the move, on the start's branch.
     let Some(local) = LocalIk::at(robot, &q_start) else {
         return Err(TouchFault::Unreachable(
@@ -148,8 +181,8 @@ pub fn simulate_touch<R: Rng + ?Sized>(
     let q_end = q_start + dq * path.travel;
     let offset = models.noise.sample_offset(rng);
     let distance = first_ball_contact(world, stylus, &q_start, &q_end)?;
-    let contact = refine_contact(world, &path, &local, &q_start, &dq, distance, &offset)?;
-    record(world, models, stylus, &path, &contact, rng)
+    let contact = refine_contact(world, path, &local, &q_start, &dq, distance, &offset)?;
+    record(world, models, stylus, path, &contact, rng)
 }
 
 /// The flange pose at the start of the move of `target` by stylus `stylus` (the

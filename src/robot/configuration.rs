@@ -126,16 +126,7 @@ impl ConfigurationReference {
         q: &Joints,
     ) -> ArmConfiguration {
         let shoulder_front = match ur {
-            Some(g) => {
-                // The D-H wrist point p5 on x1 = (cos θ1, sin θ1, 0).
-                let flange = chain.forward(q);
-                let t06 = g.base.inverse()
-                    * flange
-                    * crate::robot::Pose::from_rotation(g.flange_rotation.transpose());
-                let p5 = t06.translation - t06.rotation.column(2) * g.d6;
-                let theta1 = q[0] + g.zero_offsets_rad[0];
-                p5.x * theta1.cos() + p5.y * theta1.sin() >= 0.0
-            }
+            Some(g) => g.shoulder_front(q, &g.wrist_point(&chain.forward(q))),
             None => {
                 let f = chain.joint_frames(q);
                 let z1 = f[0].rotation.column(2).into_owned();
@@ -149,6 +140,12 @@ impl ConfigurationReference {
                 w.dot(&forward) >= 0.0
             }
         };
+        self.with_shoulder(q, shoulder_front)
+    }
+
+    /// The configuration of joints `q` whose shoulder side is known.
+    #[inline]
+    pub fn with_shoulder(&self, q: &Joints, shoulder_front: bool) -> ArmConfiguration {
         ArmConfiguration {
             shoulder_front,
             elbow_positive: (q[2] - self.elbow_stretched_rad).sin() >= 0.0,

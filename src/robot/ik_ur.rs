@@ -116,11 +116,7 @@ impl UrGeometry {
             joints: [Joints::zeros(); 8],
             count: 0,
         };
-        // Target of D-H frame 6 in the D-H base frame.
-        let t06 =
-            self.base.inverse() * *target * Pose::from_rotation(self.flange_rotation.transpose());
-        let z6 = t06.rotation.column(2).into_owned();
-        let p5 = t06.translation - z6 * self.d6;
+        let (t06, z6, p5) = self.wrist(target);
         let Some(shoulders) = self.shoulders(&p5) else {
             return out;
         };
@@ -128,6 +124,31 @@ impl UrGeometry {
             self.push_wrists(&mut out, &shoulder, &t06, &z6, &p5, theta6_hint);
         }
         out
+    }
+
+    /// The target of D-H frame 6 in the D-H base frame, its `z` axis, and the wrist
+    /// point `p5 = p6 − d6·z6` for the flange pose `target`.
+    #[inline]
+    fn wrist(&self, target: &Pose) -> (Pose, Vec3, Vec3) {
+        let t06 =
+            self.base.inverse() * *target * Pose::from_rotation(self.flange_rotation.transpose());
+        let z6 = t06.rotation.column(2).into_owned();
+        let p5 = t06.translation - z6 * self.d6;
+        (t06, z6, p5)
+    }
+
+    /// The D-H wrist point `p5` (D-H base frame) of the flange pose `target`: the same
+    /// for every branch, it decides the shoulder's side.
+    pub fn wrist_point(&self, target: &Pose) -> Vec3 {
+        self.wrist(target).2
+    }
+
+    /// Whether joints `q` put the D-H wrist point `p5` in front of joint 1's axis:
+    /// `p5·x1 ≥ 0` with `x1 = (cos θ1, sin θ1, 0)`, `θ1 = q1 + zero offset`.
+    #[inline]
+    pub fn shoulder_front(&self, q: &super::chain::Joints, p5: &Vec3) -> bool {
+        let theta1 = q[0] + self.zero_offsets_rad[0];
+        p5.x * theta1.cos() + p5.y * theta1.sin() >= 0.0
     }
 
     /// The two shoulder branches `θ1 = ψ + φ` and `θ1 = ψ + π − φ` for the wrist point

@@ -117,17 +117,27 @@ impl Robot {
         seed: &Joints,
     ) -> Result<(Joints, bool), IkError> {
         let wanted = self.configuration(seed);
-        let q = match self.ur.as_ref() {
+        match self.ur.as_ref() {
             Some(g) => {
                 let solutions = solve_ur_within_limits(g, &self.nominal, target, seed)?;
-                let all = solutions.as_slice();
-                *all.iter()
-                    .find(|q| self.configuration(q) == wanted)
-                    .unwrap_or(&all[0])
+                // Every branch shares the target's wrist point: the shoulder side of a
+                // solution needs no forward kinematics.
+                let p5 = g.wrist_point(target);
+                let reference = &self.configuration_reference;
+                let on_branch = solutions
+                    .as_slice()
+                    .iter()
+                    .find(|q| reference.with_shoulder(q, g.shoulder_front(q, &p5)) == wanted);
+                Ok(match on_branch {
+                    Some(q) => (*q, false),
+                    None => (solutions.joints[0], true),
+                })
             }
-            None => solve_dls(&self.nominal, target, seed, &DlsOptions::default())?,
-        };
-        Ok((q, self.configuration(&q) != wanted))
+            None => {
+                let q = solve_dls(&self.nominal, target, seed, &DlsOptions::default())?;
+                Ok((q, self.configuration(&q) != wanted))
+            }
+        }
     }
 }
 
