@@ -74,6 +74,7 @@ if [ -n "${TCPCAL:-}" ]; then
     [ -x "$TCPCAL" ] || fail "TCPCAL=$TCPCAL is not an executable"
 else
     if ! command -v cargo >/dev/null 2>&1 && [ -f "$HOME/.cargo/env" ]; then
+        # shellcheck source=/dev/null
         . "$HOME/.cargo/env"
     fi
     step "cargo build --release --locked" cargo build --release --locked --quiet
@@ -82,14 +83,17 @@ fi
 
 dir=$(mktemp -d /tmp/tcpcal-slurm.XXXXXX)
 mkdir -p "$dir"/{munge,state,spool,run,log,jobs,shards}
+chmod 0711 "$dir" # munged wants its socket reachable by everyone
 export SLURM_CONF="$dir/slurm.conf"
 ok=0
 
 stop_daemons() {
     local status=$? name pid
     trap - EXIT INT TERM
-    if [ -f "$dir/run/slurmctld.pid" ]; then
+    if [ -f "$dir/run/slurmctld.pid" ] && [ -n "$(squeue -h 2>/dev/null)" ]; then
+        # Left-over tasks (a timeout, an interrupt): cancel them while slurmd can still kill them.
         scancel --quiet --name=tcpcal-shard 2>/dev/null || true
+        for _ in $(seq 30); do [ -z "$(squeue -h 2>/dev/null)" ] && break; sleep 0.5; done
     fi
     for name in slurmd slurmctld munged; do
         [ -f "$dir/run/$name.pid" ] || continue

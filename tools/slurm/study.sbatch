@@ -34,4 +34,5 @@ if [ "$status" -eq 1 ] && [ -s "${out}/partial.json" ]; then
     echo "shard ${shard}: a gate failed on this shard alone (merge decides); partial.json written"
     status=0
 fi
+[ "$status" -eq 0 ] || echo "shard ${shard}: tcpcal exited with status ${status}" >&2
 exit "$status"
