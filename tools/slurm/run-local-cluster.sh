@@ -34,18 +34,21 @@ fail() {
 
 # step NAME COMMAND...: runs COMMAND in a subshell with `set -e` (which bash ignores in a
 # function called from `if` or `||`), prints how long it took; a failure names the step.
+# The subshell runs in the background and is waited for, so that a signal to this script
+# stops the daemons at once rather than when the step ends.
+step_pid=""
 step() {
-    local name=$1 started status
+    local name=$1 started status=0
     shift
     echo "== ${name}"
     started=$(date +%s%N)
-    set +e
     (
         set -e
         "$@"
-    )
-    status=$?
-    set -e
+    ) <&0 &
+    step_pid=$!
+    wait "$step_pid" || status=$?
+    step_pid=""
     local ms=$((($(date +%s%N) - started) / 1000000))
     printf '== %s: %d.%d s\n' "$name" $((ms / 1000)) $((ms % 1000 / 100))
     [ "$status" -eq 0 ] || fail "${name} (exit status ${status})"
@@ -90,6 +93,12 @@ ok=0
 stop_daemons() {
     local status=$? name pid
     trap - EXIT INT TERM
+    if [ -n "$step_pid" ]; then
+        # An interrupted step: end it and its children (sbatch --wait would poll a dead slurmctld).
+        for pid in $(ps -o pid= --ppid "$step_pid" 2>/dev/null) "$step_pid"; do
+            kill "$pid" 2>/dev/null || true
+        done
+    fi
     if [ -f "$dir/run/slurmctld.pid" ] && [ -n "$(squeue -h 2>/dev/null)" ]; then
         # Left-over tasks (a timeout, an interrupt): cancel them while slurmd can still kill them.
         scancel --quiet --name=tcpcal-shard 2>/dev/null || true
