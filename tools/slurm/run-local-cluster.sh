@@ -15,22 +15,31 @@
 #   SHARDS    number of array tasks (default 4)
 #   TCPCAL    a tcpcal binary to use instead of building one (`cargo build --release --locked`)
 #   KEEP=1    keep the temporary folder (logs, shards, results) after a successful run
+# Relative paths in SCENARIO and TCPCAL are taken from the current directory.
 # Exit status 0 when the merged and the single summary.json agree, 1 otherwise (the message
 # says which step failed; the temporary folder with the daemons' logs is kept).
 set -euo pipefail
-cd "$(dirname "$0")/../.."
-repo=$PWD
+repo=$(realpath "$(dirname "$0")/../..")
 here="$repo/tools/slurm"
-
-SCENARIO="${SCENARIO:-scenarios/paper_table2.toml}"
-TRIALS="${TRIALS:-2000}"
-SHARDS="${SHARDS:-4}"
-SCENARIO="$(realpath "$SCENARIO")" # merge reloads the scenario from the path the shards saw
 
 fail() {
     echo "run-local-cluster: FAILED: $*" >&2
     exit 1
 }
+
+# Relative paths are taken from where the script is called; merge reloads the scenario from
+# the path the shards saw, so every path handed on is absolute.
+SCENARIO="$(realpath "${SCENARIO:-$repo/scenarios/paper_table2.toml}")"
+[ -f "$SCENARIO" ] || fail "no scenario $SCENARIO"
+TRIALS="${TRIALS:-2000}"
+SHARDS="${SHARDS:-4}"
+case "$TRIALS$SHARDS" in *[!0-9]*) fail "TRIALS and SHARDS must be whole numbers" ;; esac
+[ "$SHARDS" -ge 1 ] || fail "SHARDS must be at least 1"
+if [ -n "${TCPCAL:-}" ]; then
+    TCPCAL="$(realpath "$TCPCAL")"
+    [ -x "$TCPCAL" ] || fail "TCPCAL=$TCPCAL is not an executable"
+fi
+cd "$repo"
 
 # step NAME COMMAND...: runs COMMAND in a subshell with `set -e` (which bash ignores in a
 # function called from `if` or `||`), prints how long it took; a failure names the step.
@@ -72,10 +81,7 @@ install_packages() {
 }
 step "install slurm-wlm and munge (if missing)" install_packages
 
-if [ -n "${TCPCAL:-}" ]; then
-    TCPCAL="$(realpath "$TCPCAL")"
-    [ -x "$TCPCAL" ] || fail "TCPCAL=$TCPCAL is not an executable"
-else
+if [ -z "${TCPCAL:-}" ]; then
     if ! command -v cargo >/dev/null 2>&1 && [ -f "$HOME/.cargo/env" ]; then
         # shellcheck source=/dev/null
         . "$HOME/.cargo/env"
