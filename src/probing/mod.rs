@@ -3,12 +3,13 @@
 //!
 //! - [`procedure`]: orientations and the touch pattern;
 //! - [`touch`]: one touch (contact, refinement, trigger, controller, recording);
-//! - [`pretravel`], [`controller`], [`robot_noise`]: the error models;
+//! - [`pretravel`], [`controller`], [`robot_noise`], [`lost_motion`]: the error models;
 //! - [`operator`]: the manual pin alignment;
 //! - [`simulate`]: one whole calibration as a touch log.
 
 pub mod controller;
 pub mod local_ik;
+pub mod lost_motion;
 pub mod operator;
 pub mod pretravel;
 pub mod procedure;

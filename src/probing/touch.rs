@@ -2,7 +2,8 @@
 //!
 //! The controller moves the flange along a straight line in its nominal Cartesian space
 //! at constant orientation, from a stand-off toward the planned contact. The true stylus
-//! ball follows the true kinematics of the commanded joint angles, offset by the move's
+//! ball follows the true kinematics of the commanded joint angles (shifted by the joints'
+//! gear backlash against their motion, [`super::lost_motion`]), offset by the move's
 //! repeatability noise. The world's shape casts find the first contact along the move; if
 //! it is not the intended ball on the sphere the touch is a collision fault. The contact
 //! instant is then refined through the exact kinematics (a fixed point on the path
@@ -13,6 +14,7 @@
 
 use super::controller::ControllerModel;
 use super::local_ik::LocalIk;
+use super::lost_motion::{LostMotion, MoveLostMotion};
 use super::pretravel::{PretravelModel, StylusFrame};
 use super::procedure::TouchTarget;
 use super::robot_noise::RobotNoise;
@@ -34,6 +36,9 @@ pub struct ProbingModels {
     pub controller: ControllerModel,
     /// The robot's pose repeatability and encoder noise (default: none).
     pub noise: RobotNoise,
+    /// The joints' gear backlash: the true joints lag the commanded ones against each
+    /// joint's motion (default: none).
+    pub lost_motion: LostMotion,
     /// Solve the recorded joint angles even without encoder noise (for exported logs);
     /// without it and without encoder noise the recorded pose is the commanded one,
     /// which is what the nominal kinematics of those joints give (default: false).
@@ -146,9 +151,14 @@ pub fn simulate_touch<R: Rng + ?Sized>(
     // (it only bounds the contact search, which the refinement below makes exact).
     let dq = local.joint_motion(&d);
     let q_end = q_start + dq * path.travel;
+    // Gear backlash (deterministic given the move): the true joints lag the commanded.
+    let lost = models.lost_motion.for_move(&dq, standoff);
     let offset = models.noise.sample_offset(rng);
-    let distance = first_ball_contact(world, stylus, &q_start, &q_end)?;
-    let contact = refine_contact(world, &path, &local, &q_start, &dq, distance, &offset)?;
+    let (q_start_true, q_end_true) = (lost.true_joints(&q_start), lost.true_joints(&q_end));
+    let distance = first_ball_contact(world, stylus, &q_start_true, &q_end_true)?;
+    let contact = refine_contact(
+        world, &path, &local, &q_start, &dq, distance, &offset, &lost,
+    )?;
     record(world, models, stylus, &path, &contact, rng)
 }
 
@@ -245,13 +255,15 @@ fn first_ball_contact(
 }
 
 /// Refines the contact found by the cast at path distance `cast_distance` through the
-/// exact kinematics: the true ball (forward kinematics of the truth plus the move's
-/// repeatability `offset`) enters the true sphere (with its form error).
+/// exact kinematics: the true ball (forward kinematics of the truth at the true joints,
+/// the commanded ones with the move's lost motion `lost`, plus the move's repeatability
+/// `offset`) enters the true sphere (with its form error).
 ///
 /// # Errors
 /// [`TouchFault::Miss`] when the true ball passes the sphere or the refinement does not
 /// converge, [`TouchFault::Unreachable`] when a pose of the refinement cannot be reached.
 #[inline]
+#[allow(clippy::too_many_arguments)]
 fn refine_contact<'a>(
     world: &'a World,
     path: &TouchPath,
@@ -260,6 +272,7 @@ fn refine_contact<'a>(
     dq: &Joints,
     cast_distance: f64,
     offset: &Vec3,
+    lost: &MoveLostMotion,
 ) -> Result<RefinedContact<'a>, TouchFault> {
     let robot = &world.robot;
     let (t, c) = (path.stylus.ball_center, world.scene.sphere_center);
@@ -282,7 +295,11 @@ fn refine_contact<'a>(
         .map_err(unreachable)?;
     let mut exact = true;
     for _ in 0..30 {
-        let b = robot.truth.forward(&q).transform_point(&t) + offset;
+        let b = robot
+            .truth
+            .forward(&lost.true_joints(&q))
+            .transform_point(&t)
+            + offset;
         let Some(step) = entry_distance(&b, &d, &c, rho_at(&b)) else {
             return Err(TouchFault::Miss("the true ball passes the sphere".into()));
         };

@@ -28,6 +28,7 @@ use crate::calibration::{CalibrationOptions, Method};
 use crate::error::{Error, Result};
 use crate::math::{Mat3, Vec3};
 use crate::probing::controller::ControllerModel;
+use crate::probing::lost_motion::LostMotion;
 use crate::probing::operator::OperatorModel;
 use crate::probing::pretravel::PretravelModel;
 use crate::probing::procedure::{Pole, Procedure};
@@ -76,6 +77,8 @@ pub struct Scenario {
     pub controller: ControllerModel,
     /// Pose repeatability of the true flange and encoder noise of the recorded joints.
     pub robot_noise: RobotNoise,
+    /// The joints' gear backlash: direction-dependent lost motion of the true flange.
+    pub lost_motion: LostMotion,
     /// The operator who aligns the styli on the pin (the four-point method).
     pub operator: OperatorModel,
     /// The calibration's flange orientations and touch pattern.
@@ -248,6 +251,7 @@ impl Scenario {
         let stylus_pretravel = pretravel::validate_styli(&raw.probe, pretravel, &tool.tool, &ctx)?;
         let controller = controller::validate(&raw.controller, &ctx)?;
         let robot_noise = noise::validate(&raw.robot_noise, &ctx)?;
+        let lost_motion = noise::validate_lost_motion(&raw.robot_noise, &ctx)?;
         let operator = operator::validate(&raw.operator, &ctx)?;
         let procedure = procedure::validate(&raw.procedure, raw.seed, raw.robot.ik_seed_deg, &ctx)?;
         let study = validate_study(&raw, procedure.pole, &tool.tool, &ctx)?;
@@ -270,6 +274,7 @@ impl Scenario {
             stylus_pretravel,
             controller,
             robot_noise,
+            lost_motion,
             operator,
             procedure,
             raw,
@@ -306,6 +311,7 @@ impl From<&Scenario> for ProbingModels {
             stylus_pretravel: s.stylus_pretravel.clone(),
             controller: s.controller,
             noise: s.robot_noise,
+            lost_motion: s.lost_motion,
             record_joints: false,
         }
     }

@@ -263,6 +263,33 @@ pub struct RawRobotNoise {
     pub repeatability_rp_mm: f64,
     /// Joint encoder noise of the recorded angles, σ, deg (default: 0).
     pub joint_encoder_sigma_deg: f64,
+    /// Gear backlash (direction-dependent lost motion) of the joints, arcsec: one value
+    /// for every joint or one per joint, base first (default: 0, left out when written).
+    #[serde(skip_serializing_if = "RawBacklash::is_zero")]
+    pub backlash_arcsec: RawBacklash,
+}
+
+/// `robot_noise.backlash_arcsec`: one backlash for every joint, or one per joint.
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(untagged, expecting = "a number or a list of one number per joint")]
+pub enum RawBacklash {
+    /// The same backlash on every joint, arcsec.
+    Every(f64),
+    /// One backlash per joint, base first, arcsec.
+    PerJoint(Vec<f64>),
+}
+
+impl Default for RawBacklash {
+    fn default() -> Self {
+        RawBacklash::Every(0.0)
+    }
+}
+
+impl RawBacklash {
+    /// Whether this is the default (no backlash written as one zero).
+    pub fn is_zero(&self) -> bool {
+        *self == RawBacklash::Every(0.0)
+    }
 }
 
 /// `[operator]`.
