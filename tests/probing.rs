@@ -423,3 +423,186 @@ fn chord_steps_reach_the_closed_form_solution_from_a_factorisation_nearby() {
         }
     }
 }
+
+/// The UR10e cell with every error source off and backlash `backlash` (TOML) on every
+/// joint, the main stylus only.
+fn backlash_scenario(backlash: &str) -> Scenario {
+    scenario(&format!(
+        "[tool]\nstyli = [\"main\"]\n[pin]\nenabled = false\n[robot_noise]\nbacklash_arcsec = {backlash}\n"
+    ))
+}
+
+#[test]
+fn backlash_puts_the_true_ball_on_the_sphere_at_the_fk_of_the_lagging_joints() {
+    use tcpcal::probing::touch::simulate_touch;
+    use tcpcal::robot::{Joints, Pose};
+    // A different backlash on every joint, so that a mixed-up index shows.
+    let arcsec: [f64; 6] = [20.0, 30.0, 40.0, 50.0, 60.0, 70.0];
+    let s = backlash_scenario("[20.0, 30.0, 40.0, 50.0, 60.0, 70.0]");
+    let plain = backlash_scenario("0.0");
+    let world = World::new(s.robot.clone(), s.tool.clone(), s.scene).unwrap();
+    let models = ProbingModels {
+        record_joints: true,
+        ..ProbingModels::from(&s)
+    };
+    let plain_models = ProbingModels {
+        record_joints: true,
+        ..ProbingModels::from(&plain)
+    };
+    let robot = &world.robot;
+    let stylus = &world.tool.styli[0];
+    let axis = (stylus.ball_center - stylus.stem_from).normalize();
+    let rho = world.scene.sphere_radius + stylus.ball_radius;
+    let (mut touches, mut saturated, mut partial) = (0, 0, 0);
+    for group in 0..s.procedure.orientations.len() {
+        for target in s.procedure.group_targets(group, &axis) {
+            let mut rng = trial_rng(1, 0);
+            let mut seed = s.procedure.ik_seed;
+            let touch = simulate_touch(
+                &world,
+                &models,
+                0,
+                &target,
+                s.procedure.standoff,
+                &mut seed,
+                &mut rng,
+            )
+            .unwrap_or_else(|e| panic!("{e}"));
+            let mut plain_seed = s.procedure.ik_seed;
+            let without = simulate_touch(
+                &world,
+                &plain_models,
+                0,
+                &target,
+                s.procedure.standoff,
+                &mut plain_seed,
+                &mut rng,
+            )
+            .unwrap();
+            // Latched at the contact: the recorded joints are the commanded ones there.
+            let q = touch.joints.expect("recorded joints");
+            // The joint motion per metre along the move at its start, by central
+            // differences of the inverse kinematics (independent of the simulator's
+            // Jacobian); the start is where the straight move began.
+            let d = touch.direction;
+            let start = touch.recorded.translation - d * touch.contact_distance;
+            let rotation = touch.recorded.rotation;
+            let ik = |p: Vec3| robot.inverse_nominal(&Pose::new(rotation, p), &q).unwrap();
+            let h = 1e-5;
+            let dq = (ik(start + d * h) - ik(start - d * h)) / (2.0 * h);
+            // Each joint lags against its motion by what it turned, at most half its
+            // backlash.
+            let lag = Joints::from_fn(|i, _| {
+                let half = 0.5 * (arcsec[i] / 3600.0).to_radians();
+                let turned = dq[i] * s.procedure.standoff;
+                if turned.abs() >= half {
+                    saturated += 1;
+                } else {
+                    partial += 1;
+                }
+                -turned.clamp(-half, half)
+            });
+            // The true ball (forward kinematics of the lagging joints) is on the sphere;
+            // the recorded joints' ball is not.
+            let true_ball = robot
+                .truth
+                .forward(&(q + lag))
+                .transform_point(&stylus.ball_center);
+            let recorded_ball = touch.recorded.transform_point(&stylus.ball_center);
+            let gap = (true_ball - world.scene.sphere_center).norm() - rho;
+            assert!(gap.abs() < 1e-9, "{group}/{}: {gap:e} m", target.index);
+            let shift = (true_ball - recorded_ball).norm();
+            assert!(shift > 5e-6, "{group}/{}: shift {shift:e} m", target.index);
+            // Without backlash the recorded pose is where the ball touches.
+            let plain_ball = without.recorded.transform_point(&stylus.ball_center);
+            let plain_gap = (plain_ball - world.scene.sphere_center).norm() - rho;
+            assert!(plain_gap.abs() < 1e-9, "{plain_gap:e} m");
+            touches += 1;
+        }
+    }
+    assert_eq!(touches, 4 * s.procedure.touches_per_group);
+    // Most joints take up their whole play; those that barely turn check the ramp.
+    assert!(saturated > partial && partial > 0, "{saturated} {partial}");
+}
+
+#[test]
+fn zero_backlash_changes_nothing() {
+    // Every random error source on, so that a changed draw or path would show.
+    let noisy = "[robot_noise]\nrepeatability_rp_mm = 0.05\njoint_encoder_sigma_deg = 0.001\n[controller]\ncycle_ms = 2.0\n[probe]\nrepeatability_2sigma_um = 1.0\nlobe_amplitude_um = 1.0\n[robot.kinematic_errors]\norigin_translation_mm = { normal = { mean = 0.0, std = 0.1 } }\n";
+    let reference = simulate(&scenario(noisy), 7, 3);
+    for zero in ["0.0", "0", "[0.0, 0.0, 0.0, 0.0, 0.0, 0.0]"] {
+        let text = noisy.replace(
+            "[robot_noise]\n",
+            &format!("[robot_noise]\nbacklash_arcsec = {zero}\n"),
+        );
+        let s = scenario(&text);
+        assert!(s.lost_motion.is_zero(), "{zero}");
+        let sim = simulate(&s, 7, 3);
+        assert_eq!(
+            format_touch_log(&sim.log),
+            format_touch_log(&reference.log),
+            "{zero}"
+        );
+    }
+    // And a non-zero backlash does change the log.
+    let s = scenario(&noisy.replace("[robot_noise]\n", "[robot_noise]\nbacklash_arcsec = 10.0\n"));
+    assert_ne!(
+        format_touch_log(&simulate(&s, 7, 3).log),
+        format_touch_log(&reference.log)
+    );
+}
+
+#[test]
+fn a_joint_lags_by_what_it_turned_up_to_half_its_backlash() {
+    use tcpcal::probing::lost_motion::LostMotion;
+    use tcpcal::robot::Joints;
+    let b = 1e-4;
+    let lost = LostMotion {
+        backlash: Joints::from_element(b),
+    };
+    // Joint motions per metre over a 5 mm approach: 0.1 and 0.5 (and their negatives)
+    // turn through more than b/2 = 5e-5 rad; 0.004 turns by 2e-5 rad, 0 not at all.
+    let dq = Joints::from_column_slice(&[0.1, -0.1, 0.5, 0.004, -0.004, 0.0]);
+    let offsets = lost.offsets(&dq, 5e-3);
+    let expected = [-5e-5, 5e-5, -5e-5, -2e-5, 2e-5, 0.0];
+    for (i, e) in expected.iter().enumerate() {
+        assert!((offsets[i] - e).abs() < 1e-18, "joint {i}: {}", offsets[i]);
+    }
+    assert!(LostMotion::default().is_zero() && !lost.is_zero());
+    let q = Joints::from_element(0.3);
+    assert_eq!(LostMotion::default().for_move(&dq, 5e-3).true_joints(&q), q);
+    assert_eq!(lost.for_move(&dq, 5e-3).true_joints(&q), q + offsets);
+}
+
+#[test]
+fn bad_backlash_values_name_the_key() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/test.toml");
+    for (value, needle) in [
+        ("-1.0", "must be zero or positive"),
+        ("[1.0, 2.0, 3.0]", "one per joint (got 3)"),
+        (
+            "[1.0, 2.0, 3.0, 4.0, 5.0, -6.0]",
+            "must be zero or positive",
+        ),
+        ("7200.0", "joint 1: 7200 arcsec is more than 3600 arcsec"),
+        ("\"large\"", "a number or a list of one number per joint"),
+    ] {
+        let text = format!("[robot_noise]\nbacklash_arcsec = {value}\n");
+        let err = Scenario::from_toml_str(&text, &path)
+            .err()
+            .unwrap_or_else(|| panic!("{value} accepted"))
+            .to_string();
+        assert!(
+            err.contains("backlash_arcsec") && err.contains(needle),
+            "{value}: {err}"
+        );
+    }
+    // A misspelt key is still an unknown field.
+    let err = Scenario::from_toml_str("[robot_noise]\nbacklash_arcmin = 1.0\n", &path)
+        .expect_err("unknown key accepted")
+        .to_string();
+    assert!(
+        err.contains("backlash_arcmin") && err.contains("unknown field"),
+        "{err}"
+    );
+}

@@ -22,20 +22,29 @@
 //! centre of the play is the zero the kinematic calibration sees (a calibration from
 //! moves in all directions averages the two flanks).
 //!
-//! Not modelled: a joint whose gravity torque outweighs the friction and inertia torques
-//! of the move (a loaded shoulder or elbow) rests on one flank whatever its motion
-//! (one-sided hysteresis). Its offset then stays constant while the configuration keeps
-//! the torque's sign, which is a joint zero offset of `±b_i/2`: the kinematic error
-//! model's `joint_zero_offset_deg` already covers it. The direction-dependent case
-//! modelled here is the one a probing move at constant speed can add, and what a joint
-//! without gravity torque (the base about a vertical axis, a wrist joint) shows.
+//! Which lost motion `b_i` stands for depends on what holds the output. A joint that no
+//! steady torque loads (the base about a vertical axis, a lightly loaded wrist joint)
+//! rests on the flank the friction of the move pushes it to: `b_i` is its full play. A
+//! joint whose gravity torque outweighs the friction and inertia torques of a slow
+//! probing move (the shoulder and elbow of an arm reaching out) rests on the one flank
+//! gravity picks, whatever the direction of motion: that one-sided part is constant
+//! while the torque keeps its sign, a joint zero offset, which the kinematic error
+//! model's `joint_zero_offset_deg` already covers. What still reverses with the motion
+//! on such a joint is the gear's wind-up under the friction torque (the output carries
+//! gravity plus or minus friction): `b_i` is then twice the friction torque over the
+//! gear's torsional stiffness, not the play.
+//!
+//! Recorded joints are motor-side (ASSUMED): an arm that reads its joints at the
+//! output would record the true angles and see no lost motion in its recorded poses.
 
 use crate::robot::Joints;
 
 /// Lost motion of every joint, SI units.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct LostMotion {
-    /// The full backlash (dead band) of each joint's gear train, radians (default: 0).
+    /// The direction-dependent lost motion of each joint, radians: the full backlash of
+    /// its gear train, or the part of it that reverses with the motion (module docs)
+    /// (default: 0).
     pub backlash: Joints,
 }
 
