@@ -4,7 +4,7 @@
 //! - [`procedure`]: orientations and the touch pattern;
 //! - [`configuration`]: where each group begins, on the arm's configuration;
 //! - [`touch`]: one touch (contact, refinement, trigger, controller, recording);
-//! - [`pretravel`], [`controller`], [`robot_noise`]: the error models;
+//! - [`pretravel`], [`controller`], [`robot_noise`], [`lost_motion`]: the error models;
 //! - [`operator`]: the manual pin alignment;
 //! - [`simulate`]: one whole calibration as a touch log;
 //! - [`streams`]: one random stream per purpose.
@@ -12,6 +12,7 @@
 pub mod configuration;
 pub mod controller;
 pub mod local_ik;
+pub mod lost_motion;
 pub mod operator;
 pub mod pretravel;
 pub mod procedure;
