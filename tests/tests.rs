@@ -21,6 +21,7 @@ mod snapshots;
 mod sphere_fit;
 mod streams;
 mod study;
+mod sweeps;
 mod touchlog;
 mod uncertainty;
 mod world;

@@ -60,7 +60,7 @@ pub fn summary_json(scenario: &str, run: &StudyRun, gates: &[GateResult], timing
         .iter()
         .map(|g| {
             json!({"metric": g.gate.metric.to_string(), "method": g.gate.method, "over": g.gate.over, "stylus": g.gate.stylus,
-                   "min": g.gate.min, "max": g.gate.max, "value": g.value, "pass": g.pass})
+                   "min": g.gate.min, "max": g.gate.max, "value": g.value, "pass": g.pass, "kind": g.gate.kind.name()})
         })
         .collect();
     let mut out = json!({

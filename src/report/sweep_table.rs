@@ -17,6 +17,16 @@ pub fn toml_text(v: &toml::Value) -> String {
     }
 }
 
+/// `text` as one CSV field (RFC 4180): quoted, with quotes doubled, when it holds a
+/// comma, a quote or a line break (an orientation list, a table).
+pub fn csv_field(text: &str) -> String {
+    if text.contains([',', '"', '\n', '\r']) {
+        format!("\"{}\"", text.replace('"', "\"\""))
+    } else {
+        text.to_string()
+    }
+}
+
 /// The tables and curves of a sweep, filled one point at a time.
 pub struct SweepTable<'a> {
     sweep: &'a SweepSpec,
@@ -78,9 +88,12 @@ impl<'a> SweepTable<'a> {
                         .collect::<Vec<_>>()
                         .join(separator)
                 };
+                let fields: Vec<String> = texts.iter().map(|t| csv_field(t)).collect();
                 self.csv.push_str(&format!(
-                    "{},{method},{stylus},{}\n",
-                    texts.join(","),
+                    "{},{},{},{}\n",
+                    fields.join(","),
+                    csv_field(method),
+                    csv_field(stylus),
                     joined(",", &|f| f.to_string())
                 ));
                 self.md.push_str(&format!(

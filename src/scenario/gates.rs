@@ -57,5 +57,6 @@ fn validate_gate(
         over: g.over.clone(),
         min: g.min,
         max: g.max,
+        kind: g.kind,
     })
 }

@@ -142,6 +142,8 @@ pub struct GateSpec {
     pub min: Option<f64>,
     /// Upper bound, inclusive.
     pub max: Option<f64>,
+    /// What the gate guards: a fitted figure (regression) or a prediction.
+    pub kind: raw::GateKind,
 }
 
 /// The validated study settings.

@@ -539,10 +539,36 @@ pub struct RawGate {
     /// Upper bound (inclusive).
     #[serde(default)]
     pub max: Option<f64>,
+    /// What the gate guards (default: `regression`).
+    #[serde(default)]
+    pub kind: GateKind,
 }
 
 fn default_stylus() -> String {
     "main".into()
+}
+
+/// `gates[].kind`: what a gate's bounds mean.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum GateKind {
+    /// `regression`: the figure was fitted to the paper (or is pinned to an earlier
+    /// result); the gate catches a change of the code, it says nothing about the physics.
+    #[default]
+    Regression,
+    /// `prediction`: the figure was not used to fit any parameter; the bounds are the
+    /// paper's figure widened by its sampling spread, so the gate tests the model.
+    Prediction,
+}
+
+impl GateKind {
+    /// The name used in scenario files and reports.
+    pub fn name(self) -> &'static str {
+        match self {
+            GateKind::Regression => "regression",
+            GateKind::Prediction => "prediction",
+        }
+    }
 }
 
 /// `[outputs]`.

@@ -55,8 +55,9 @@ pub fn describe(r: &GateResult) -> String {
         (None, None) => String::new(),
     };
     format!(
-        "{} gate {} of {}{over}, stylus {}: {:.6} (must be {bounds})",
+        "{} {} gate {} of {}{over}, stylus {}: {:.6} (must be {bounds})",
         if r.pass { "PASS" } else { "FAIL" },
+        g.kind.name(),
         g.metric,
         g.method,
         g.stylus,
