@@ -29,6 +29,7 @@ pub mod registry;
 pub mod report;
 pub mod robot;
 pub mod scenario;
+pub mod shipped;
 pub mod stats;
 pub mod study;
 pub mod tool;

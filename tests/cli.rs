@@ -327,7 +327,7 @@ fn check_reports_pose_quality_and_names_colliding_touches() {
     // sphere's top on a 45° ring lays its stem across the sphere.
     std::fs::write(
         &bad,
-        "[tool]\nfile = \"tools/paper_probe.toml\"\nstyli = [\"main\", \"upper\"]\n[verification]\nmeasurements = 1\npole = \"sphere_top\"\n",
+        "[tool]\nfile = \"paper_probe\"\nstyli = [\"main\", \"upper\"]\n[verification]\nmeasurements = 1\npole = \"sphere_top\"\n",
     )
     .unwrap();
     let out = tcpcal(&["check", bad.to_str().unwrap()]);

@@ -14,7 +14,7 @@ use tcpcal::scenario::Scenario;
 use tcpcal::touchlog::{TouchLog, format_touch_log};
 use tcpcal::world::World;
 
-/// A scenario from TOML text (paths relative to the source tree).
+/// A scenario from TOML text (shipped robots and tools by name).
 fn scenario(text: &str) -> Scenario {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/test.toml");
     Scenario::from_toml_str(text, &path).unwrap_or_else(|e| panic!("{e}"))
@@ -76,7 +76,7 @@ styli = ["main", "upper", "lower"]
 
 const UR5E: &str = r#"
 [robot]
-urdf = "robots/ur5e.urdf"
+urdf = "ur5e"
 [sphere]
 center_mm = [200.0, 550.0, 150.0]
 [pin]
@@ -85,7 +85,7 @@ tip_mm = [300.0, 400.0, 200.0]
 
 const KR6: &str = r#"
 [robot]
-urdf = "robots/kr6_r900_sixx.urdf"
+urdf = "kr6_r900_sixx"
 ik_seed_deg = [0.0, -90.0, 90.0, 0.0, 90.0, 0.0]
 [sphere]
 center_mm = [550.0, 0.0, 150.0]

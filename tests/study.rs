@@ -412,7 +412,7 @@ fn a_stylus_own_pretravel_goes_into_its_tcp_along_its_axis() {
         r#"
 name = "stylus_pretravel"
 [tool]
-file = "tools/paper_probe.toml"
+file = "paper_probe"
 styli = ["main", "upper", "lower"]
 [probe.stylus.main]
 pretravel_lateral_um = 20.0
@@ -464,7 +464,7 @@ fn verifications_that_give_no_centre_are_counted_not_hidden() {
     let dir = temp_dir("verification-failures");
     let scenario = write_scenario(
         &dir,
-        "[tool]\nfile = \"tools/paper_probe.toml\"\nstyli = [\"main\", \"upper\"]\n[verification]\nmeasurements = 1\npole = \"sphere_top\"\n[study]\ntrials = 3\nrepeats = 1\nmethods = [\"virtual-reference\"]\n[outputs]\nplots = false\n",
+        "[tool]\nfile = \"paper_probe\"\nstyli = [\"main\", \"upper\"]\n[verification]\nmeasurements = 1\npole = \"sphere_top\"\n[study]\ntrials = 3\nrepeats = 1\nmethods = [\"virtual-reference\"]\n[outputs]\nplots = false\n",
     );
     let out = run_quiet(&scenario, &dir.join("o"));
     let (stdout, err) = text(&out);

@@ -1,13 +1,16 @@
 //! `tcpcal check SCENARIO.toml`: validate a scenario, check that every planned touch is
-//! reachable and collision-free on the nominal cell, report the quality of the pose set,
-//! and print the fully resolved scenario.
+//! reachable and collision-free on the nominal cell, run the study's first trials to see
+//! that every method calibrates every stylus, report the quality of the pose set, and
+//! print the fully resolved scenario.
 
 use crate::calibration::pose_design::{PoseDesign, WEAK_SINGULAR_VALUE};
 use crate::error::{Error, Result};
 use crate::probing::procedure::Procedure;
 use crate::probing::touch::{ProbingModels, simulate_touch};
 use crate::robot::Pose;
+use crate::report::sweep_table::toml_text;
 use crate::scenario::Scenario;
+use crate::study::{RunOptions, run as run_study};
 use crate::study::trial::{TrialContext, TrialWorlds};
 use crate::world::World;
 use rand::SeedableRng;
@@ -42,9 +45,9 @@ pub fn check(path: &Path) -> Result<String> {
         out,
         "robot {} ({}), tool {} ({})",
         s.robot.model.name,
-        s.urdf.display(),
+        s.urdf,
         s.tool.name,
-        s.tool_file.display()
+        s.tool_file
     );
     write_pose_design(&mut out, &s);
     for &k in &s.styli {
@@ -70,6 +73,7 @@ pub fn check(path: &Path) -> Result<String> {
     if s.pin_enabled {
         check_pin_alignment(&s, &world, &mut problems);
     }
+    check_trials(&s, &mut problems)?;
     if !problems.is_empty() {
         return Err(Error::Pose {
             pose: format!(
@@ -87,6 +91,49 @@ pub fn check(path: &Path) -> Result<String> {
         s.resolved_toml()
     );
     Ok(out)
+}
+
+/// How many trials `check` runs of the study (of every point of a sweep).
+pub const CHECK_TRIALS: u64 = 8;
+
+/// Runs the first [`CHECK_TRIALS`] trials of the study as `run` runs them (at every
+/// point of a sweep) and adds a problem where `run` would fail: no trial could run, or
+/// some method calibrated some stylus in none of them.
+///
+/// # Errors
+/// A scenario that `run` rejects before its first trial ([`Error::Config`]).
+fn check_trials(s: &Scenario, problems: &mut Vec<String>) -> Result<()> {
+    let options = RunOptions {
+        trials: Some(CHECK_TRIALS),
+        threads: Some(1),
+        ..RunOptions::default()
+    };
+    let points: Vec<(String, &Scenario)> = match &s.sweep {
+        Some(sweep) => sweep
+            .points
+            .iter()
+            .map(|p| {
+                let at = p
+                    .values
+                    .iter()
+                    .map(|(k, v)| format!("{k} = {}", toml_text(v)))
+                    .collect::<Vec<_>>()
+                    .join(", ");
+                (format!("at {at}, "), &p.scenario)
+            })
+            .collect(),
+        None => vec![(String::new(), s)],
+    };
+    for (at, scenario) in points {
+        match run_study(scenario, &options, None) {
+            Ok(_) => {}
+            Err(e @ Error::Config { .. }) => return Err(e),
+            Err(e) => problems.push(format!(
+                "{at}the study's first {CHECK_TRIALS} trials: {e}"
+            )),
+        }
+    }
+    Ok(())
 }
 
 /// Writes the quality of the scenario's pose set: singular values, condition, and the

@@ -7,7 +7,7 @@ use crate::report::plots::{error_distribution_svg, scatter_svg};
 use crate::report::summary_json::summary_json;
 use crate::report::summary_md::summary_md;
 use crate::report::sweep_table::{SweepTable, toml_text};
-use crate::scenario::{Scenario, SweepSpec};
+use crate::scenario::{Overrides, Scenario, SweepSpec};
 use crate::study::gates::{GateResult, describe, evaluate};
 use crate::study::summary::StudyStats;
 use crate::study::{RunOptions, Shard, StudyRun, run as run_study};
@@ -101,9 +101,10 @@ pub fn write_outputs(scenario: &Scenario, run: &StudyRun, out: &Path) -> Result<
         &out.join("summary.md"),
         summary_md(&scenario.name, &scenario.raw.description, run, &gates).as_bytes(),
     )?;
+    // The seed the trials ran with, even when `scenario` was loaded without the override.
     write_atomic(
         &out.join("scenario.used.toml"),
-        scenario.resolved_toml().as_bytes(),
+        scenario.resolved_toml_with_seed(run.seed).as_bytes(),
     )?;
     if scenario.study.plots {
         let title = format!(
@@ -133,15 +134,21 @@ pub fn write_outputs(scenario: &Scenario, run: &StudyRun, out: &Path) -> Result<
 /// Bad scenario or flags, files that cannot be written, or [`Error::Cancelled`] (then no
 /// result file is written).
 pub fn run(args: &RunArgs) -> Result<RunReport> {
-    let scenario = Scenario::load(&args.scenario)?;
-    if let Some(sweep) = &scenario.sweep {
-        return run_sweep(args, &scenario, sweep);
-    }
     if args.trials == Some(0) {
         return Err(Error::Usage {
             flag: "--trials".into(),
             message: "must be at least 1".into(),
         });
+    }
+    // The overrides go into the scenario itself: its random orientations and its
+    // `scenario.used.toml` then come from the run's seed and trials.
+    let overrides = Overrides {
+        seed: args.seed,
+        trials: args.trials,
+    };
+    let scenario = Scenario::load_with(&args.scenario, overrides)?;
+    if let Some(sweep) = &scenario.sweep {
+        return run_sweep(args, &scenario, sweep);
     }
     let out = args
         .out

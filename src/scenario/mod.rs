@@ -21,6 +21,7 @@ pub mod sweep;
 mod verification;
 
 pub use raw::RawScenario;
+pub use robot::DataFile;
 pub use study::parse_method_spec;
 pub use sweep::{SweepPoint, SweepSpec};
 
@@ -51,10 +52,11 @@ pub struct Scenario {
     pub name: String,
     /// Random seed of the run; trial `i` draws from the stream of `(seed, i)`.
     pub seed: u64,
-    /// The URDF file, resolved (relative to the scenario, else to the tcpcal tree).
-    pub urdf: PathBuf,
+    /// The URDF file, resolved: a shipped robot, or a file (relative to the scenario's
+    /// folder).
+    pub urdf: DataFile,
     /// The tool file, resolved like the URDF.
-    pub tool_file: PathBuf,
+    pub tool_file: DataFile,
     /// The nominal robot: what the controller believes (its kinematics compute the
     /// recorded poses).
     pub robot: Robot,
@@ -84,6 +86,30 @@ pub struct Scenario {
     pub study: StudySpec,
     /// The sweep, every point validated (default: none).
     pub sweep: Option<SweepSpec>,
+}
+
+/// What the command line replaces in a scenario (`tcpcal run --seed --trials`), applied
+/// when the scenario is loaded so that everything drawn from the seed (the trials and the
+/// random orientations) and the written `scenario.used.toml` agree with the run.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Overrides {
+    /// Replaces `seed` (default: the file's).
+    pub seed: Option<u64>,
+    /// Replaces `study.trials` by a fixed count (default: the file's).
+    pub trials: Option<u64>,
+}
+
+impl Overrides {
+    /// `raw` with the overrides applied.
+    fn apply(self, mut raw: RawScenario) -> RawScenario {
+        if let Some(seed) = self.seed {
+            raw.seed = seed;
+        }
+        if let Some(trials) = self.trials {
+            raw.study.trials = raw::RawTrials::Count(trials);
+        }
+        raw
+    }
 }
 
 /// How many trials.
@@ -212,8 +238,17 @@ impl Scenario {
     /// [`Error::Io`] when it cannot be read; [`Error::Config`] naming the key (and line)
     /// of the first problem; the robot's and tool's own errors.
     pub fn load(path: &Path) -> Result<Scenario> {
+        Self::load_with(path, Overrides::default())
+    }
+
+    /// Reads and validates a scenario file with `overrides` applied to what it says.
+    ///
+    /// # Errors
+    /// As [`Scenario::load`].
+    pub fn load_with(path: &Path, overrides: Overrides) -> Result<Scenario> {
         let text = crate::io::read_to_string(path, "cannot read scenario")?;
-        Self::from_toml_str(&text, path)
+        let raw = Self::parse(&text, path)?;
+        Self::from_raw(overrides.apply(raw), &text, path)
     }
 
     /// Parses and validates scenario text; `path` names it in messages and anchors its
@@ -222,12 +257,30 @@ impl Scenario {
     /// # Errors
     /// As [`Scenario::load`].
     pub fn from_toml_str(text: &str, path: &Path) -> Result<Scenario> {
-        let raw: RawScenario = toml::from_str(text).map_err(|e| Error::Config {
+        Self::from_raw(Self::parse(text, path)?, text, path)
+    }
+
+    /// What scenario text says; `path` names it in messages.
+    fn parse(text: &str, path: &Path) -> Result<RawScenario> {
+        toml::from_str(text).map_err(|e| Error::Config {
             file: path.to_path_buf(),
             key: e.span().and_then(|span| key_at(text, span.start)),
             message: e.to_string().trim_end().to_string(),
-        })?;
-        Self::from_raw(raw, text, path)
+        })
+    }
+
+    /// The same scenario run with another seed: validated again, so that what it draws
+    /// from the seed at load time (the random orientations) comes from `seed` too.
+    ///
+    /// # Errors
+    /// As [`Scenario::load`] (the robot and tool files are read again).
+    pub fn with_seed(&self, seed: u64) -> Result<Scenario> {
+        if seed == self.seed {
+            return Ok(self.clone());
+        }
+        let mut raw = self.raw.clone();
+        raw.seed = seed;
+        Self::from_raw(raw, "", &self.file)
     }
 
     /// Validates a raw scenario. `text` (the file's text, may be empty) is used to find
@@ -276,9 +329,21 @@ impl Scenario {
         })
     }
 
-    /// The fully resolved scenario as TOML (every default written out).
+    /// The fully resolved scenario as TOML: every default written out, and the robot and
+    /// tool named so that they resolve from any folder (a shipped name, or an absolute
+    /// path). Run again, it gives the same results.
     pub fn resolved_toml(&self) -> String {
-        toml::to_string(&self.raw).unwrap_or_else(|e| format!("# cannot print: {e}\n"))
+        self.resolved_toml_with_seed(self.seed)
+    }
+
+    /// [`Scenario::resolved_toml`] with `seed` as its seed (a run's, when the scenario was
+    /// loaded without the override).
+    pub fn resolved_toml_with_seed(&self, seed: u64) -> String {
+        let mut raw = self.raw.clone();
+        raw.seed = seed;
+        raw.robot.urdf = self.urdf.scenario_value();
+        raw.tool.file = self.tool_file.scenario_value();
+        toml::to_string(&raw).unwrap_or_else(|e| format!("# cannot print: {e}\n"))
     }
 
     /// The true robot of one trial: the nominal robot with kinematic errors drawn from

@@ -78,8 +78,8 @@ impl Default for RawScenario {
 #[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct RawRobot {
-    /// URDF file, relative to the scenario file or to the tcpcal source tree
-    /// (default: `robots/ur10e.urdf`).
+    /// The robot: a shipped one by its bare name (`ur10e`, `ur5e`, `kr6_r900_sixx`), or a
+    /// URDF file, relative to the scenario file's folder (default: `ur10e`).
     pub urdf: String,
     /// Joint angles (deg) that seed the inverse kinematics of the first pose
     /// (default: [90, −90, 90, −90, −90, 0], an elbow-up pose over the +y side).
@@ -91,7 +91,7 @@ pub struct RawRobot {
 impl Default for RawRobot {
     fn default() -> Self {
         RawRobot {
-            urdf: "robots/ur10e.urdf".into(),
+            urdf: "ur10e".into(),
             ik_seed_deg: [90.0, -90.0, 90.0, -90.0, -90.0, 0.0],
             kinematic_errors: KinematicErrorModel::default(),
         }
@@ -102,7 +102,8 @@ impl Default for RawRobot {
 #[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct RawTool {
-    /// Tool file (default: `tools/paper_probe.toml`).
+    /// The tool: a shipped one by its bare name (`paper_probe`), or a tool file, relative
+    /// to the scenario file's folder (default: `paper_probe`).
     pub file: String,
     /// The styli to calibrate (default: `["main"]`).
     pub styli: Vec<String>,
@@ -111,7 +112,7 @@ pub struct RawTool {
 impl Default for RawTool {
     fn default() -> Self {
         RawTool {
-            file: "tools/paper_probe.toml".into(),
+            file: "paper_probe".into(),
             styli: vec!["main".into()],
         }
     }

@@ -283,6 +283,14 @@ pub fn run(
     mut csv: Option<&mut dyn Write>,
 ) -> Result<StudyRun> {
     let seed = options.seed.unwrap_or(scenario.seed);
+    // What the scenario drew from its seed at load time is drawn again from the run's.
+    let reseeded;
+    let scenario = if seed == scenario.seed {
+        scenario
+    } else {
+        reseeded = scenario.with_seed(seed)?;
+        &reseeded
+    };
     let engine = engine(scenario, options, seed)?;
     let styli: Vec<String> = scenario
         .styli
@@ -335,6 +343,12 @@ pub fn run(
             stats.first_failure.clone().unwrap_or_default()
         )));
     }
+    if let Some(message) = no_calibration_succeeded(&stats) {
+        return Err(Error::degenerate_data(format!(
+            "{}: {message}",
+            scenario.file.display()
+        )));
+    }
     if let Some(w) = sink.csv {
         w.flush().map_err(csv_error)?;
     }
@@ -345,6 +359,46 @@ pub fn run(
         adaptive_batches,
         samples: sink.samples,
     })
+}
+
+/// What is wrong when some method gave no result for some stylus in any trial (its
+/// figures would all be NaN): which ones, how many failed, the faults, and the first
+/// reason. `None` when every method calibrated every stylus at least once.
+pub fn no_calibration_succeeded(stats: &StudyStats) -> Option<String> {
+    let mut empty = Vec::new();
+    let mut failures = 0;
+    let mut first = None;
+    for (method, per_stylus) in stats.methods.iter().zip(&stats.sets) {
+        for (stylus, set) in stats.styli.iter().zip(per_stylus) {
+            if set.calibrations == 0 {
+                empty.push(format!("`{method}` of stylus `{stylus}`"));
+                failures += set.failures;
+                if first.is_none() {
+                    first = set
+                        .first_failure
+                        .as_ref()
+                        .map(|f| format!("`{method}`, stylus `{stylus}`, {f}"));
+                }
+            }
+        }
+    }
+    if empty.is_empty() {
+        return None;
+    }
+    let could_not_run = match stats.failed_trials {
+        0 => String::new(),
+        n => format!("; {n} trials could not run"),
+    };
+    let mut message = format!(
+        "no calibration by {} succeeded in {} trials ({failures} calibrations failed{could_not_run}; {} touches were collision faults or misses)",
+        empty.join(", "),
+        stats.trials,
+        stats.faults
+    );
+    if let Some(f) = first.or_else(|| stats.first_failure.clone()) {
+        message.push_str(&format!("; first reason: {f}"));
+    }
+    Some(message)
 }
 
 /// The trial context, worlds and pool of a run with `seed`.

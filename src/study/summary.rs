@@ -52,6 +52,9 @@ pub struct MetricSet {
     /// Verifications that gave no centre (a measurement's touch missed, collided or was
     /// unreachable).
     pub verification_failures: u64,
+    /// Why the first failed calibration failed (`trial 3, repeat 1: …`), if one did.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub first_failure: Option<String>,
 }
 
 impl MetricSet {
@@ -122,6 +125,9 @@ impl MetricSet {
         self.calibrations += o.calibrations;
         self.failures += o.failures;
         self.verification_failures += o.verification_failures;
+        if self.first_failure.is_none() {
+            self.first_failure.clone_from(&o.first_failure);
+        }
     }
 }
 
@@ -171,6 +177,11 @@ impl StudyStats {
             let first_offset = per_method.iter().find_map(|r| r.verification_offset);
             for (si, r) in per_method.iter().enumerate() {
                 let set = &mut self.sets[mi][si];
+                if set.first_failure.is_none() {
+                    if let Some(f) = &r.first_failure {
+                        set.first_failure = Some(format!("trial {}, {f}", t.index));
+                    }
+                }
                 for rep in &r.repeats {
                     match rep {
                         Some(c) => {

@@ -51,6 +51,8 @@ pub struct MethodStylusTrial {
     pub verification_failed: bool,
     /// Verification: the K measured centres (metres).
     pub verification_centers: Vec<Vec3>,
+    /// Why the first failed repeat failed (the calibration's error), if one did.
+    pub first_failure: Option<String>,
 }
 
 impl MethodStylusTrial {
@@ -217,7 +219,7 @@ impl<'a> TrialContext<'a> {
             };
             outcome.faults += sim.faults.len() as u64;
             for (mi, m) in methods.iter().enumerate() {
-                let calibration = calibrate(&sim.log, &m.options).ok();
+                let calibration = calibrate(&sim.log, &m.options);
                 for (si, &k) in s.styli.iter().enumerate() {
                     let stylus = &world.tool.styli[k];
                     let truth = world
@@ -226,6 +228,7 @@ impl<'a> TrialContext<'a> {
                         .effective_tcp(&world.robot.nominal, &stylus.ball_center);
                     let result = calibration
                         .as_ref()
+                        .ok()
                         .and_then(|c| c.stylus(&stylus.name))
                         .map(|c| CalibrationResult {
                             tcp: c.tcp,
@@ -235,6 +238,12 @@ impl<'a> TrialContext<'a> {
                             reference: c.reference_point,
                         });
                     let slot = &mut outcome.results[mi][si];
+                    if result.is_none() && slot.first_failure.is_none() {
+                        slot.first_failure = Some(match &calibration {
+                            Err(e) => format!("repeat {}: {e}", repeat + 1),
+                            Ok(_) => format!("repeat {}: no result for the stylus", repeat + 1),
+                        });
+                    }
                     slot.repeats.push(result);
                     if repeat == 0 && s.study.verification_measurements > 0 {
                         if let Some(r) = result {
