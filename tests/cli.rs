@@ -270,7 +270,39 @@ fn bad_scenarios_exit_2_naming_the_key() {
         (
             "urdf",
             "[robot]\nurdf = \"robots/nope.urdf\"\n",
-            vec!["robot.urdf", "nope.urdf"],
+            vec![
+                "robot.urdf",
+                "line 2",
+                "`robots/nope.urdf` not found",
+                "bad-scenario/robots/nope.urdf",
+                "ur10e, ur5e, kr6_r900_sixx",
+            ],
+        ),
+        (
+            "shipped robot",
+            "[robot]\nurdf = \"ur11e\"\n",
+            vec![
+                "robot.urdf",
+                "`ur11e` is not a shipped robot (shipped: ur10e, ur5e, kr6_r900_sixx)",
+            ],
+        ),
+        (
+            "shipped tool",
+            "[tool]\nfile = \"probe\"\n",
+            vec![
+                "tool.file",
+                "line 2",
+                "`probe` is not a shipped tool (shipped: paper_probe)",
+            ],
+        ),
+        (
+            "tool path",
+            "[tool]\nfile = \"../tools/paper_probe.toml\"\n",
+            vec![
+                "tool.file",
+                "`../tools/paper_probe.toml` not found",
+                "paper_probe",
+            ],
         ),
         (
             "recording",
@@ -731,4 +763,90 @@ fn simulate_says_1_stylus() {
     assert!(out.status.success(), "{err}");
     assert!(stdout.contains("(1 stylus, "), "{stdout}");
     assert!(!stdout.contains("styli"), "{stdout}");
+}
+
+/// Issue 12: a shipped robot or tool by its bare name, or a file by a path relative to
+/// the scenario's folder, is found whatever the working directory.
+#[test]
+fn shipped_and_relative_files_are_found_from_any_folder() {
+    let dir = temp_dir("files-anywhere");
+    let cell = dir.join("cell");
+    let elsewhere = dir.join("elsewhere");
+    for d in [&cell, &dir.join("robots"), &elsewhere] {
+        std::fs::create_dir_all(d).unwrap();
+    }
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    std::fs::copy(root.join("robots/ur10e.urdf"), dir.join("robots/arm.urdf")).unwrap();
+    std::fs::copy(root.join("tools/paper_probe.toml"), cell.join("probe.toml")).unwrap();
+    let shipped = root.join("scenarios/exact.toml");
+    let copied = cell.join("exact.toml");
+    std::fs::copy(&shipped, &copied).unwrap();
+    let own_files = cell.join("own.toml");
+    std::fs::write(
+        &own_files,
+        std::fs::read_to_string(&shipped)
+            .unwrap()
+            .replace("urdf = \"ur10e\"", "urdf = \"../robots/arm.urdf\"")
+            .replace("file = \"paper_probe\"", "file = \"probe.toml\""),
+    )
+    .unwrap();
+    let check = |scenario: &Path| {
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_tcpcal"))
+            .current_dir(&elsewhere)
+            .args(["check", scenario.to_str().unwrap()])
+            .output()
+            .unwrap();
+        let (stdout, err) = text(&out);
+        assert!(out.status.success(), "{}: {err}", scenario.display());
+        stdout
+    };
+    let stdout = check(&copied);
+    assert!(
+        stdout.contains("robot ur10e (shipped ur10e), tool paper_probe (shipped paper_probe)"),
+        "{stdout}"
+    );
+    let stdout = check(&own_files);
+    let arm = dir.join("robots/arm.urdf").canonicalize().unwrap();
+    let probe = cell.join("probe.toml").canonicalize().unwrap();
+    assert!(
+        stdout.contains(&format!("robot ur10e ({})", arm.display()))
+            && stdout.contains(&format!("tool paper_probe ({})", probe.display())),
+        "{stdout}"
+    );
+    // The resolved scenario names them by absolute path: it resolves from anywhere.
+    assert!(
+        stdout.contains(&format!("urdf = \"{}\"", arm.display())),
+        "{stdout}"
+    );
+}
+
+/// Every robot and tool of the source tree is shipped in the binary, and loads.
+#[test]
+fn every_robot_and_tool_of_the_tree_is_shipped() {
+    use tcpcal::shipped::{ROBOTS, ShippedFile, TOOLS};
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    for (folder, ext, files) in [("robots", "urdf", ROBOTS), ("tools", "toml", TOOLS)] {
+        let mut on_disk: Vec<String> = std::fs::read_dir(root.join(folder))
+            .unwrap()
+            .flatten()
+            .map(|e| e.path())
+            .filter(|p| p.extension().is_some_and(|x| x == ext))
+            .map(|p| p.file_stem().unwrap().to_string_lossy().into_owned())
+            .collect();
+        on_disk.sort();
+        let mut shipped: Vec<String> = files.iter().map(|f| f.name.to_string()).collect();
+        shipped.sort();
+        assert_eq!(shipped, on_disk, "{folder}");
+        for ShippedFile { name, source, text } in files {
+            assert_eq!(*source, format!("{folder}/{name}.{ext}"));
+            let file = Path::new(source);
+            let loaded = match folder {
+                "robots" => {
+                    tcpcal::robot::load_urdf_str(text, file, &Default::default()).map(|_| ())
+                }
+                _ => tcpcal::tool::Tool::from_toml_str(text, file).map(|_| ()),
+            };
+            assert!(loaded.is_ok(), "{name}: {loaded:?}");
+        }
+    }
 }

@@ -542,3 +542,216 @@ fn figure_and_shard_names_round_trip_and_list_the_known_ones() {
         assert!(e.contains(bad) && e.contains("1 ≤ K ≤ N"), "{e}");
     }
 }
+
+/// `summary.json` of a run, minus its timing, as text.
+fn summary_text(dir: &Path) -> String {
+    serde_json::to_string_pretty(&summary_without_timing(dir)).unwrap()
+}
+
+/// A scenario whose orientations are drawn from the seed, with a tool file of its own
+/// beside it (`tools/probe.toml`, relative to the scenario's folder).
+const RANDOM_ORIENTATIONS: &str = r#"
+[tool]
+file = "tools/probe.toml"
+[procedure]
+random_orientations = 6
+random_cone_deg = 20.0
+[robot_noise]
+repeatability_rp_mm = 0.03
+[study]
+trials = 50
+repeats = 2
+methods = ["virtual-reference", "joint"]
+[outputs]
+plots = false
+"#;
+
+/// Issue 12: `scenario.used.toml` carries the `--seed`/`--trials` overrides and names its
+/// files so that it runs again from its own folder (or any other) and gives the same
+/// `summary.json`; `--seed S` is the same run as `seed = S` in the file (the random
+/// orientations are drawn from it too).
+#[test]
+fn scenario_used_toml_reproduces_a_run_with_its_overrides_from_any_folder() {
+    let dir = temp_dir("used-toml");
+    std::fs::create_dir_all(dir.join("tools")).unwrap();
+    let shipped_tool = Path::new(env!("CARGO_MANIFEST_DIR")).join("tools/paper_probe.toml");
+    std::fs::copy(shipped_tool, dir.join("tools/probe.toml")).unwrap();
+    let scenario = write_scenario(&dir, RANDOM_ORIENTATIONS);
+    let run_in = |cwd: &Path, args: &[&str]| {
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_tcpcal"))
+            .current_dir(cwd)
+            .args(args)
+            .arg("--quiet")
+            .output()
+            .unwrap();
+        let (stdout, err) = text(&out);
+        assert!(out.status.success(), "{args:?}: {stdout}{err}");
+    };
+    let first = dir.join("first");
+    run_in(
+        Path::new("/"),
+        &[
+            "run",
+            scenario.to_str().unwrap(),
+            "--seed",
+            "7",
+            "--trials",
+            "12",
+            "--out",
+            first.to_str().unwrap(),
+        ],
+    );
+    let used = std::fs::read_to_string(first.join("scenario.used.toml")).unwrap();
+    assert!(used.contains("\nseed = 7\n"), "{used}");
+    assert!(used.contains("\ntrials = 12\n"), "{used}");
+    assert!(used.contains("urdf = \"ur10e\""), "{used}");
+    let summary = summary_text(&first);
+    assert!(summary.contains("\"trials\": 12"), "{summary}");
+    // From its own folder, by a relative name, and from elsewhere by its full path.
+    let again = dir.join("again");
+    run_in(
+        &first,
+        &[
+            "run",
+            "scenario.used.toml",
+            "--out",
+            again.to_str().unwrap(),
+        ],
+    );
+    assert_eq!(summary_text(&again), summary);
+    let elsewhere = dir.join("elsewhere");
+    std::fs::create_dir_all(&elsewhere).unwrap();
+    let from_elsewhere = dir.join("from-elsewhere");
+    run_in(
+        &elsewhere,
+        &[
+            "run",
+            first.join("scenario.used.toml").to_str().unwrap(),
+            "--out",
+            from_elsewhere.to_str().unwrap(),
+        ],
+    );
+    assert_eq!(summary_text(&from_elsewhere), summary);
+    // `--seed 7` is the run of a file that says `seed = 7` (same name: it is in the
+    // summary).
+    let with_seed = dir.join("seeded.toml");
+    let seeded = format!("name = \"scenario\"\nseed = 7\n{RANDOM_ORIENTATIONS}");
+    std::fs::write(&with_seed, seeded).unwrap();
+    let in_file = dir.join("in-file");
+    run_in(
+        &dir,
+        &[
+            "run",
+            with_seed.to_str().unwrap(),
+            "--trials",
+            "12",
+            "--out",
+            in_file.to_str().unwrap(),
+        ],
+    );
+    assert_eq!(summary_text(&in_file), summary);
+    // And another seed draws other orientations (not only other trials).
+    let a = tcpcal::scenario::Scenario::load(&scenario).unwrap();
+    let b = a.with_seed(8).unwrap();
+    assert_ne!(a.procedure.orientations, b.procedure.orientations);
+}
+
+/// Issue 12: a run in which some method calibrates a stylus in no trial (every touch
+/// of the procedure's ring hits the stem at 150°) is an error naming the method and the
+/// first reason, with no summary written; `check` says the scenario is not valid.
+#[test]
+fn a_run_in_which_no_calibration_succeeds_is_an_error() {
+    let dir = temp_dir("no-calibration");
+    let table2 = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/paper_table2.toml");
+    let text_of = std::fs::read_to_string(table2).unwrap();
+    let line = text_of
+        .lines()
+        .find(|l| l.starts_with("ring_polar_deg"))
+        .unwrap();
+    let scenario = write_scenario(&dir, &text_of.replace(line, "ring_polar_deg = 150"));
+    let out_dir = dir.join("o");
+    let out = tcpcal(&[
+        "run",
+        scenario.to_str().unwrap(),
+        "--trials",
+        "5",
+        "--quiet",
+        "--out",
+        out_dir.to_str().unwrap(),
+    ]);
+    let (stdout, err) = text(&out);
+    assert_eq!(out.status.code(), Some(2), "{stdout}{err}");
+    for needle in [
+        "no calibration by `virtual-reference` of stylus `main`",
+        "`joint:free-radius` of stylus `main` succeeded in 5 trials",
+        "60 calibrations failed",
+        "touches were collision faults or misses",
+        "first reason: `virtual-reference`, stylus `main`, trial 0, repeat 1:",
+        "a sphere fit needs at least 4",
+    ] {
+        assert!(err.contains(needle), "`{needle}` not in {err}");
+    }
+    assert!(
+        !err.contains("NaN") && !stdout.contains("NaN"),
+        "{stdout}{err}"
+    );
+    assert!(!out_dir.join("summary.json").exists());
+    let out = tcpcal(&["check", scenario.to_str().unwrap()]);
+    let (stdout, err) = text(&out);
+    assert_eq!(out.status.code(), Some(2), "{stdout}{err}");
+    assert!(!stdout.contains("is valid"), "{stdout}");
+    assert!(
+        err.contains("the study's first 8 trials") && err.contains("no calibration by"),
+        "{err}"
+    );
+}
+
+/// A pose set that `check`'s touch test passes but that determines no TCP (every
+/// orientation turns about the flange axis): before issue 12 `check` called it valid and
+/// `run` printed NaN.
+#[test]
+fn check_and_run_reject_a_study_whose_calibrations_all_fail_without_collisions() {
+    let dir = temp_dir("one-axis");
+    let scenario = write_scenario(
+        &dir,
+        "[procedure]\norientations_abc_deg = [[-180.0, 0.0, -180.0], [-180.0, 0.0, 150.0], [-180.0, 0.0, 120.0], [-180.0, 0.0, 90.0]]\n[study]\ntrials = 3\nmethods = [\"virtual-reference\", \"joint\"]\n[outputs]\nplots = false\n",
+    );
+    let out = tcpcal(&["check", scenario.to_str().unwrap()]);
+    let (stdout, err) = text(&out);
+    assert_eq!(out.status.code(), Some(2), "{stdout}{err}");
+    assert!(err.contains("(1 problem)"), "{err}");
+    assert!(
+        err.contains("no calibration by `virtual-reference` of stylus `main`, `joint` of stylus `main` succeeded in 8 trials")
+            && err.contains("rotate about one common axis"),
+        "{err}"
+    );
+    let out = run_quiet(&scenario, &dir.join("o"));
+    let (stdout, err) = text(&out);
+    assert_eq!(out.status.code(), Some(2), "{stdout}{err}");
+    assert!(
+        err.contains("succeeded in 3 trials (24 calibrations failed; 0 touches"),
+        "{err}"
+    );
+    assert!(!dir.join("o/summary.json").exists());
+}
+
+/// A run in which only some calibrations fail (a 110° ring on robots with kinematic
+/// errors: in some trials too many touches hit the stem) stays a run, the failures
+/// counted.
+#[test]
+fn a_run_in_which_some_calibrations_fail_counts_them() {
+    let dir = temp_dir("some-fail");
+    let scenario = write_scenario(
+        &dir,
+        "[robot]\nkinematic_errors = { origin_translation_mm = { normal = { mean = 0.0, std = 0.05 } }, origin_rotation_deg = { normal = { mean = 0.0, std = 0.005 } } }\n[procedure]\nring_polar_deg = 110.0\n[robot_noise]\nrepeatability_rp_mm = 0.03\n[study]\ntrials = 10\nrepeats = 2\nmethods = [\"four-point\", \"virtual-reference\"]\n[outputs]\nplots = false\n",
+    );
+    let out = run_quiet(&scenario, &dir.join("o"));
+    let (stdout, err) = text(&out);
+    assert!(out.status.success(), "{stdout}{err}");
+    let v = summary_without_timing(&dir.join("o"));
+    let set = &v["methods"]["virtual-reference"]["main"];
+    let failures = set["failures"].as_u64().unwrap();
+    let calibrations = set["calibrations"].as_u64().unwrap();
+    assert!(failures > 0 && calibrations > 0, "{set}");
+    assert_eq!(failures + calibrations, 20, "{set}");
+}

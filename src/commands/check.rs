@@ -7,11 +7,11 @@ use crate::calibration::pose_design::{PoseDesign, WEAK_SINGULAR_VALUE};
 use crate::error::{Error, Result};
 use crate::probing::procedure::Procedure;
 use crate::probing::touch::{ProbingModels, simulate_touch};
-use crate::robot::Pose;
 use crate::report::sweep_table::toml_text;
+use crate::robot::Pose;
 use crate::scenario::Scenario;
-use crate::study::{RunOptions, run as run_study};
 use crate::study::trial::{TrialContext, TrialWorlds};
+use crate::study::{RunOptions, run as run_study};
 use crate::world::World;
 use rand::SeedableRng;
 use rand::rngs::StdRng;
@@ -44,10 +44,7 @@ pub fn check(path: &Path) -> Result<String> {
     let _ = writeln!(
         out,
         "robot {} ({}), tool {} ({})",
-        s.robot.model.name,
-        s.urdf,
-        s.tool.name,
-        s.tool_file
+        s.robot.model.name, s.urdf, s.tool.name, s.tool_file
     );
     write_pose_design(&mut out, &s);
     for &k in &s.styli {
@@ -128,9 +125,7 @@ fn check_trials(s: &Scenario, problems: &mut Vec<String>) -> Result<()> {
         match run_study(scenario, &options, None) {
             Ok(_) => {}
             Err(e @ Error::Config { .. }) => return Err(e),
-            Err(e) => problems.push(format!(
-                "{at}the study's first {CHECK_TRIALS} trials: {e}"
-            )),
+            Err(e) => problems.push(format!("{at}the study's first {CHECK_TRIALS} trials: {e}")),
         }
     }
     Ok(())

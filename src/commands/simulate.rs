@@ -5,7 +5,7 @@ use crate::error::{Error, Result};
 use crate::probing::simulate::{CalibrationKinds, simulate_calibration};
 use crate::probing::touch::ProbingModels;
 use crate::probing::trial_rng;
-use crate::scenario::Scenario;
+use crate::scenario::{Overrides, Scenario};
 use crate::touchlog::write_touch_log;
 use std::path::Path;
 
@@ -27,8 +27,10 @@ pub struct SimulateArgs {
 /// # Errors
 /// A bad scenario, an unreachable pose, or a file that cannot be written.
 pub fn simulate(scenario_file: &Path, export: &Path, seed: Option<u64>) -> Result<String> {
-    let scenario = Scenario::load(scenario_file)?;
-    let seed = seed.unwrap_or(scenario.seed);
+    // The seed override reseeds what the scenario draws at load (random orientations).
+    let overrides = Overrides { seed, trials: None };
+    let scenario = Scenario::load_with(scenario_file, overrides)?;
+    let seed = scenario.seed;
     let mut rng = trial_rng(seed, 0);
     let world = scenario.trial_world(&mut rng)?;
     // An exported log carries the recorded joint angles.
