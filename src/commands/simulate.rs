@@ -3,8 +3,8 @@
 
 use crate::error::{Error, Result};
 use crate::probing::simulate::{CalibrationKinds, simulate_calibration};
+use crate::probing::streams::TrialStreams;
 use crate::probing::touch::ProbingModels;
-use crate::probing::trial_rng;
 use crate::scenario::{Overrides, Scenario};
 use crate::touchlog::write_touch_log;
 use std::path::Path;
@@ -31,8 +31,9 @@ pub fn simulate(scenario_file: &Path, export: &Path, seed: Option<u64>) -> Resul
     let overrides = Overrides { seed, trials: None };
     let scenario = Scenario::load_with(scenario_file, overrides)?;
     let seed = scenario.seed;
-    let mut rng = trial_rng(seed, 0);
-    let world = scenario.trial_world(&mut rng)?;
+    // The streams of trial 0 of a study with this seed: the same robot and touches.
+    let streams = TrialStreams::new(seed, 0);
+    let world = scenario.trial_world(&mut streams.robot())?;
     // An exported log carries the recorded joint angles.
     let models = ProbingModels {
         record_joints: true,
@@ -48,7 +49,7 @@ pub fn simulate(scenario_file: &Path, export: &Path, seed: Option<u64>) -> Resul
             sphere: true,
             pin: true,
         },
-        &mut rng,
+        &streams.calibration(0),
     )?;
     let mut log = sim.log;
     if log.is_empty() {
