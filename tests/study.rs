@@ -6,7 +6,7 @@ use rand::SeedableRng;
 use rand_distr::{Distribution, StandardNormal};
 use std::path::{Path, PathBuf};
 use tcpcal::study::accumulator::Statistic;
-use tcpcal::study::adaptive::{AdaptiveRule, BatchSummary, batch_size};
+use tcpcal::study::adaptive::{AdaptiveRule, BatchSummary, batch_size, pooled_uncertainty};
 
 const SMOKE: &str = r#"
 name = "smoke"
@@ -256,26 +256,34 @@ fn walk(dir: &Path) -> Vec<PathBuf> {
     out
 }
 
-/// Batch summaries of `batches` batches of standard normal values.
-fn normal_batches(seed: u64, rule: &mut AdaptiveRule, max_batches: usize) -> usize {
+/// One batch of `batch_size(0.95)` values of N(0, σ²) from `rng`: its statistic.
+fn normal_batch(rng: &mut rand::rngs::StdRng, sigma: f64) -> Statistic {
+    let mut s = Statistic::default();
+    for _ in 0..batch_size(0.95) {
+        let z: f64 = StandardNormal.sample(rng);
+        s.add(sigma * z);
+    }
+    s
+}
+
+/// Feeds batches of N(0, σ²) values to `rule` until it stops (at most `max_batches`);
+/// returns the batches it took.
+fn normal_batches(seed: u64, sigma: f64, rule: &mut AdaptiveRule, max_batches: usize) -> usize {
     let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
-    let m = batch_size(0.95);
     for _ in 0..max_batches {
-        let mut s = Statistic::default();
-        for _ in 0..m {
-            let z: f64 = StandardNormal.sample(&mut rng);
-            s.add(z);
-        }
-        if rule.add(BatchSummary {
-            estimate: s.mean(),
-            uncertainty: s.std(),
-            low: s.quantile(0.025),
-            high: s.quantile(0.975),
-        }) {
+        if rule.add(vec![BatchSummary::of(&normal_batch(&mut rng, sigma))]) {
             return rule.batches();
         }
     }
     max_batches
+}
+
+/// The standard deviation of the 2.5 % (or 97.5 %) quantile of `m` values of N(0, σ²):
+/// `σ·√(p(1 − p)/m)/φ(z_p)`.
+fn quantile_sd(sigma: f64, m: f64) -> f64 {
+    let (p, z) = (0.025f64, 1.959_964f64);
+    let density = (-0.5 * z * z).exp() / (2.0 * std::f64::consts::PI).sqrt();
+    sigma * (p * (1.0 - p) / m).sqrt() / density
 }
 
 #[test]
@@ -287,15 +295,175 @@ fn adaptive_stopping_stops_where_the_theory_says() {
     // handful of batches it stops within the first few checks.
     let mut rule = AdaptiveRule::new(2);
     assert!((rule.tolerance(1.0) - 0.05).abs() < 1e-15);
-    let h = normal_batches(1, &mut rule, 50);
+    let h = normal_batches(1, 1.0, &mut rule, 50);
     assert!((2..=6).contains(&h), "2 digits: stopped after {h} batches");
     // With 3 digits δ = 0.005: the quantile ends need h ≥ (2·0.027/0.005)² ≈ 115 batches.
     let mut rule = AdaptiveRule::new(3);
-    let h = normal_batches(2, &mut rule, 400);
+    let h = normal_batches(2, 1.0, &mut rule, 400);
     assert!(
         (70..=200).contains(&h),
         "3 digits: stopped after {h} batches"
     );
+}
+
+#[test]
+fn adaptive_spreads_pooled_uncertainty_and_estimate_match_the_gaussian_theory() {
+    // N(0, 0.5²), 2 digits: the pooled u ≈ 0.5 = 5.0·10⁻¹ so δ = ½·10⁻² = 0.005.
+    let sigma = 0.5;
+    let m = batch_size(0.95) as f64;
+    let h = 60;
+    let mut rng = rand::rngs::StdRng::seed_from_u64(7);
+    let mut rule = AdaptiveRule::new(2);
+    let mut all = Statistic::default();
+    for _ in 0..h {
+        let batch = normal_batch(&mut rng, sigma);
+        all.merge(&batch);
+        rule.add(vec![BatchSummary::of(&batch)]);
+    }
+    let v = rule.verdict();
+    assert_eq!(v.batches, h);
+    let p = &v.pairs[0];
+    // The pooled u is the standard deviation of all h·M values together.
+    assert!(
+        (p.pooled_uncertainty - all.std()).abs() < 1e-12 * all.std(),
+        "{} vs {}",
+        p.pooled_uncertainty,
+        all.std()
+    );
+    assert!((p.pooled_uncertainty - sigma).abs() < 0.01 * sigma);
+    assert_close(p.tolerance, 0.005);
+    // s of the batch means is σ/√(M·h); of the batch standard deviations σ/√(2M·h); of the
+    // quantile ends quantile_sd/√h. Each is estimated from 60 batches (≈ 9 % relative
+    // standard deviation): within 35 %.
+    let hf = h as f64;
+    let theory = [
+        sigma / (m * hf).sqrt(),
+        sigma / (2.0 * m * hf).sqrt(),
+        quantile_sd(sigma, m) / hf.sqrt(),
+        quantile_sd(sigma, m) / hf.sqrt(),
+    ];
+    for (i, (s, t)) in p.spreads.iter().zip(theory).enumerate() {
+        assert!(
+            (s / t - 1.0).abs() < 0.35,
+            "figure {i}: s = {s}, theory {t}"
+        );
+    }
+    // The quantile ends decide: h* = (2·quantile_sd/δ)² ≈ 28.5 batches. After 60 the
+    // rule has enough, and its own estimate of the batches needed is near h*.
+    let predicted = (2.0 * quantile_sd(sigma, m) / 0.005).powi(2);
+    assert!((28.0..29.0).contains(&predicted), "{predicted}");
+    assert!(v.reached, "{v:?}");
+    assert_eq!(v.more_batches, Some(0));
+    // Sequentially, from fresh values, it stops near h*.
+    let mut rule = AdaptiveRule::new(2);
+    let stopped = normal_batches(8, sigma, &mut rule, 200);
+    assert!(
+        (0.4 * predicted..2.0 * predicted).contains(&(stopped as f64)),
+        "stopped after {stopped} batches, predicted {predicted:.1}"
+    );
+    // Estimated after 10 batches (not yet enough), the batches needed are near h* too.
+    let mut rng = rand::rngs::StdRng::seed_from_u64(9);
+    let mut rule = AdaptiveRule::new(2);
+    for _ in 0..10 {
+        rule.add(vec![BatchSummary::of(&normal_batch(&mut rng, sigma))]);
+    }
+    let v = rule.verdict();
+    let needed = v.pairs[0].batches_needed.unwrap() as f64;
+    assert!(!v.reached);
+    assert!(
+        (0.5 * predicted..2.0 * predicted).contains(&needed),
+        "needed {needed}, predicted {predicted:.1}"
+    );
+    assert_eq!(v.more_batches, Some(needed as u64 - 10));
+}
+
+/// Asserts `a` is `b` to rounding.
+fn assert_close(a: f64, b: f64) {
+    assert!((a - b).abs() <= 1e-12 * b.abs(), "{a} vs {b}");
+}
+
+fn summary(count: u64, [estimate, uncertainty, low, high]: [f64; 4]) -> Option<BatchSummary> {
+    Some(BatchSummary {
+        count,
+        estimate,
+        uncertainty,
+        low,
+        high,
+    })
+}
+
+#[test]
+fn adaptive_decision_matches_a_hand_computation_for_every_pair() {
+    // Pair 0 by hand: the means 1.00, 1.02, 1.007 have s = √(Σ(v − v̄)²/(3·2)) = 0.0058595,
+    // the stds 0.20, 0.21, 0.196 s = 0.0041633, the ends as the means. The pooled u is
+    // √((9999·Σs_r² + 10⁴·Σ(m_r − m̄)²)/29999) = 0.202249. Pair 1 has no values (skipped);
+    // pair 2 is stable for either digit count.
+    let batches = [
+        [1.00, 0.20, 0.60, 1.40],
+        [1.02, 0.21, 0.62, 1.42],
+        [1.007, 0.196, 0.607, 1.407],
+    ];
+    let flat = [2.0, 0.5, 1.0, 3.0];
+    let mut one = AdaptiveRule::new(1);
+    let mut two = AdaptiveRule::new(2);
+    for b in batches {
+        let pairs = vec![summary(10_000, b), None, summary(10_000, flat)];
+        one.add(pairs.clone());
+        two.add(pairs);
+    }
+    let v1 = one.verdict();
+    assert_eq!(v1.pairs.len(), 2, "the pair without values is skipped");
+    assert_eq!((v1.pairs[0].pair, v1.pairs[1].pair), (0, 2));
+    let p = &v1.pairs[0];
+    assert!((p.pooled_uncertainty - 0.202_248_888_634).abs() < 1e-9);
+    let hand = [
+        0.005_859_465_277,
+        0.004_163_331_999,
+        0.005_859_465_277,
+        0.005_859_465_277,
+    ];
+    for (s, h) in p.spreads.iter().zip(hand) {
+        assert!((s - h).abs() < 1e-11, "{s} vs {h}");
+    }
+    // 1 digit: u = 0.2 → δ = 0.05 ≥ 2s = 0.0117: reached.
+    assert_close(p.tolerance, 0.05);
+    assert!(v1.reached && one.should_stop());
+    assert_eq!(v1.more_batches, Some(0));
+    // 2 digits: δ = 0.005 < 2s: not reached; it needs ⌈3·(2·0.0058595/0.005)²⌉ = ⌈16.48⌉ = 17
+    // batches, 14 more.
+    let v2 = two.verdict();
+    assert_close(v2.pairs[0].tolerance, 0.005);
+    assert!(!v2.pairs[0].stable && v2.pairs[1].stable);
+    assert!(!v2.reached);
+    assert_eq!(v2.pairs[0].batches_needed, Some(17));
+    assert_eq!(v2.more_batches, Some(14));
+    // Every pair is watched: pair 2 alone would have stopped.
+    let mut only_flat = AdaptiveRule::new(2);
+    only_flat.add(vec![summary(10_000, flat)]);
+    assert!(only_flat.add(vec![summary(10_000, flat)]));
+    // One batch cannot decide; no batch has no pairs.
+    let mut first = AdaptiveRule::new(1);
+    assert!(!first.add(vec![summary(10_000, batches[0])]));
+    assert_eq!(first.verdict().more_batches, Some(1));
+}
+
+#[test]
+fn adaptive_tolerance_comes_from_the_pooled_u_not_the_mean_of_batch_stds() {
+    // Two batches with std 0.0099995 each whose means differ by 0.0004: the values
+    // together have u = 0.0100013 (the difference of the means adds to it), so with two
+    // digits δ = ½·10⁻³; the mean of the batch stds, 0.0099995, would give δ = ½·10⁻⁴.
+    // 2s = 0.0004 for the mean and ends, 0 for the std: stable only with the pooled u.
+    let b1 = summary(10_000, [0.1, 0.0099995, 0.08, 0.12]);
+    let b2 = summary(10_000, [0.1004, 0.0099995, 0.0804, 0.1204]);
+    let u = pooled_uncertainty(&[b1.unwrap(), b2.unwrap()]);
+    assert!((u - 0.010_001_250_047).abs() < 1e-11, "{u}");
+    let mut rule = AdaptiveRule::new(2);
+    rule.add(vec![b1]);
+    assert!(rule.add(vec![b2]));
+    let p = &rule.verdict().pairs[0];
+    assert_close(p.tolerance, 5e-4);
+    assert!((2.0 * p.spreads[0] - 4e-4).abs() < 1e-15);
+    assert_close(rule.tolerance(0.0099995), 5e-5);
 }
 
 #[test]
@@ -541,4 +709,319 @@ fn figure_and_shard_names_round_trip_and_list_the_known_ones() {
         let e = bad.parse::<Shard>().unwrap_err();
         assert!(e.contains(bad) && e.contains("1 ≤ K ≤ N"), "{e}");
     }
+}
+
+/// A cheap adaptive study: one method, one stylus, one calibration a trial.
+fn cheap_adaptive(digits: u32) -> String {
+    format!(
+        r#"
+name = "cheap_adaptive"
+[robot_noise]
+repeatability_rp_mm = 0.05
+[study]
+trials = "adaptive"
+adaptive_digits = {digits}
+repeats = 1
+methods = ["stacked"]
+[outputs]
+plots = false
+"#
+    )
+}
+
+/// Runs tcpcal with `args`, asserting success; returns stdout.
+fn run_ok(args: &[&str]) -> String {
+    let out = tcpcal(args);
+    let (stdout, err) = text(&out);
+    assert!(out.status.success(), "{args:?}: {stdout}{err}");
+    stdout
+}
+
+/// Runs tcpcal with `args`, asserting exit status 2; returns stdout and stderr.
+fn run_bad(args: &[&str]) -> String {
+    let out = tcpcal(args);
+    let (stdout, err) = text(&out);
+    assert_eq!(out.status.code(), Some(2), "{args:?}: {stdout}{err}");
+    assert!(!err.contains("DIR"), "{err}");
+    stdout + &err
+}
+
+fn read_json(path: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+}
+
+#[test]
+fn adaptive_shards_run_distinct_batches_and_merge_gives_the_single_run() {
+    // Issue 12: adaptive shards came out bit-identical and the merge claimed 4× the
+    // trials. Now shard K of N runs batch K−1 (the default of one batch per shard), and
+    // the merge applies the rule to all batches: the same as one adaptive run that
+    // stopped after N batches.
+    let dir = temp_dir("adaptive_shards");
+    let scenario = write_scenario(&dir, &cheap_adaptive(1));
+    let s = scenario.to_str().unwrap();
+    let whole = dir.join("whole");
+    let text = run_ok(&["run", s, "--quiet", "--out", whole.to_str().unwrap()]);
+    let w = summary_without_timing(&whole);
+    let h = w["adaptive_batches"].as_u64().unwrap();
+    assert!(h >= 2, "{w}");
+    assert_eq!(w["trials"], h * 10_000);
+    assert_eq!(w["adaptive"]["digits_reached"], true, "{w}");
+    assert!(
+        text.contains(&format!("reached after {h} batches")),
+        "{text}"
+    );
+    let mut shards = Vec::new();
+    for k in 1..=h {
+        let d = dir.join(format!("shard{k}"));
+        let shard = format!("{k}/{h}");
+        let text = run_ok(&[
+            "run",
+            s,
+            "--shard",
+            &shard,
+            "--quiet",
+            "--out",
+            d.to_str().unwrap(),
+        ]);
+        assert!(
+            text.contains(&format!("this shard ran batches {}", k - 1)),
+            "{text}"
+        );
+        let p = read_json(&d.join("partial.json"));
+        assert_eq!(p["total_trials"], h * 10_000);
+        assert_eq!(p["stats"]["trials"], 10_000);
+        let start = (k - 1) * 10_000;
+        assert_eq!(
+            p["trial_ranges"],
+            serde_json::json!([[start, start + 10_000]])
+        );
+        assert_eq!(p["adaptive"]["batches"][0]["index"], k - 1);
+        shards.push(d);
+    }
+    let mean = |d: &Path| {
+        summary_without_timing(d)["methods"]["stacked"]["main"]["true_error_mm"]["mean"].clone()
+    };
+    assert_ne!(
+        mean(&shards[0]),
+        mean(&shards[1]),
+        "shards ran the same trials"
+    );
+    let merged = dir.join("merged");
+    let mut args: Vec<&str> = vec!["merge"];
+    args.extend(shards.iter().rev().map(|d| d.to_str().unwrap()));
+    args.extend(["--out", merged.to_str().unwrap()]);
+    let text = run_ok(&args);
+    assert!(
+        text.contains(&format!("reached after {h} batches")),
+        "{text}"
+    );
+    assert_eq!(summary_without_timing(&merged), w);
+
+    // A batch in two shards is refused, naming the folder.
+    let twice = dir.join("twice");
+    std::fs::create_dir_all(&twice).unwrap();
+    let mut p = read_json(&shards[1].join("partial.json"));
+    p["adaptive"]["batches"][0]["index"] = 0.into();
+    std::fs::write(twice.join("partial.json"), p.to_string()).unwrap();
+    let mut args: Vec<&str> = vec![
+        "merge",
+        shards[0].to_str().unwrap(),
+        twice.to_str().unwrap(),
+    ];
+    args.extend(shards[2..].iter().map(|d| d.to_str().unwrap()));
+    let bad = dir.join("bad");
+    args.extend(["--out", bad.to_str().unwrap()]);
+    let e = run_bad(&args);
+    assert!(
+        e.contains("batch 0 is also in") && e.contains(twice.to_str().unwrap()),
+        "{e}"
+    );
+}
+
+#[test]
+fn adaptive_merge_says_how_many_more_batches_the_digits_need() {
+    // Three digits need about a hundred batches (see the theory test); two are far from
+    // enough, and the merge says so with an estimate and the --batches to rerun with.
+    let dir = temp_dir("adaptive_more");
+    let scenario = write_scenario(&dir, &cheap_adaptive(3));
+    let s = scenario.to_str().unwrap();
+    let (a, b) = (dir.join("a"), dir.join("b"));
+    run_ok(&[
+        "run",
+        s,
+        "--shard",
+        "1/2",
+        "--quiet",
+        "--out",
+        a.to_str().unwrap(),
+    ]);
+    run_ok(&[
+        "run",
+        s,
+        "--shard",
+        "2/2",
+        "--quiet",
+        "--out",
+        b.to_str().unwrap(),
+    ]);
+    let merged = dir.join("merged");
+    let text = run_ok(&[
+        "merge",
+        a.to_str().unwrap(),
+        b.to_str().unwrap(),
+        "--out",
+        merged.to_str().unwrap(),
+    ]);
+    let v = summary_without_timing(&merged);
+    assert_eq!(v["trials"], 20_000);
+    assert_eq!(v["adaptive"]["digits_reached"], false, "{v}");
+    let more = v["adaptive"]["more_batches"].as_u64().unwrap();
+    assert!(more >= 10, "{v}");
+    assert!(text.contains("not reached after 2 batches"), "{text}");
+    assert!(
+        text.contains(&format!("about {more} more batches needed")),
+        "{text}"
+    );
+    let per_shard = (2 + more).div_ceil(2);
+    assert!(text.contains(&format!("--batches {per_shard}")), "{text}");
+    // --batches belongs to sharded adaptive runs only.
+    let e = run_bad(&[
+        "run",
+        s,
+        "--batches",
+        "2",
+        "--quiet",
+        "--out",
+        dir.join("x").to_str().unwrap(),
+    ]);
+    assert!(e.contains("--batches") && e.contains("--shard"), "{e}");
+    let e = run_bad(&[
+        "run",
+        s,
+        "--trials",
+        "10",
+        "--shard",
+        "1/2",
+        "--batches",
+        "2",
+        "--quiet",
+        "--out",
+        dir.join("y").to_str().unwrap(),
+    ]);
+    assert!(e.contains("--batches") && e.contains("adaptive"), "{e}");
+}
+
+const SMALL: &str = r#"
+name = "small"
+[robot_noise]
+repeatability_rp_mm = 0.05
+[operator]
+lateral_sigma_mm = 0.1
+[study]
+trials = 20
+repeats = 2
+methods = ["stacked", "joint"]
+[outputs]
+plots = true
+"#;
+
+#[test]
+fn merge_refuses_inconsistent_shards_naming_the_folder() {
+    let dir = temp_dir("merge_refuses");
+    let scenario = write_scenario(&dir, SMALL);
+    let s = scenario.to_str().unwrap();
+    let shard = |name: &str, extra: &[&str]| {
+        let d = dir.join(name);
+        let mut args = vec!["run", s, "--quiet", "--out", d.to_str().unwrap()];
+        args.extend(extra);
+        run_ok(&args);
+        d
+    };
+    let a1 = shard("a1", &["--shard", "1/2"]);
+    let a2 = shard("a2", &["--shard", "2/2"]);
+    let merge = |dirs: &[&Path]| {
+        let mut args: Vec<&str> = vec!["merge"];
+        args.extend(dirs.iter().map(|d| d.to_str().unwrap()));
+        args.extend(["--out", "/nonexistent/never-written"]);
+        run_bad(&args)
+    };
+    let named = |e: &str, d: &Path, what: &str| {
+        assert!(e.contains(d.to_str().unwrap()) && e.contains(what), "{e}");
+    };
+    // Same name, different content: the resolved scenarios' hashes differ.
+    let other_dir = dir.join("other");
+    std::fs::create_dir_all(&other_dir).unwrap();
+    let other = write_scenario(&other_dir, &SMALL.replace("0.1\n", "0.2\n"));
+    let b2 = dir.join("b2");
+    run_ok(&[
+        "run",
+        other.to_str().unwrap(),
+        "--shard",
+        "2/2",
+        "--quiet",
+        "--out",
+        b2.to_str().unwrap(),
+    ]);
+    named(&merge(&[&a1, &b2]), &b2, "scenario_hash");
+    named(
+        &merge(&[&a1, &shard("seed", &["--shard", "2/2", "--seed", "5"])]),
+        &dir.join("seed"),
+        "seed",
+    );
+    named(
+        &merge(&[&a1, &shard("trials", &["--shard", "2/2", "--trials", "30"])]),
+        &dir.join("trials"),
+        "total_trials",
+    );
+    named(
+        &merge(&[&a1, &shard("count", &["--shard", "2/3"])]),
+        &dir.join("count"),
+        "shard",
+    );
+    let e = merge(&[&a1, &a1]);
+    assert!(e.contains("shard 1/2 is given twice"), "{e}");
+    let e = merge(&[&a1]);
+    assert!(e.contains("shard 2/2 is missing"), "{e}");
+    // Trials in two shards (a copy of shard 1 relabelled as shard 2).
+    let copy = dir.join("copy");
+    std::fs::create_dir_all(&copy).unwrap();
+    let mut p = read_json(&a1.join("partial.json"));
+    p["shard"] = serde_json::json!([2, 2]);
+    std::fs::write(copy.join("partial.json"), p.to_string()).unwrap();
+    named(&merge(&[&a1, &copy]), &copy, "trials 0..10 are also in");
+    let e = merge(&[&dir.join("none")]);
+    assert!(
+        e.contains(dir.join("none").join("partial.json").to_str().unwrap()),
+        "{e}"
+    );
+    // The consistent shards merge into the single run, scatter plot included.
+    let whole = dir.join("whole");
+    run_ok(&["run", s, "--quiet", "--out", whole.to_str().unwrap()]);
+    let merged = dir.join("merged");
+    run_ok(&[
+        "merge",
+        a2.to_str().unwrap(),
+        a1.to_str().unwrap(),
+        "--out",
+        merged.to_str().unwrap(),
+    ]);
+    assert_eq!(
+        summary_without_timing(&whole),
+        summary_without_timing(&merged)
+    );
+    assert_eq!(read_json(&a1.join("partial.json"))["total_trials"], 20);
+    let svg = std::fs::read_to_string(merged.join("tcp_scatter.svg")).unwrap();
+    assert_eq!(
+        svg,
+        std::fs::read_to_string(whole.join("tcp_scatter.svg")).unwrap()
+    );
+    // Two panels × two methods × 40 calibrations, plus the legends' markers.
+    assert!(svg.matches("<circle").count() >= 2 * 2 * 40, "{svg}");
+    let ticks: std::collections::BTreeSet<String> = svg
+        .split("</text>")
+        .filter_map(|t| t.rsplit('>').next())
+        .filter(|t| t.trim().parse::<f64>().is_ok())
+        .map(|t| t.trim().to_string())
+        .collect();
+    assert!(ticks.len() >= 5, "tick labels {ticks:?}");
 }

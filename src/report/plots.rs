@@ -150,6 +150,51 @@ pub fn error_distribution_svg(run: &StudyRun, path: &Path, title: &str) -> Resul
     Ok(svg)
 }
 
+/// The half-width of the scatter axes (mm): the largest error component of the kept
+/// samples, or without samples the largest of the statistics' (first stylus), with a
+/// margin; never 0 (noise-free runs have errors of 1e-12 mm).
+fn scatter_extent(run: &StudyRun) -> f64 {
+    let from_samples = run
+        .samples
+        .iter()
+        .flatten()
+        .flat_map(|s| s.error_mm.map(f64::abs))
+        .filter(|v| v.is_finite())
+        .fold(0.0f64, f64::max);
+    let largest = if from_samples > 0.0 {
+        from_samples
+    } else {
+        run.stats
+            .sets
+            .iter()
+            .filter_map(|m| m.first())
+            .flat_map(|s| {
+                [&s.error_x_mm, &s.error_y_mm, &s.error_z_mm]
+                    .map(|c| c.min().abs().max(c.max().abs()))
+            })
+            .filter(|v| v.is_finite())
+            .fold(0.0f64, f64::max)
+    };
+    largest.max(1e-15) * 1.1
+}
+
+/// Tick labels for an axis spanning `-extent..extent` (about ten ticks): enough decimals
+/// that neighbouring ticks differ, in scientific notation for very small or large spans.
+pub fn tick_label(value: f64, extent: f64) -> String {
+    let step = 2.0 * extent / 10.0;
+    if !(1e-3..1e4).contains(&step) {
+        return format!("{value:.1e}");
+    }
+    let decimals = (-step.log10().floor()).max(0.0) as usize;
+    // A tick at zero can come out as -0.0.
+    let value = if value.abs() < step * 1e-6 {
+        0.0
+    } else {
+        value
+    };
+    format!("{value:.decimals$}")
+}
+
 /// The TCP errors (estimate − truth) of the first stylus, x–y and x–z, per method.
 pub fn scatter_svg(run: &StudyRun, path: &Path, title: &str) -> Result<String> {
     let st = &run.stats;
@@ -160,35 +205,30 @@ pub fn scatter_svg(run: &StudyRun, path: &Path, title: &str) -> Result<String> {
         root.fill(&WHITE).map_err(&err)?;
         let root = root.titled(title, ("sans-serif", 20)).map_err(&err)?;
         let halves = root.split_evenly((1, 2));
-        let extent = run
-            .samples
-            .iter()
-            .flatten()
-            .flat_map(|p| p.iter().map(|v| v.abs()))
-            .fold(0.0f64, f64::max)
-            .max(1e-9)
-            * 1.1;
+        let extent = scatter_extent(run);
+        let label = |v: &f64| tick_label(*v, extent);
         for (h, (axis, j)) in halves.iter().zip([("y", 1usize), ("z", 2usize)]) {
             let mut chart = ChartBuilder::on(h)
                 .margin(15)
                 .x_label_area_size(45)
-                .y_label_area_size(60)
+                .y_label_area_size(70)
                 .build_cartesian_2d(-extent..extent, -extent..extent)
                 .map_err(&err)?;
             chart
                 .configure_mesh()
                 .x_desc("x error (mm)")
                 .y_desc(format!("{axis} error (mm)"))
+                .x_label_formatter(&label)
+                .y_label_formatter(&label)
                 .draw()
                 .map_err(&err)?;
             for (mi, name) in st.methods.iter().enumerate() {
                 let color = COLORS[mi % COLORS.len()];
                 let pts = run.samples.get(mi).cloned().unwrap_or_default();
                 chart
-                    .draw_series(
-                        pts.iter()
-                            .map(|p| Circle::new((p[0], p[j]), 2, color.mix(0.5).filled())),
-                    )
+                    .draw_series(pts.iter().map(|s| {
+                        Circle::new((s.error_mm[0], s.error_mm[j]), 2, color.mix(0.5).filled())
+                    }))
                     .map_err(&err)?
                     .label(name.clone())
                     .legend(move |(x, y)| Circle::new((x + 10, y), 4, color.filled()));

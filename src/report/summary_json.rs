@@ -75,8 +75,19 @@ pub fn summary_json(scenario: &str, run: &StudyRun, gates: &[GateResult], timing
     if let Some(f) = &st.first_failure {
         out["first_failure"] = json!(f);
     }
-    if run.adaptive_batches > 0 {
-        out["adaptive_batches"] = json!(run.adaptive_batches);
+    if let Some(a) = &run.adaptive {
+        out["adaptive_batches"] = json!(a.batches.len());
+        let mut adaptive = json!({
+            "metric": a.metric.name(),
+            "digits": a.digits,
+            "batch_trials": a.batch_trials,
+            "batches": a.batches.iter().map(|b| b.index).collect::<Vec<_>>(),
+        });
+        if let Some(v) = &a.verdict {
+            adaptive["digits_reached"] = json!(v.reached);
+            adaptive["more_batches"] = json!(v.more_batches);
+        }
+        out["adaptive"] = adaptive;
     }
     if timing {
         out["elapsed_s"] = json!(run.elapsed_s);

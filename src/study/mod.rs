@@ -6,19 +6,28 @@
 //! results on any number of threads, and shards merged give what one run gives. Trials
 //! run in chunks in parallel (rayon, one set of [`trial::TrialWorlds`] per worker thread); the outcomes of a
 //! chunk are folded in trial order, so `trials.csv` is in trial order too.
+//!
+//! An adaptive study (`trials = "adaptive"`, JCGM 101 §7.9, [`adaptive`]) runs batches of
+//! 10⁴ trials; batch `b` is trials `b·M .. (b + 1)·M`. Without a shard it stops by the
+//! rule; with `--shard K/N` it runs the fixed batches `K − 1, K − 1 + N, …` (`B` of them,
+//! [`RunOptions::batches`]), so the shards of a run hold batches `0 .. N·B` once each
+//! and `merge` applies the rule to all of them.
 
 pub mod accumulator;
 pub mod adaptive;
 pub mod gates;
 pub mod metric;
+pub mod scenario_hash;
 pub mod summary;
 pub mod trial;
 
 use crate::error::{Error, Result};
 use crate::math::to_mm;
 use crate::scenario::{Scenario, Trials};
-use adaptive::{AdaptiveRule, BatchSummary, batch_size};
+use adaptive::{AdaptiveRule, BatchSummary, Verdict, batch_size};
+use metric::Metric;
 use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
 use std::io::Write;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
@@ -36,6 +45,9 @@ pub struct RunOptions {
     pub threads: Option<usize>,
     /// Run only this shard of the trial indices (default: all trials).
     pub shard: Option<Shard>,
+    /// Batches of a sharded adaptive run, per shard (default:
+    /// [`default_shard_batches`]); only for an adaptive scenario with a shard.
+    pub batches: Option<u64>,
     /// Show a progress bar on stderr, only when stderr is a terminal (default: false).
     pub progress: bool,
     /// Set (by a Ctrl-C handler, say) to stop the run between trials with
@@ -44,8 +56,9 @@ pub struct RunOptions {
 }
 
 /// Shard `index` of `count` (1-based, `1 ≤ index ≤ count`) of a study's trial indices:
-/// `--shard K/N`. The shards of a run are contiguous ranges that together hold every
-/// trial once, and their statistics merged are exactly those of the whole run.
+/// `--shard K/N`. With a fixed trial count the shards of a run are contiguous ranges that
+/// together hold every trial once, and their statistics merged are exactly those of the
+/// whole run. In an adaptive run shard K runs the batches `K − 1 + j·N` ([`Shard::batches`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Shard {
     /// K, from 1.
@@ -69,6 +82,15 @@ impl Shard {
     /// The trial indices of this shard among `total`: a contiguous range.
     pub fn range(self, total: u64) -> std::ops::Range<u64> {
         (total * (self.index - 1) / self.count)..(total * self.index / self.count)
+    }
+
+    /// The batch indices of this shard in an adaptive run of `per_shard` batches per
+    /// shard: `K − 1, K − 1 + N, …, K − 1 + (per_shard − 1)·N`. The shards of a run
+    /// together hold batches `0 .. N·per_shard` once each, in any order of shards.
+    pub fn batches(self, per_shard: u64) -> Vec<u64> {
+        (0..per_shard)
+            .map(|j| self.index - 1 + j * self.count)
+            .collect()
     }
 }
 
@@ -105,15 +127,75 @@ pub struct StudyRun {
     pub seed: u64,
     /// Wall time, seconds.
     pub elapsed_s: f64,
-    /// The batches of an adaptive run (0 otherwise).
-    pub adaptive_batches: usize,
-    /// The first [`SAMPLES`] TCP errors (mm) of the first stylus, per method, in trial
-    /// order (for scatter plots).
-    pub samples: Vec<Vec<[f64; 3]>>,
+    /// The batches of an adaptive run and what the rule says (none for a fixed count).
+    pub adaptive: Option<AdaptiveRun>,
+    /// The first [`SAMPLES`] TCP errors of the first stylus, per method, in trial order
+    /// (for scatter plots).
+    pub samples: Vec<Vec<Sample>>,
+}
+
+/// The batches of an adaptive run (or shard of one) and the rule's verdict on them.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AdaptiveRun {
+    /// Significant digits wanted.
+    pub digits: u32,
+    /// The metric watched, of every method and stylus.
+    pub metric: Metric,
+    /// Trials per batch, M.
+    pub batch_trials: u64,
+    /// Every batch, in index order.
+    pub batches: Vec<BatchRecord>,
+    /// The rule over all the batches; `None` for a shard, which cannot decide alone.
+    pub verdict: Option<Verdict>,
+}
+
+impl AdaptiveRun {
+    /// The rule over `batches` (in the order given).
+    pub fn rule(digits: u32, batches: &[BatchRecord]) -> AdaptiveRule {
+        let mut rule = AdaptiveRule::new(digits);
+        for b in batches {
+            rule.add(b.pairs());
+        }
+        rule
+    }
+}
+
+/// One batch of an adaptive run: its index and what it says about the watched metric.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct BatchRecord {
+    /// The batch index `b`: trials `b·M .. (b + 1)·M`.
+    pub index: u64,
+    /// `summaries[method][stylus]` of the watched metric (`None` without values).
+    pub summaries: Vec<Vec<Option<BatchSummary>>>,
+}
+
+impl BatchRecord {
+    /// The summaries flattened method by method, stylus by stylus: the pairs of the rule.
+    pub fn pairs(&self) -> Vec<Option<BatchSummary>> {
+        self.summaries.iter().flatten().copied().collect()
+    }
+}
+
+/// One TCP error kept for the scatter plots.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Sample {
+    /// The trial it came from.
+    pub trial: u64,
+    /// Estimate − truth, x, y, z (mm).
+    pub error_mm: [f64; 3],
 }
 
 /// How many TCP errors per method a run keeps for its scatter plots.
 pub const SAMPLES: usize = 2000;
+
+/// The most batches an adaptive run without a shard runs before it gives up.
+pub const MAX_BATCHES: usize = 1000;
+
+/// The batches per shard of a sharded adaptive run without `--batches`: the fewest that
+/// let the rule see two batches (2 for a single shard, 1 otherwise).
+pub fn default_shard_batches(shards: u64) -> u64 {
+    if shards >= 2 { 1 } else { 2 }
+}
 
 /// Trials per parallel chunk.
 const CHUNK: u64 = 512;
@@ -135,7 +217,7 @@ struct Engine<'a> {
 /// Where finished trials go besides the statistics: the scatter samples and the
 /// `trials.csv` rows.
 struct Sink<'w> {
-    samples: Vec<Vec<[f64; 3]>>,
+    samples: Vec<Vec<Sample>>,
     csv: Option<&'w mut dyn Write>,
 }
 
@@ -154,11 +236,10 @@ impl Sink<'_> {
             if let Some(first) = per_method.first() {
                 for c in first.repeats.iter().flatten() {
                     if self.samples[mi].len() < SAMPLES {
-                        self.samples[mi].push([
-                            to_mm(c.error.x),
-                            to_mm(c.error.y),
-                            to_mm(c.error.z),
-                        ]);
+                        self.samples[mi].push(Sample {
+                            trial: o.index,
+                            error_mm: [to_mm(c.error.x), to_mm(c.error.y), to_mm(c.error.z)],
+                        });
                     }
                 }
             }
@@ -276,6 +357,8 @@ fn write_trial_rows(
 ///
 /// # Errors
 /// When the world cannot be built, the thread pool cannot start, or `csv` fails;
+/// [`Error::Usage`] for `options.batches` outside a sharded adaptive run or 0;
+/// [`Error::Config`] when no method and stylus has values of the adaptive metric;
 /// [`Error::Cancelled`] when `options.cancel` is set before the last trial.
 pub fn run(
     scenario: &Scenario,
@@ -283,6 +366,11 @@ pub fn run(
     mut csv: Option<&mut dyn Write>,
 ) -> Result<StudyRun> {
     let seed = options.seed.unwrap_or(scenario.seed);
+    let trials = options
+        .trials
+        .map(Trials::Fixed)
+        .unwrap_or(scenario.study.trials);
+    check_batches(trials, options)?;
     let engine = engine(scenario, options, seed)?;
     let styli: Vec<String> = scenario
         .styli
@@ -305,11 +393,7 @@ pub fn run(
         samples: vec![Vec::new(); stats.methods.len()],
         csv,
     };
-    let trials = options
-        .trials
-        .map(Trials::Fixed)
-        .unwrap_or(scenario.study.trials);
-    let adaptive_batches = match trials {
+    let adaptive = match trials {
         Trials::Fixed(total) => {
             let range = shard_range(total, options.shard);
             let bar = progress_bar(options.progress, range.end - range.start);
@@ -317,16 +401,38 @@ pub fn run(
             if let Some(b) = bar {
                 b.finish_and_clear();
             }
-            0
+            None
         }
-        Trials::Adaptive { digits } => run_adaptive(
-            &engine,
-            scenario,
-            digits,
-            options.progress,
-            &mut stats,
-            &mut sink,
-        )?,
+        Trials::Adaptive { digits } => {
+            let batcher = Batcher {
+                engine: &engine,
+                watched: scenario.study.adaptive_metric,
+                batch_trials: batch_size(0.95),
+            };
+            Some(match options.shard {
+                None => run_adaptive(
+                    &batcher,
+                    scenario,
+                    digits,
+                    options.progress,
+                    &mut stats,
+                    &mut sink,
+                )?,
+                Some(shard) => {
+                    let per_shard = options
+                        .batches
+                        .unwrap_or_else(|| default_shard_batches(shard.count));
+                    run_shard_batches(
+                        &batcher,
+                        digits,
+                        &shard.batches(per_shard),
+                        options.progress,
+                        &mut stats,
+                        &mut sink,
+                    )?
+                }
+            })
+        }
     };
     if stats.trials > 0 && stats.failed_trials == stats.trials {
         return Err(Error::degenerate_data(format!(
@@ -342,7 +448,7 @@ pub fn run(
         stats,
         seed,
         elapsed_s: started.elapsed().as_secs_f64(),
-        adaptive_batches,
+        adaptive,
         samples: sink.samples,
     })
 }
@@ -381,49 +487,147 @@ fn engine<'a>(scenario: &'a Scenario, options: &'a RunOptions, seed: u64) -> Res
     })
 }
 
-/// JCGM 101 §7.9: batches until the watched metric of the first method and stylus is
-/// stable (at most 1000 batches); every batch is merged into `stats`. Returns the number
-/// of batches.
+/// Checks `options.batches`: at least 1, and only for a sharded adaptive run.
+fn check_batches(trials: Trials, options: &RunOptions) -> Result<()> {
+    let Some(b) = options.batches else {
+        return Ok(());
+    };
+    let usage = |message: &str| {
+        Err(Error::Usage {
+            flag: "--batches".into(),
+            message: message.into(),
+        })
+    };
+    if b == 0 {
+        return usage("must be at least 1");
+    }
+    match (trials, options.shard) {
+        (Trials::Adaptive { .. }, Some(_)) => Ok(()),
+        (Trials::Fixed(_), _) => {
+            usage("only for an adaptive study (study.trials = \"adaptive\", without --trials)")
+        }
+        (Trials::Adaptive { .. }, None) => usage(
+            "only with --shard: without one the adaptive rule decides how many batches to run",
+        ),
+    }
+}
+
+/// Runs the batches of an adaptive study.
+struct Batcher<'e, 'a> {
+    engine: &'e Engine<'a>,
+    watched: Metric,
+    batch_trials: u64,
+}
+
+impl Batcher<'_, '_> {
+    /// Runs batch `index` (trials `index·M .. (index + 1)·M`), merges it into `stats`
+    /// and returns what it says about the watched metric.
+    fn run(
+        &self,
+        index: u64,
+        stats: &mut StudyStats,
+        sink: &mut Sink<'_>,
+        bar: Option<&indicatif::ProgressBar>,
+    ) -> Result<BatchRecord> {
+        let m = self.batch_trials;
+        let mut batch_stats = StudyStats::new(stats.methods.clone(), stats.styli.clone());
+        self.engine
+            .run_range(index * m..(index + 1) * m, &mut batch_stats, sink, bar)?;
+        stats.merge(&batch_stats);
+        let summaries = batch_stats
+            .sets
+            .iter()
+            .map(|per_method| {
+                per_method
+                    .iter()
+                    .map(|set| BatchSummary::of(set.statistic(self.watched)))
+                    .collect()
+            })
+            .collect();
+        Ok(BatchRecord { index, summaries })
+    }
+}
+
+/// JCGM 101 §7.9: batches `0, 1, …` until the watched metric of every method and stylus
+/// is stable (at most [`MAX_BATCHES`]); every batch is merged into `stats`.
+///
+/// # Errors
+/// As [`Engine::run_range`]; [`Error::Config`] (key `study.adaptive_metric`) when after
+/// two batches no method and stylus has values of the watched metric.
 fn run_adaptive(
-    engine: &Engine<'_>,
+    batcher: &Batcher<'_, '_>,
     scenario: &Scenario,
     digits: u32,
     progress: bool,
     stats: &mut StudyStats,
     sink: &mut Sink<'_>,
-) -> Result<usize> {
-    let batch = batch_size(0.95);
+) -> Result<AdaptiveRun> {
+    let m = batcher.batch_trials;
     let mut rule = AdaptiveRule::new(digits);
-    let watched = scenario.study.adaptive_metric;
-    let bar = progress_bar(progress, batch * 2);
+    let mut batches = Vec::new();
+    let bar = progress_bar(progress, m * 2);
     loop {
-        let h = rule.batches() as u64;
-        let mut batch_stats = StudyStats::new(stats.methods.clone(), stats.styli.clone());
-        engine.run_range(
-            h * batch..(h + 1) * batch,
-            &mut batch_stats,
-            sink,
-            bar.as_ref(),
-        )?;
-        stats.merge(&batch_stats);
-        let s = batch_stats.sets[0][0].statistic(watched);
-        let stop = rule.add(BatchSummary {
-            estimate: s.mean(),
-            uncertainty: s.std(),
-            low: s.quantile(0.025),
-            high: s.quantile(0.975),
-        });
-        if let Some(b) = &bar {
-            b.set_length((rule.batches() as u64 + 1) * batch);
+        let record = batcher.run(rule.batches() as u64, stats, sink, bar.as_ref())?;
+        let stop = rule.add(record.pairs());
+        batches.push(record);
+        if rule.batches() == 2 && rule.verdict().pairs.is_empty() {
+            return Err(Error::Config {
+                file: scenario.file.clone(),
+                key: Some("study.adaptive_metric".into()),
+                message: format!(
+                    "`{}` has no values for any method and stylus of this study, so the adaptive rule cannot watch it",
+                    batcher.watched
+                ),
+            });
         }
-        if stop || rule.batches() >= 1000 {
+        if let Some(b) = &bar {
+            b.set_length((rule.batches() as u64 + 1) * m);
+        }
+        if stop || rule.batches() >= MAX_BATCHES {
             break;
         }
     }
     if let Some(b) = bar {
         b.finish_and_clear();
     }
-    Ok(rule.batches())
+    Ok(AdaptiveRun {
+        digits,
+        metric: batcher.watched,
+        batch_trials: m,
+        verdict: Some(rule.verdict()),
+        batches,
+    })
+}
+
+/// The fixed batches `indices` of a shard of an adaptive study (no verdict: the rule is
+/// global and `merge` applies it).
+///
+/// # Errors
+/// As [`Engine::run_range`].
+fn run_shard_batches(
+    batcher: &Batcher<'_, '_>,
+    digits: u32,
+    indices: &[u64],
+    progress: bool,
+    stats: &mut StudyStats,
+    sink: &mut Sink<'_>,
+) -> Result<AdaptiveRun> {
+    let m = batcher.batch_trials;
+    let bar = progress_bar(progress, m * indices.len() as u64);
+    let batches = indices
+        .iter()
+        .map(|&b| batcher.run(b, stats, sink, bar.as_ref()))
+        .collect::<Result<Vec<_>>>()?;
+    if let Some(b) = bar {
+        b.finish_and_clear();
+    }
+    Ok(AdaptiveRun {
+        digits,
+        metric: batcher.watched,
+        batch_trials: m,
+        batches,
+        verdict: None,
+    })
 }
 
 fn progress_bar(wanted: bool, length: u64) -> Option<indicatif::ProgressBar> {
