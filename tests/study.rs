@@ -784,7 +784,10 @@ fn adaptive_shards_run_distinct_batches_and_merge_gives_the_single_run() {
             d.to_str().unwrap(),
         ]);
         assert!(
-            text.contains(&format!("this shard ran batches {}", k - 1)),
+            text.contains(&format!(
+                "this shard ran batch {} (10000 trials each)",
+                k - 1
+            )),
             "{text}"
         );
         let p = read_json(&d.join("partial.json"));

@@ -322,7 +322,8 @@ pub fn adaptive_text(a: &AdaptiveRun, stats: &StudyStats) -> String {
     let Some(v) = &a.verdict else {
         let indices: Vec<String> = a.batches.iter().map(|b| b.index.to_string()).collect();
         return format!(
-            "{head}: this shard ran batches {} of {} trials; merge the shards to apply the rule\n",
+            "{head}: this shard ran batch{} {} ({} trials each); merge the shards to apply the rule\n",
+            if indices.len() == 1 { "" } else { "es" },
             indices.join(", "),
             a.batch_trials
         );
