@@ -912,6 +912,25 @@ fn adaptive_merge_says_how_many_more_batches_the_digits_need() {
         dir.join("y").to_str().unwrap(),
     ]);
     assert!(e.contains("--batches") && e.contains("adaptive"), "{e}");
+    // A watched metric that no method and stylus has (no verification measurements).
+    let unwatchable = write_scenario(
+        &dir,
+        &cheap_adaptive(2).replace(
+            "repeats = 1",
+            "repeats = 1\nadaptive_metric = \"verification_spread_mm\"",
+        ),
+    );
+    let e = run_bad(&[
+        "run",
+        unwatchable.to_str().unwrap(),
+        "--quiet",
+        "--out",
+        dir.join("z").to_str().unwrap(),
+    ]);
+    assert!(
+        e.contains("study.adaptive_metric") && e.contains("no values"),
+        "{e}"
+    );
 }
 
 const SMALL: &str = r#"
@@ -1027,4 +1046,27 @@ fn merge_refuses_inconsistent_shards_naming_the_folder() {
         .map(|t| t.trim().to_string())
         .collect();
     assert!(ticks.len() >= 5, "tick labels {ticks:?}");
+}
+
+#[test]
+fn merged_statistics_keep_the_lowest_failed_trial_whatever_the_order() {
+    // Adaptive shards interleave their batches, so shard 1's first failure need not be
+    // the run's first: the merge keeps the lowest trial index.
+    use tcpcal::study::summary::StudyStats;
+    let failed = |trial: u64| {
+        let mut s = StudyStats::new(vec!["joint".into()], vec!["main".into()]);
+        s.failed_trials = 1;
+        s.first_failure = Some(format!("trial {trial}: unreachable"));
+        s.first_failure_trial = Some(trial);
+        s
+    };
+    for (a, b) in [(12_000, 3), (3, 12_000)] {
+        let mut m = failed(a);
+        m.merge(&failed(b));
+        assert_eq!(m.first_failure.as_deref(), Some("trial 3: unreachable"));
+        assert_eq!((m.first_failure_trial, m.failed_trials), (Some(3), 2));
+    }
+    let mut none = StudyStats::new(vec!["joint".into()], vec!["main".into()]);
+    none.merge(&failed(7));
+    assert_eq!(none.first_failure_trial, Some(7));
 }

@@ -358,7 +358,8 @@ fn write_trial_rows(
 /// # Errors
 /// When the world cannot be built, the thread pool cannot start, or `csv` fails;
 /// [`Error::Usage`] for `options.batches` outside a sharded adaptive run or 0;
-/// [`Error::Config`] when no method and stylus has values of the adaptive metric;
+/// [`Error::Config`] when no method and stylus has values of the adaptive metric in
+/// the first batch;
 /// [`Error::Cancelled`] when `options.cancel` is set before the last trial.
 pub fn run(
     scenario: &Scenario,
@@ -552,8 +553,8 @@ impl Batcher<'_, '_> {
 /// is stable (at most [`MAX_BATCHES`]); every batch is merged into `stats`.
 ///
 /// # Errors
-/// As [`Engine::run_range`]; [`Error::Config`] (key `study.adaptive_metric`) when after
-/// two batches no method and stylus has values of the watched metric.
+/// As [`Engine::run_range`]; [`Error::Config`] (key `study.adaptive_metric`) when the
+/// first batch gives no method and stylus two values of the watched metric.
 fn run_adaptive(
     batcher: &Batcher<'_, '_>,
     scenario: &Scenario,
@@ -570,12 +571,12 @@ fn run_adaptive(
         let record = batcher.run(rule.batches() as u64, stats, sink, bar.as_ref())?;
         let stop = rule.add(record.pairs());
         batches.push(record);
-        if rule.batches() == 2 && rule.verdict().pairs.is_empty() {
+        if rule.batches() == 1 && rule.verdict().pairs.is_empty() {
             return Err(Error::Config {
                 file: scenario.file.clone(),
                 key: Some("study.adaptive_metric".into()),
                 message: format!(
-                    "`{}` has no values for any method and stylus of this study, so the adaptive rule cannot watch it",
+                    "`{}` had no values for any method and stylus in the first {m} trials, so the adaptive rule cannot watch it",
                     batcher.watched
                 ),
             });

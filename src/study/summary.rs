@@ -140,6 +140,10 @@ pub struct StudyStats {
     pub failed_trials: u64,
     /// The first failed trial's message.
     pub first_failure: Option<String>,
+    /// The index of that trial (so that merged shards keep the lowest, whatever their
+    /// order).
+    #[serde(default)]
+    pub first_failure_trial: Option<u64>,
     /// Touches that gave no pose (a collision fault or a miss), over all trials.
     pub faults: u64,
 }
@@ -162,8 +166,9 @@ impl StudyStats {
         self.faults += t.faults;
         if let Some(e) = &t.error {
             self.failed_trials += 1;
-            if self.first_failure.is_none() {
+            if self.first_failure_trial.is_none_or(|i| t.index < i) {
                 self.first_failure = Some(format!("trial {}: {e}", t.index));
+                self.first_failure_trial = Some(t.index);
             }
             return;
         }
@@ -218,8 +223,16 @@ impl StudyStats {
         self.trials += o.trials;
         self.failed_trials += o.failed_trials;
         self.faults += o.faults;
-        if self.first_failure.is_none() {
+        let earlier = match (self.first_failure_trial, o.first_failure_trial) {
+            (Some(a), Some(b)) => b < a,
+            (None, Some(_)) => true,
+            // Statistics without the index (older ones): keep the first message seen.
+            (None, None) => self.first_failure.is_none(),
+            (Some(_), None) => false,
+        };
+        if earlier {
             self.first_failure.clone_from(&o.first_failure);
+            self.first_failure_trial = o.first_failure_trial;
         }
         for (a, b) in self.sets.iter_mut().zip(&o.sets) {
             for (x, y) in a.iter_mut().zip(b) {
