@@ -5,9 +5,10 @@ use clap::{Parser, Subcommand};
 use std::ffi::OsString;
 use tcpcal::commands::calibrate::CalibrateArgs;
 use tcpcal::commands::check::CheckArgs;
+use tcpcal::commands::merge::MergeArgs;
 use tcpcal::commands::paper::PaperArgs;
 use tcpcal::commands::robot::{FkArgs, IkArgs};
-use tcpcal::commands::run::{MergeArgs, RunArgs};
+use tcpcal::commands::run::RunArgs;
 use tcpcal::commands::simulate::SimulateArgs;
 
 /// Touch-probe TCP calibration for six-axis robots, and a physics test bench that tells

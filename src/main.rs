@@ -54,7 +54,7 @@ fn run(cli: Cli) -> tcpcal::Result<(String, u8)> {
             Ok(gated(report.text, report.gates_pass))
         }
         Command::Merge(args) => {
-            let report = commands::run::merge(&args.dirs, &args.out)?;
+            let report = commands::merge::merge(&args.dirs, &args.out)?;
             Ok(gated(report.text, report.gates_pass))
         }
         Command::Calibrate(args) => text(commands::calibrate::calibrate(&args)),

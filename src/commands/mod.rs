@@ -3,6 +3,7 @@
 
 pub mod calibrate;
 pub mod check;
+pub mod merge;
 pub mod paper;
 pub mod robot;
 pub mod run;
