@@ -967,8 +967,10 @@ fn merge_refuses_inconsistent_shards_naming_the_folder() {
         args.extend(["--out", "/nonexistent/never-written"]);
         run_bad(&args)
     };
-    let named = |e: &str, d: &Path, what: &str| {
-        assert!(e.contains(d.to_str().unwrap()) && e.contains(what), "{e}");
+    let named = |e: &str, d: &Path, key: &str| {
+        let file = d.join("partial.json");
+        let named = format!("{}: key `{key}`", file.display());
+        assert!(e.contains(&named), "{e}");
     };
     // Same name, different content: the resolved scenarios' hashes differ.
     let other_dir = dir.join("other");
@@ -984,7 +986,9 @@ fn merge_refuses_inconsistent_shards_naming_the_folder() {
         "--out",
         b2.to_str().unwrap(),
     ]);
-    named(&merge(&[&a1, &b2]), &b2, "scenario_hash");
+    let e = merge(&[&a1, &b2]);
+    named(&e, &b2, "scenario_hash");
+    assert!(e.contains("the same name with different content"), "{e}");
     named(
         &merge(&[&a1, &shard("seed", &["--shard", "2/2", "--seed", "5"])]),
         &dir.join("seed"),
@@ -1010,7 +1014,15 @@ fn merge_refuses_inconsistent_shards_naming_the_folder() {
     let mut p = read_json(&a1.join("partial.json"));
     p["shard"] = serde_json::json!([2, 2]);
     std::fs::write(copy.join("partial.json"), p.to_string()).unwrap();
-    named(&merge(&[&a1, &copy]), &copy, "trials 0..10 are also in");
+    let e = merge(&[&a1, &copy]);
+    assert!(
+        e.contains(&format!(
+            "{}: trials 0..10 are also in {}",
+            copy.display(),
+            a1.display()
+        )),
+        "{e}"
+    );
     let e = merge(&[&dir.join("none")]);
     assert!(
         e.contains(dir.join("none").join("partial.json").to_str().unwrap()),

@@ -231,15 +231,6 @@ fn differs(dir: &Path, key: &str, here: String, first_dir: &Path, there: String)
 fn check_same_run(shards: &[(PathBuf, Partial)]) -> Result<()> {
     let (d0, p0) = &shards[0];
     for (d, p) in &shards[1..] {
-        if p.scenario_hash != p0.scenario_hash {
-            return Err(differs(
-                d,
-                "scenario_hash",
-                format!("scenario `{}` ({})", p.scenario, p.scenario_hash),
-                d0,
-                format!("scenario `{}` ({})", p0.scenario, p0.scenario_hash),
-            ));
-        }
         let mode = |p: &Partial| {
             p.adaptive
                 .as_ref()
@@ -265,6 +256,24 @@ fn check_same_run(shards: &[(PathBuf, Partial)]) -> Result<()> {
             if here != there {
                 return Err(differs(d, key, here, d0, there));
             }
+        }
+        // Last, so that a different seed or count is named as such (the hash has the seed).
+        if p.scenario_hash != p0.scenario_hash {
+            let same_name = if p.scenario == p0.scenario {
+                ", the same name with different content"
+            } else {
+                ""
+            };
+            return Err(differs(
+                d,
+                "scenario_hash",
+                format!("scenario `{}` ({})", p.scenario, p.scenario_hash),
+                d0,
+                format!(
+                    "scenario `{}` ({}){same_name}",
+                    p0.scenario, p0.scenario_hash
+                ),
+            ));
         }
     }
     Ok(())
