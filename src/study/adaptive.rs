@@ -149,7 +149,8 @@ pub struct Verdict {
 }
 
 impl Verdict {
-    /// The pair with the largest `2s/δ` (the one furthest from the goal), if any.
+    /// The pair and figure (an index into [`BatchSummary::figures`]) with the largest
+    /// `2s/δ`: the furthest from the goal; `None` without pairs or spreads.
     pub fn worst(&self) -> Option<(&PairVerdict, usize)> {
         let ratio = |p: &PairVerdict, i: usize| {
             if p.tolerance > 0.0 {
