@@ -1,17 +1,18 @@
-//! `tcpcal run SCENARIO.toml`: a Monte Carlo study with its outputs and gates, and
-//! `tcpcal merge`: shards combined.
+//! `tcpcal run SCENARIO.toml`: a Monte Carlo study with its outputs and gates (a shard's
+//! `partial.json` is written by [`super::merge`]).
 
+use super::merge::write_partial;
 use crate::error::{Error, Result};
-use crate::io::{AtomicFile, create_dir_all, read_to_string, write_atomic};
+use crate::io::{AtomicFile, create_dir_all, write_atomic};
 use crate::report::plots::{error_distribution_svg, scatter_svg};
 use crate::report::summary_json::summary_json;
 use crate::report::summary_md::summary_md;
 use crate::report::sweep_table::{SweepTable, toml_text};
 use crate::scenario::{Overrides, Scenario, SweepSpec};
+use crate::study::adaptive::FIGURE_NAMES;
 use crate::study::gates::{GateResult, describe, evaluate};
 use crate::study::summary::StudyStats;
-use crate::study::{RunOptions, Shard, StudyRun, run as run_study};
-use serde::{Deserialize, Serialize};
+use crate::study::{AdaptiveRun, RunOptions, Shard, StudyRun, run as run_study};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
@@ -41,21 +42,15 @@ pub struct RunArgs {
     /// the whole run).
     #[arg(long, value_name = "K/N")]
     pub shard: Option<Shard>,
+    /// Batches of 10⁴ trials this shard runs when the scenario is adaptive: shard K of N
+    /// runs batches K−1, K−1+N, …, and `merge` applies the JCGM 101 §7.9 rule to all of
+    /// them (default: 2 for a single shard, 1 otherwise).
+    #[arg(long, value_name = "B")]
+    pub batches: Option<u64>,
     /// Set to stop the run between trials with [`Error::Cancelled`], writing nothing
     /// (default: none; the CLI sets it on Ctrl-C).
     #[arg(skip)]
     pub cancel: Option<Arc<AtomicBool>>,
-}
-
-/// The arguments of `merge`.
-#[derive(Debug, Clone, clap::Args)]
-pub struct MergeArgs {
-    /// The shards' output directories.
-    #[arg(required = true)]
-    pub dirs: Vec<PathBuf>,
-    /// Where to write the merged result.
-    #[arg(long)]
-    pub out: PathBuf,
 }
 
 /// What `run` did: the text to print and whether every gate passed.
@@ -67,25 +62,6 @@ pub struct RunReport {
     pub gates_pass: bool,
     /// The directory the results were written to.
     pub out: PathBuf,
-}
-
-/// A shard's mergeable result (`partial.json`).
-#[derive(Debug, Clone, Serialize, Deserialize)]
-pub struct Partial {
-    /// The scenario's name.
-    pub scenario: String,
-    /// The scenario file, as given to `run` (merge checks the shards agree on it).
-    pub scenario_file: PathBuf,
-    /// The seed of the run (every shard of a run has the same).
-    pub seed: u64,
-    /// The total number of trials of the whole run.
-    pub total_trials: u64,
-    /// This shard, `(k, n)`.
-    pub shard: (u64, u64),
-    /// The shard's statistics, exact sums that merge order-independently.
-    pub stats: StudyStats,
-    /// Wall time of this shard, seconds.
-    pub elapsed_s: f64,
 }
 
 /// Writes every output of a finished study to `out` and returns the gate results.
@@ -183,37 +159,20 @@ fn options(args: &RunArgs, shard: Option<Shard>) -> RunOptions {
         seed: args.seed,
         threads: args.threads,
         shard,
+        batches: args.batches,
         progress: !args.quiet,
         cancel: args.cancel.clone(),
     }
 }
 
-/// Writes `partial.json`, what `merge` reads back.
-fn write_partial(
+/// The report of a finished run or merge: the summary table, the adaptive verdict and
+/// the gates.
+pub(super) fn report(
     scenario: &Scenario,
     run: &StudyRun,
-    trials: Option<u64>,
-    shard: Shard,
+    gates: &[GateResult],
     out: &Path,
-) -> Result<()> {
-    let total = trials.unwrap_or(match scenario.study.trials {
-        crate::scenario::Trials::Fixed(t) => t,
-        crate::scenario::Trials::Adaptive { .. } => 0,
-    });
-    let partial = Partial {
-        scenario: scenario.name.clone(),
-        scenario_file: scenario.file.clone(),
-        seed: run.seed,
-        total_trials: total,
-        shard: (shard.index, shard.count),
-        stats: run.stats.clone(),
-        elapsed_s: run.elapsed_s,
-    };
-    let text = serde_json::to_string(&partial).unwrap_or_default();
-    write_atomic(&out.join("partial.json"), text.as_bytes())
-}
-
-fn report(scenario: &Scenario, run: &StudyRun, gates: &[GateResult], out: &Path) -> RunReport {
+) -> RunReport {
     let mut text = format!(
         "{}: {} trials in {:.2} s ({:.0} trials/s); results in {}\n",
         scenario.name,
@@ -236,6 +195,9 @@ fn report(scenario: &Scenario, run: &StudyRun, gates: &[GateResult], out: &Path)
             .join("\n"),
     );
     text.push('\n');
+    if let Some(a) = &run.adaptive {
+        text.push_str(&adaptive_text(a, &run.stats));
+    }
     for g in gates {
         text.push_str(&describe(g));
         text.push('\n');
@@ -247,68 +209,47 @@ fn report(scenario: &Scenario, run: &StudyRun, gates: &[GateResult], out: &Path)
     }
 }
 
-/// Runs `merge`: combines the `partial.json` of every shard directory into one result.
-///
-/// # Errors
-/// Missing or inconsistent shards.
-pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<RunReport> {
-    let mut partials = Vec::new();
-    for d in dirs {
-        let path = d.join("partial.json");
-        let text = read_to_string(&path, "cannot read shard")?;
-        let p: Partial = serde_json::from_str(&text).map_err(|e| Error::Config {
-            file: path.clone(),
-            key: None,
-            message: format!("not a tcpcal shard: {e}"),
-        })?;
-        partials.push(p);
-    }
-    partials.sort_by_key(|p| p.shard.0);
-    let Some(first) = partials.first() else {
-        return Err(Error::Usage {
-            flag: "DIR".into(),
-            message: "give at least one shard directory".into(),
-        });
+/// What an adaptive run's batches say: the rule's verdict, or for a shard which batches
+/// it ran.
+pub fn adaptive_text(a: &AdaptiveRun, stats: &StudyStats) -> String {
+    let head = format!(
+        "adaptive (JCGM 101 §7.9), `{}` of every method and stylus, {} significant digits",
+        a.metric, a.digits
+    );
+    let Some(v) = &a.verdict else {
+        let indices: Vec<String> = a.batches.iter().map(|b| b.index.to_string()).collect();
+        return format!(
+            "{head}: this shard ran batch{} {} ({} trials each); merge the shards to apply the rule\n",
+            if indices.len() == 1 { "" } else { "es" },
+            indices.join(", "),
+            a.batch_trials
+        );
     };
-    let n = first.shard.1;
-    let mut seen = vec![false; n as usize];
-    for p in &partials {
-        if p.scenario != first.scenario
-            || p.seed != first.seed
-            || p.total_trials != first.total_trials
-            || p.shard.1 != n
-        {
-            return Err(Error::Usage { flag: "DIR".into(), message: "the shards come from different runs (scenario, seed, trials or shard count differ)".into() });
-        }
-        let k = p.shard.0 as usize - 1;
-        if std::mem::replace(&mut seen[k], true) {
-            return Err(Error::Usage {
-                flag: "DIR".into(),
-                message: format!("shard {}/{n} is given twice", k + 1),
-            });
-        }
+    let done = format!("{} batches of {} trials", v.batches, a.batch_trials);
+    if v.reached {
+        return format!("{head}: reached after {done}\n");
     }
-    if let Some(k) = seen.iter().position(|s| !s) {
-        return Err(Error::Usage {
-            flag: "DIR".into(),
-            message: format!("shard {}/{n} is missing", k + 1),
-        });
+    let mut text = format!("{head}: not reached after {done}");
+    if let Some((p, i)) = v.worst() {
+        let styli = stats.styli.len().max(1);
+        let method = stats
+            .methods
+            .get(p.pair / styli)
+            .map_or("?", String::as_str);
+        let stylus = stats.styli.get(p.pair % styli).map_or("?", String::as_str);
+        text.push_str(&format!(
+            "; furthest: {method}/{stylus} {}: 2s = {:.3e} mm against δ = {:.3e} mm (pooled u = {:.4e} mm)",
+            FIGURE_NAMES[i],
+            2.0 * p.spreads[i],
+            p.tolerance,
+            p.pooled_uncertainty
+        ));
     }
-    let scenario = Scenario::load(&first.scenario_file)?;
-    let mut stats = partials[0].stats.clone();
-    for p in &partials[1..] {
-        stats.merge(&p.stats);
+    match v.more_batches {
+        Some(m) => text.push_str(&format!("; about {m} more batches needed\n")),
+        None => text.push_str("; how many more batches are needed cannot be estimated\n"),
     }
-    let run = StudyRun {
-        stats,
-        seed: first.seed,
-        elapsed_s: partials.iter().map(|p| p.elapsed_s).fold(0.0, f64::max),
-        adaptive_batches: 0,
-        samples: vec![Vec::new(); partials[0].stats.methods.len()],
-    };
-    create_dir_all(out)?;
-    let gates = write_outputs(&scenario, &run, out)?;
-    Ok(report(&scenario, &run, &gates, out))
+    text
 }
 
 /// Runs a sweep: the study at every point, then `sweep.csv`, `sweep.md` and one plot per

@@ -7,19 +7,30 @@
 //! results on any number of threads, and shards merged give what one run gives. Trials
 //! run in chunks in parallel (rayon, one set of [`trial::TrialWorlds`] per worker thread); the outcomes of a
 //! chunk are folded in trial order, so `trials.csv` is in trial order too.
+//!
+//! An adaptive study (`trials = "adaptive"`, JCGM 101 §7.9, [`adaptive`]) runs batches of
+//! 10⁴ trials; batch `b` is trials `b·M .. (b + 1)·M`. Without a shard it stops by the
+//! rule; with `--shard K/N` it runs the fixed batches `K − 1, K − 1 + N, …` (`B` of them,
+//! [`RunOptions::batches`]), so the shards of a run hold batches `0 .. N·B` once each
+//! and `merge` applies the rule to all of them.
 
 pub mod accumulator;
 pub mod adaptive;
+pub mod batches;
 pub mod gates;
 pub mod metric;
+pub mod scenario_hash;
 pub mod summary;
 pub mod trial;
 
 use crate::error::{Error, Result};
 use crate::math::to_mm;
 use crate::scenario::{Scenario, Trials};
-use adaptive::{AdaptiveRule, BatchSummary, batch_size};
+use adaptive::batch_size;
+pub use batches::{AdaptiveRun, BatchRecord, MAX_BATCHES, default_shard_batches};
+use batches::{Batcher, check_batches, run_adaptive, run_shard_batches};
 use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
 use std::io::Write;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
@@ -37,6 +48,9 @@ pub struct RunOptions {
     pub threads: Option<usize>,
     /// Run only this shard of the trial indices (default: all trials).
     pub shard: Option<Shard>,
+    /// Batches of a sharded adaptive run, per shard (default:
+    /// [`default_shard_batches`]); only for an adaptive scenario with a shard.
+    pub batches: Option<u64>,
     /// Show a progress bar on stderr, only when stderr is a terminal (default: false).
     pub progress: bool,
     /// Set (by a Ctrl-C handler, say) to stop the run between trials with
@@ -45,8 +59,9 @@ pub struct RunOptions {
 }
 
 /// Shard `index` of `count` (1-based, `1 ≤ index ≤ count`) of a study's trial indices:
-/// `--shard K/N`. The shards of a run are contiguous ranges that together hold every
-/// trial once, and their statistics merged are exactly those of the whole run.
+/// `--shard K/N`. With a fixed trial count the shards of a run are contiguous ranges that
+/// together hold every trial once, and their statistics merged are exactly those of the
+/// whole run. In an adaptive run shard K runs the batches `K − 1 + j·N` ([`Shard::batches`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Shard {
     /// K, from 1.
@@ -70,6 +85,15 @@ impl Shard {
     /// The trial indices of this shard among `total`: a contiguous range.
     pub fn range(self, total: u64) -> std::ops::Range<u64> {
         (total * (self.index - 1) / self.count)..(total * self.index / self.count)
+    }
+
+    /// The batch indices of this shard in an adaptive run of `per_shard` batches per
+    /// shard: `K − 1, K − 1 + N, …, K − 1 + (per_shard − 1)·N`. The shards of a run
+    /// together hold batches `0 .. N·per_shard` once each, in any order of shards.
+    pub fn batches(self, per_shard: u64) -> Vec<u64> {
+        (0..per_shard)
+            .map(|j| self.index - 1 + j * self.count)
+            .collect()
     }
 }
 
@@ -106,11 +130,20 @@ pub struct StudyRun {
     pub seed: u64,
     /// Wall time, seconds.
     pub elapsed_s: f64,
-    /// The batches of an adaptive run (0 otherwise).
-    pub adaptive_batches: usize,
-    /// The first [`SAMPLES`] TCP errors (mm) of the first stylus, per method, in trial
-    /// order (for scatter plots).
-    pub samples: Vec<Vec<[f64; 3]>>,
+    /// The batches of an adaptive run and what the rule says (none for a fixed count).
+    pub adaptive: Option<AdaptiveRun>,
+    /// The first [`SAMPLES`] TCP errors of the first stylus, per method, in trial order
+    /// (for scatter plots).
+    pub samples: Vec<Vec<Sample>>,
+}
+
+/// One TCP error kept for the scatter plots.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Sample {
+    /// The trial it came from.
+    pub trial: u64,
+    /// Estimate − truth, x, y, z (mm).
+    pub error_mm: [f64; 3],
 }
 
 /// How many TCP errors per method a run keeps for its scatter plots.
@@ -136,7 +169,7 @@ struct Engine<'a> {
 /// Where finished trials go besides the statistics: the scatter samples and the
 /// `trials.csv` rows.
 struct Sink<'w> {
-    samples: Vec<Vec<[f64; 3]>>,
+    samples: Vec<Vec<Sample>>,
     csv: Option<&'w mut dyn Write>,
 }
 
@@ -155,11 +188,10 @@ impl Sink<'_> {
             if let Some(first) = per_method.first() {
                 for c in first.repeats.iter().flatten() {
                     if self.samples[mi].len() < SAMPLES {
-                        self.samples[mi].push([
-                            to_mm(c.error.x),
-                            to_mm(c.error.y),
-                            to_mm(c.error.z),
-                        ]);
+                        self.samples[mi].push(Sample {
+                            trial: o.index,
+                            error_mm: [to_mm(c.error.x), to_mm(c.error.y), to_mm(c.error.z)],
+                        });
                     }
                 }
             }
@@ -277,6 +309,9 @@ fn write_trial_rows(
 ///
 /// # Errors
 /// When the world cannot be built, the thread pool cannot start, or `csv` fails;
+/// [`Error::Usage`] for `options.batches` outside a sharded adaptive run or 0;
+/// [`Error::Config`] when no method and stylus has values of the adaptive metric in
+/// the first batch;
 /// [`Error::Cancelled`] when `options.cancel` is set before the last trial.
 pub fn run(
     scenario: &Scenario,
@@ -292,6 +327,11 @@ pub fn run(
         reseeded = scenario.with_seed(seed)?;
         &reseeded
     };
+    let trials = options
+        .trials
+        .map(Trials::Fixed)
+        .unwrap_or(scenario.study.trials);
+    check_batches(trials, options)?;
     let engine = engine(scenario, options, seed)?;
     let styli: Vec<String> = scenario
         .styli
@@ -314,11 +354,7 @@ pub fn run(
         samples: vec![Vec::new(); stats.methods.len()],
         csv,
     };
-    let trials = options
-        .trials
-        .map(Trials::Fixed)
-        .unwrap_or(scenario.study.trials);
-    let adaptive_batches = match trials {
+    let adaptive = match trials {
         Trials::Fixed(total) => {
             let range = shard_range(total, options.shard);
             let bar = progress_bar(options.progress, range.end - range.start);
@@ -326,16 +362,38 @@ pub fn run(
             if let Some(b) = bar {
                 b.finish_and_clear();
             }
-            0
+            None
         }
-        Trials::Adaptive { digits } => run_adaptive(
-            &engine,
-            scenario,
-            digits,
-            options.progress,
-            &mut stats,
-            &mut sink,
-        )?,
+        Trials::Adaptive { digits } => {
+            let batcher = Batcher {
+                engine: &engine,
+                watched: scenario.study.adaptive_metric,
+                batch_trials: batch_size(0.95),
+            };
+            Some(match options.shard {
+                None => run_adaptive(
+                    &batcher,
+                    scenario,
+                    digits,
+                    options.progress,
+                    &mut stats,
+                    &mut sink,
+                )?,
+                Some(shard) => {
+                    let per_shard = options
+                        .batches
+                        .unwrap_or_else(|| default_shard_batches(shard.count));
+                    run_shard_batches(
+                        &batcher,
+                        digits,
+                        &shard.batches(per_shard),
+                        options.progress,
+                        &mut stats,
+                        &mut sink,
+                    )?
+                }
+            })
+        }
     };
     if stats.trials > 0 && stats.failed_trials == stats.trials {
         return Err(Error::degenerate_data(format!(
@@ -357,7 +415,7 @@ pub fn run(
         stats,
         seed,
         elapsed_s: started.elapsed().as_secs_f64(),
-        adaptive_batches,
+        adaptive,
         samples: sink.samples,
     })
 }
@@ -434,51 +492,6 @@ fn engine<'a>(scenario: &'a Scenario, options: &'a RunOptions, seed: u64) -> Res
         pool,
         cancel: options.cancel.as_deref(),
     })
-}
-
-/// JCGM 101 §7.9: batches until the watched metric of the first method and stylus is
-/// stable (at most 1000 batches); every batch is merged into `stats`. Returns the number
-/// of batches.
-fn run_adaptive(
-    engine: &Engine<'_>,
-    scenario: &Scenario,
-    digits: u32,
-    progress: bool,
-    stats: &mut StudyStats,
-    sink: &mut Sink<'_>,
-) -> Result<usize> {
-    let batch = batch_size(0.95);
-    let mut rule = AdaptiveRule::new(digits);
-    let watched = scenario.study.adaptive_metric;
-    let bar = progress_bar(progress, batch * 2);
-    loop {
-        let h = rule.batches() as u64;
-        let mut batch_stats = StudyStats::new(stats.methods.clone(), stats.styli.clone());
-        engine.run_range(
-            h * batch..(h + 1) * batch,
-            &mut batch_stats,
-            sink,
-            bar.as_ref(),
-        )?;
-        stats.merge(&batch_stats);
-        let s = batch_stats.sets[0][0].statistic(watched);
-        let stop = rule.add(BatchSummary {
-            estimate: s.mean(),
-            uncertainty: s.std(),
-            low: s.quantile(0.025),
-            high: s.quantile(0.975),
-        });
-        if let Some(b) = &bar {
-            b.set_length((rule.batches() as u64 + 1) * batch);
-        }
-        if stop || rule.batches() >= 1000 {
-            break;
-        }
-    }
-    if let Some(b) = bar {
-        b.finish_and_clear();
-    }
-    Ok(rule.batches())
 }
 
 fn progress_bar(wanted: bool, length: u64) -> Option<indicatif::ProgressBar> {
