@@ -1295,3 +1295,44 @@ fn merged_statistics_keep_the_lowest_failed_trial_whatever_the_order() {
     none.merge(&failed(7));
     assert_eq!(none.first_failure_trial, Some(7));
 }
+
+#[test]
+fn a_shard_leaves_the_gates_to_merge() {
+    // A gate judges the whole run: a shard that misses it on its share exits 0 and says
+    // so; the merge of the shards evaluates it and exits 1.
+    let dir = temp_dir("shard-gate");
+    let scenario = write_scenario(&dir, &SMOKE.replace("max = 1.0", "max = 0.000001"));
+    let mut shards = Vec::new();
+    for k in 1..=2 {
+        let out = dir.join(format!("s{k}"));
+        let o = tcpcal(&[
+            "run",
+            scenario.to_str().unwrap(),
+            "--quiet",
+            "--trials",
+            "8",
+            "--shard",
+            &format!("{k}/2"),
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        let (stdout, err) = text(&o);
+        assert!(o.status.success(), "{stdout}{err}");
+        assert!(
+            stdout.contains("gates not evaluated on a shard"),
+            "{stdout}"
+        );
+        shards.push(out);
+    }
+    let merged = dir.join("merged");
+    let o = tcpcal(&[
+        "merge",
+        shards[0].to_str().unwrap(),
+        shards[1].to_str().unwrap(),
+        "--out",
+        merged.to_str().unwrap(),
+    ]);
+    let (stdout, err) = text(&o);
+    assert_eq!(o.status.code(), Some(1), "{stdout}{err}");
+    assert!(stdout.contains("FAIL regression gate"), "{stdout}");
+}

@@ -145,11 +145,23 @@ pub fn run(args: &RunArgs) -> Result<RunReport> {
     if let Some(f) = csv {
         f.commit()?;
     }
-    if let Some(shard) = args.shard {
-        write_partial(&scenario, &run, args.trials, shard, &out)?;
+    let gates = match args.shard {
+        Some(shard) => {
+            write_partial(&scenario, &run, args.trials, shard, &out)?;
+            // A shard's figures are those of its share of the trials: its gates would
+            // judge a part, so `merge` evaluates them on the whole run.
+            write_outputs(&scenario, &run, &out)?;
+            Vec::new()
+        }
+        None => write_outputs(&scenario, &run, &out)?,
+    };
+    let mut report = report(&scenario, &run, &gates, &out);
+    if args.shard.is_some() && !scenario.study.gates.is_empty() {
+        report.text.push_str(
+            "gates not evaluated on a shard: `tcpcal merge` evaluates them on the whole run\n",
+        );
     }
-    let gates = write_outputs(&scenario, &run, &out)?;
-    Ok(report(&scenario, &run, &gates, &out))
+    Ok(report)
 }
 
 /// The study options of `args`, with `shard`.
