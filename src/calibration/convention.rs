@@ -16,7 +16,7 @@
 //!   ABB's `q1..q4`, scalar first when the header puts `qw` last);
 //! - a rotation vector in degrees instead of radians (and radians instead of degrees).
 //!
-//! **The rule** ([`detect`]): an alternative orientation reading is suspected only when
+//! **The rule** (`detect`): an alternative orientation reading is suspected only when
 //! all three hold, pooled over the styli:
 //! 1. the columns as given are inconsistent: the consistency F test of the groups'
 //!    closures against the touches' scatter ([`super::consistency::closure_test`]) has

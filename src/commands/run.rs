@@ -32,7 +32,7 @@ pub struct RunArgs {
     /// Worker threads (default: all cores).
     #[arg(long)]
     pub threads: Option<usize>,
-    /// Output directory (default: results/<scenario name>/).
+    /// Output directory (default: `results/<scenario name>/`).
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// No progress bar (default: a bar when stderr is a terminal).

@@ -83,18 +83,22 @@ pub fn paper_md(t2: &Reproduced<'_>, t3: &Reproduced<'_>, t4: &Reproduced<'_>) -
         md,
         "Written by `tcpcal paper` from `scenarios/paper_table2.toml`, `paper_table3.toml` and `paper_table4.toml` (every parameter traced there to `shared/facts.md`, the paper, or marked as an assumption or a calibration). Each scenario's full results are in the folder of its name.\n"
     );
+    let _ = writeln!(
+        md,
+        "**Fitted and predicted.** Two parameters are FITTED to Table 2: the operator's alignment σ to the manual method's 0.179 mm and the robot's repeatability RP to the proposed method's 0.010 mm. Table 2's repeatability figures, and their ratio, therefore match the paper by construction (their gates are regression gates). A single 4-run figure constrains them only loosely: the ranges of RP and of the operator's σ it allows, and what they do to the true errors, are in `results/studies/README.md` (calibrated_rp, calibrated_operator). Everything else is a prediction: the true errors, the coverage of the reported uncertainty, Tables 3 and 4 (their `prediction` gates compare with the paper's figures).\n"
+    );
     table2(&mut md, t2);
     verification_table(
         &mut md,
         t3,
         "Table 3 — accuracy: the main stylus measures the sphere after calibration",
-        "The paper: 3 groups of 4 measurements; group means within 0.013, 0.010 and 0.014 mm per axis of its reference centre, which it measured with the same robot (\"measured true value\"). A reference measured by the robot shares the robot's kinematic error, so the paper's figure corresponds to our \"mean centre − the calibration's own centre\", not to the distance from the true centre.",
+        "The paper: 3 groups of 4 measurements; group means within 0.013, 0.010 and 0.014 mm per axis of its reference centre, which it measured with the same robot (\"measured true value\"). A reference measured by the robot shares the robot's kinematic error, so the paper's figure corresponds to our \"mean centre − the calibration's own centre\", not to the distance from the true centre. Predictions (nothing here was fitted): the spread, against the paper's 0.021–0.030 mm per stylus (Table 4), and the distance from the calibration's own centre.",
     );
     verification_table(
         &mut md,
         t4,
         "Table 4 — multi-stylus consistency: the star's lower and upper styli",
-        "The paper: lower error 0.021 mm, upper 0.030 mm (distance from each stylus's own mean); the two styli's mean centres differ by about 0.2 mm in z, which the paper blames on probe pretravel. In our physics pretravel cannot do it (it goes into each stylus's TCP along its axis and cancels in the measurement) and the robot's kinematic errors make the styli disagree by the paper's amount only when they measure in different configurations, and then in x and y as much as in z (`results/studies/README.md`, star_pretravel and star_orientations).",
+        "The paper: lower error 0.021 mm, upper 0.030 mm (distance from each stylus's own mean); the two styli's mean centres differ by about 0.2 mm in z, which the paper blames on probe pretravel. Not reproduced here (a prediction that disagrees): in our physics pretravel cannot do it (it goes into each stylus's TCP along its axis and cancels in the measurement), the robot's kinematic errors make the styli disagree by the paper's amount only when they measure in different configurations, and then in x and y as much as in z, and joint lost motion gives a z-dominated 0.2 mm only at ≈ 80″ on every joint, far above a strain-wave gear's play, while moving every TCP by 0.2–0.3 mm (`results/studies/README.md`, star_pretravel, star_orientations, lost_motion).",
     );
     let gates: Vec<&GateResult> = [t2, t3, t4].iter().flat_map(|r| r.gates).collect();
     if !gates.is_empty() {
@@ -184,7 +188,7 @@ fn table2(out: &mut String, r: &Reproduced<'_>) {
     let _ = writeln!(out);
     let _ = writeln!(
         out,
-        "The paper: traditional mean error **0.179** mm, proposed **0.010** mm (ratio 17.9).\n"
+        "The paper: traditional mean error **0.179** mm, proposed **0.010** mm (ratio 17.9). Both are FITTED here (the operator's σ and the robot's RP were chosen to give them): their match is by construction. The true error, which the paper could not measure, is a prediction.\n"
     );
     repeatability_over_trials(out, r);
 }

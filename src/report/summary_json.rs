@@ -1,8 +1,10 @@
 //! `summary.json`, the contract other tools read:
 //! `{"scenario", "seed", "trials", "methods": {METHOD: {STYLUS: {"true_error_mm": {"mean",
 //! "std", "p50", "p95", "max"}, "repeatability_mm": {"mean", "p50", "p95"}, "coverage_95",
-//! "failures", …}}}, "gates": [{"metric", "method", "stylus", "min", "max", "value",
-//! "pass"}]}`; timing under `elapsed_s` and `trials_per_s`.
+//! "failures", …}}}, "measured_against": {FIGURE: what its truth is}, "gates": [{"metric",
+//! "method", "stylus", "min", "max", "value", "pass", "kind"}]}`; every full statistic
+//! carries `mean_se`, the Monte Carlo standard error of its mean, and `coverage_95` its
+//! `coverage_95_se`; timing under `elapsed_s` and `trials_per_s`.
 
 use crate::study::StudyRun;
 use crate::study::accumulator::Statistic;
@@ -10,8 +12,25 @@ use crate::study::gates::GateResult;
 use crate::study::metric::Metric;
 use serde_json::{Map, Value, json};
 
+/// A statistic with the Monte Carlo standard error of its mean, `std/√count`.
 fn full(s: &Statistic) -> Value {
-    json!({"mean": s.mean(), "std": s.std(), "p50": s.quantile(0.5), "p95": s.quantile(0.95), "max": s.max(), "count": s.count()})
+    json!({"mean": s.mean(), "mean_se": s.std() / (s.count() as f64).sqrt(), "std": s.std(), "p50": s.quantile(0.5), "p95": s.quantile(0.95), "max": s.max(), "count": s.count()})
+}
+
+/// The Monte Carlo standard error of a share `p` of `n` Bernoulli trials.
+fn share_se(p: f64, n: u64) -> f64 {
+    (p * (1.0 - p) / n as f64).sqrt()
+}
+
+/// What each error figure is measured against.
+fn truths() -> Value {
+    json!({
+        "true_error_mm": "the effective TCP: the tool file's TCP with the part of the robot's kinematic error that no data can tell from a TCP absorbed (joint 6's origin shift along and turn about its own axis)",
+        "coverage_95": "the effective TCP, as true_error_mm",
+        "tool_file_error_mm": "the tool file's TCP",
+        "verification_center_error_mm": "the true sphere centre",
+        "verification_vs_calibration_mm": "the calibration's own sphere centre (what a cell that knows its sphere only through the robot measures)"
+    })
 }
 
 /// Builds `summary.json` (without timing when `timing` is false, for comparisons).
@@ -31,6 +50,7 @@ pub fn summary_json(scenario: &str, run: &StudyRun, gates: &[GateResult], timing
                 "error_z_mm": full(&set.error_z_mm),
                 "repeatability_mm": {"mean": r.mean(), "p50": r.quantile(0.5), "p95": r.quantile(0.95), "max": r.max()},
                 "coverage_95": set.coverage_95(),
+                "coverage_95_se": share_se(set.coverage_95(), set.calibrations),
                 "calibrations": set.calibrations,
                 "failures": set.failures,
             });
@@ -70,6 +90,7 @@ pub fn summary_json(scenario: &str, run: &StudyRun, gates: &[GateResult], timing
         "failed_trials": st.failed_trials,
         "collision_faults": st.faults,
         "methods": Value::Object(methods),
+        "measured_against": truths(),
         "gates": gates,
     });
     if let Some(f) = &st.first_failure {

@@ -177,7 +177,7 @@ pub struct GateSpec {
 pub struct StudySpec {
     /// How many trials: fixed, or adaptive (JCGM 101 §7.9).
     pub trials: Trials,
-    /// The metric the adaptive procedure watches (first method, first stylus).
+    /// The metric the adaptive procedure watches, for every method and stylus.
     pub adaptive_metric: Metric,
     /// Calibrations per trial on the same robot, M.
     pub repeats: usize,

@@ -450,7 +450,7 @@ pub struct RawStudy {
     pub trials: RawTrials,
     /// Significant digits wanted by the adaptive procedure (default: 2).
     pub adaptive_digits: u32,
-    /// The metric the adaptive procedure watches, `METRIC` of the first method and stylus
+    /// The metric the adaptive procedure watches, `METRIC` of every method and stylus
     /// (default: `true_error_mm`).
     pub adaptive_metric: String,
     /// Calibrations repeated on the same robot in one trial, M (default: 4, as the paper).

@@ -122,6 +122,8 @@ pub enum Stat {
     Mean,
     /// `std`: the sample standard deviation.
     Std,
+    /// `p5`: the 5 % quantile (histogram quantile).
+    P5,
     /// `p50`: the median (histogram quantile).
     P50,
     /// `p95`: the 95 % quantile (histogram quantile).
@@ -132,13 +134,21 @@ pub enum Stat {
 
 impl Stat {
     /// Every statistic, in the order messages list them.
-    pub const ALL: [Stat; 5] = [Stat::Mean, Stat::Std, Stat::P50, Stat::P95, Stat::Max];
+    pub const ALL: [Stat; 6] = [
+        Stat::Mean,
+        Stat::Std,
+        Stat::P5,
+        Stat::P50,
+        Stat::P95,
+        Stat::Max,
+    ];
 
     /// The name in files and reports (`p95`).
     pub fn name(self) -> &'static str {
         match self {
             Stat::Mean => "mean",
             Stat::Std => "std",
+            Stat::P5 => "p5",
             Stat::P50 => "p50",
             Stat::P95 => "p95",
             Stat::Max => "max",
@@ -155,6 +165,7 @@ impl Stat {
         match self {
             Stat::Mean => s.mean(),
             Stat::Std => s.std(),
+            Stat::P5 => s.quantile(0.05),
             Stat::P50 => s.quantile(0.5),
             Stat::P95 => s.quantile(0.95),
             Stat::Max => s.max(),
