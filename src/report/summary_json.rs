@@ -12,12 +12,15 @@ use crate::study::gates::GateResult;
 use crate::study::metric::Metric;
 use serde_json::{Map, Value, json};
 
-/// A statistic with the Monte Carlo standard error of its mean, `std/√count`.
-fn full(s: &Statistic) -> Value {
-    json!({"mean": s.mean(), "mean_se": s.std() / (s.count() as f64).sqrt(), "std": s.std(), "p50": s.quantile(0.5), "p95": s.quantile(0.95), "max": s.max(), "count": s.count()})
+/// A statistic with the Monte Carlo standard error of its mean, `std/√n`, `n` its
+/// count but at most `trials`: the repeats of one trial share a robot, so only the
+/// trials are independent (conservative when the repeats differ more than that).
+fn full(s: &Statistic, trials: u64) -> Value {
+    let n = s.count().min(trials) as f64;
+    json!({"mean": s.mean(), "mean_se": s.std() / n.sqrt(), "std": s.std(), "p50": s.quantile(0.5), "p95": s.quantile(0.95), "max": s.max(), "count": s.count()})
 }
 
-/// The Monte Carlo standard error of a share `p` of `n` Bernoulli trials.
+/// The Monte Carlo standard error of a share `p` of `n` independent Bernoulli trials.
 fn share_se(p: f64, n: u64) -> f64 {
     (p * (1.0 - p) / n as f64).sqrt()
 }
@@ -36,6 +39,7 @@ fn truths() -> Value {
 /// Builds `summary.json` (without timing when `timing` is false, for comparisons).
 pub fn summary_json(scenario: &str, run: &StudyRun, gates: &[GateResult], timing: bool) -> Value {
     let st = &run.stats;
+    let trials = st.trials.saturating_sub(st.failed_trials).max(1);
     let mut methods = Map::new();
     for (mi, m) in st.methods.iter().enumerate() {
         let mut styli = Map::new();
@@ -43,14 +47,14 @@ pub fn summary_json(scenario: &str, run: &StudyRun, gates: &[GateResult], timing
             let set = &st.sets[mi][si];
             let r = &set.repeatability_mm;
             let mut o = json!({
-                "true_error_mm": full(&set.true_error_mm),
-                "tool_file_error_mm": full(&set.tool_file_error_mm),
-                "error_x_mm": full(&set.error_x_mm),
-                "error_y_mm": full(&set.error_y_mm),
-                "error_z_mm": full(&set.error_z_mm),
+                "true_error_mm": full(&set.true_error_mm, trials),
+                "tool_file_error_mm": full(&set.tool_file_error_mm, trials),
+                "error_x_mm": full(&set.error_x_mm, trials),
+                "error_y_mm": full(&set.error_y_mm, trials),
+                "error_z_mm": full(&set.error_z_mm, trials),
                 "repeatability_mm": {"mean": r.mean(), "p50": r.quantile(0.5), "p95": r.quantile(0.95), "max": r.max()},
                 "coverage_95": set.coverage_95(),
-                "coverage_95_se": share_se(set.coverage_95(), set.calibrations),
+                "coverage_95_se": share_se(set.coverage_95(), set.calibrations.min(trials)),
                 "calibrations": set.calibrations,
                 "failures": set.failures,
             });
@@ -58,9 +62,10 @@ pub fn summary_json(scenario: &str, run: &StudyRun, gates: &[GateResult], timing
                 o["verification_failures"] = set.verification_failures.into();
             }
             if set.verification_center_error_mm.count() > 0 {
-                o["verification_center_error_mm"] = full(&set.verification_center_error_mm);
-                o["verification_spread_mm"] = full(&set.verification_spread_mm);
-                o["verification_vs_calibration_mm"] = full(&set.verification_vs_calibration_mm);
+                o["verification_center_error_mm"] = full(&set.verification_center_error_mm, trials);
+                o["verification_spread_mm"] = full(&set.verification_spread_mm, trials);
+                o["verification_vs_calibration_mm"] =
+                    full(&set.verification_vs_calibration_mm, trials);
                 for metric in [
                     Metric::VerificationOffsetX,
                     Metric::StylusDifferenceX,
@@ -69,7 +74,7 @@ pub fn summary_json(scenario: &str, run: &StudyRun, gates: &[GateResult], timing
                     Metric::VerificationOffsetZ,
                     Metric::StylusDifferenceZ,
                 ] {
-                    o[metric.name()] = full(set.statistic(metric));
+                    o[metric.name()] = full(set.statistic(metric), trials);
                 }
             }
             styli.insert(s.clone(), o);
