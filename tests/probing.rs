@@ -6,6 +6,7 @@ use crate::util::method;
 use std::path::Path;
 use tcpcal::calibration::{CalibrationOptions, Method, SphereFit, calibrate};
 use tcpcal::math::{Vec3, to_mm};
+use tcpcal::probing::configuration::HeldPose;
 use tcpcal::probing::simulate::{CalibrationKinds, SimulatedCalibration, simulate_calibration};
 use tcpcal::probing::streams::{CalibrationStreams, TrialStreams};
 use tcpcal::probing::touch::ProbingModels;
@@ -301,10 +302,10 @@ fn manual_alignment_with_operator_noise_scatters_like_its_model() {
         .map(|i| {
             let mut rng = CalibrationStreams::from_seed(11).alignment(0, i);
             let rotation = s.procedure.orientations[i % s.procedure.orientations.len()];
-            let mut seed = s.procedure.ik_seed;
+            let mut arm = HeldPose::at(s.procedure.ik_seed);
             let q = s
                 .operator
-                .align(&world, &models.noise, 0, &rotation, &mut seed, &mut rng)
+                .align(&world, &models.noise, 0, &rotation, &mut arm, &mut rng)
                 .unwrap_or_else(|e| panic!("alignment {i}: {e}"))
                 .joints;
             let tip = world.robot.truth.forward(&q).transform_point(&t);

@@ -5,7 +5,7 @@
 
 use crate::calibration::pose_design::{PoseDesign, WEAK_SINGULAR_VALUE};
 use crate::error::{Error, Result};
-use crate::probing::configuration::{start_pin_alignment, start_sphere_group};
+use crate::probing::configuration::{HeldPose, start_pin_alignment, start_sphere_group};
 use crate::probing::procedure::Procedure;
 use crate::probing::touch::{ProbingModels, simulate_touch};
 use crate::report::sweep_table::toml_text;
@@ -217,17 +217,19 @@ fn check_verification(
 fn check_pin_alignment(out: &mut String, s: &Scenario, world: &World, problems: &mut Vec<String>) {
     for &k in &s.styli {
         let name = &world.tool.styli[k].name;
-        let mut seed = s.procedure.ik_seed;
+        let mut arm = HeldPose::at(s.procedure.ik_seed);
         for (g, r) in s.procedure.orientations.iter().enumerate() {
-            seed = s.procedure.group_seed(g, &seed);
-            match start_pin_alignment(world, k, r, &mut seed) {
+            if let Some(own) = s.procedure.group_seeds.as_ref().and_then(|q| q.get(g)) {
+                arm = HeldPose::at(*own);
+            }
+            match start_pin_alignment(world, k, r, &mut arm) {
                 Ok(false) => {}
                 Ok(true) => {
                     let _ = writeln!(
                         out,
                         "warning: stylus `{name}`, pin alignment at {}: no solution on the arm's configuration within the joint limits; it changes to {}",
                         s.procedure.describe_orientation(g),
-                        describe_configuration(&world.robot, &seed)
+                        describe_configuration(&world.robot, &arm.joints)
                     );
                 }
                 Err(e) => problems.push(format!(
@@ -317,11 +319,11 @@ fn check_touches(
     let axis = (stylus.ball_center - stylus.stem_from).normalize();
     let mut ok = 0;
     let mut starts = Vec::with_capacity(procedure.orientations.len());
-    let mut seed = procedure.ik_seed;
+    let mut arm = HeldPose::at(procedure.ik_seed);
     for g in 0..procedure.orientations.len() {
         let orientation = procedure.describe_orientation(g);
-        match start_sphere_group(world, procedure, k, g, &mut seed) {
-            Ok(forced) => starts.push((g, seed, forced)),
+        match start_sphere_group(world, procedure, k, g, &mut arm) {
+            Ok(forced) => starts.push((g, arm.joints, forced)),
             Err(f) => {
                 problems.push(format!(
                     "{what}stylus `{}`, {orientation}, start of the group: {f}",
@@ -342,7 +344,7 @@ fn check_touches(
                 k,
                 &target,
                 procedure.standoff,
-                &mut seed,
+                &mut arm.joints,
                 rng,
             ) {
                 Ok(touch) => {
@@ -352,7 +354,7 @@ fn check_touches(
                     );
                     match world
                         .robot
-                        .inverse_nominal(&retract, &touch.joints.unwrap_or(seed))
+                        .inverse_nominal(&retract, &touch.joints.unwrap_or(arm.joints))
                     {
                         Ok(_) => ok += 1,
                         Err(e) => problems.push(format!("{name}, retract pose: {e}")),

@@ -10,10 +10,30 @@
 use super::procedure::Procedure;
 use super::touch::{TouchFault, start_pose};
 use crate::math::Mat3;
-use crate::robot::{Joints, Pose};
+use crate::robot::{ArmConfiguration, Joints, Pose};
 use crate::world::World;
 
-/// Moves `seed` (the joints the arm holds) to the start pose of group `group`'s first
+/// The configuration the arm holds along a procedure, as far as the caller knows it: the
+/// joints and, once known, their configuration (which saves finding it again).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HeldPose {
+    /// The joints the arm holds.
+    pub joints: Joints,
+    /// Their configuration, when known.
+    pub configuration: Option<ArmConfiguration>,
+}
+
+impl HeldPose {
+    /// The arm at `joints`, configuration not yet known.
+    pub fn at(joints: Joints) -> Self {
+        HeldPose {
+            joints,
+            configuration: None,
+        }
+    }
+}
+
+/// Moves `held` (the pose the arm holds) to the start pose of group `group`'s first
 /// touch by stylus `stylus`, on the configuration of the group's seed
 /// ([`Procedure::group_seed`]). Returns whether the configuration had to change (no
 /// solution on that branch within the joint limits).
@@ -25,9 +45,11 @@ pub fn start_sphere_group(
     procedure: &Procedure,
     stylus: usize,
     group: usize,
-    seed: &mut Joints,
+    held: &mut HeldPose,
 ) -> Result<bool, TouchFault> {
-    *seed = procedure.group_seed(group, seed);
+    if let Some(own) = procedure.group_seeds.as_ref().and_then(|s| s.get(group)) {
+        *held = HeldPose::at(*own);
+    }
     let tool = &world.tool.styli[stylus];
     let axis = (tool.ball_center - tool.stem_from).normalize();
     let Some(first) = procedure.group_targets(group, &axis).next() else {
@@ -36,13 +58,13 @@ pub fn start_sphere_group(
     move_keeping_configuration(
         world,
         &start_pose(world, stylus, &first, procedure.standoff),
-        seed,
+        held,
     )
 }
 
-/// Moves `seed` to the nominal pin-alignment pose of stylus `stylus` at orientation
-/// `rotation` (the ball centre on the pin tip), keeping the configuration of `seed`.
-/// Returns whether the configuration had to change.
+/// Moves `held` to the nominal pin-alignment pose of stylus `stylus` at orientation
+/// `rotation` (the ball centre on the pin tip), keeping its configuration. Returns
+/// whether the configuration had to change.
 ///
 /// # Errors
 /// [`TouchFault::Unreachable`] when the pose cannot be reached.
@@ -50,22 +72,33 @@ pub fn start_pin_alignment(
     world: &World,
     stylus: usize,
     rotation: &Mat3,
-    seed: &mut Joints,
+    held: &mut HeldPose,
 ) -> Result<bool, TouchFault> {
     let t = world.tool.styli[stylus].ball_center;
     let pose = Pose::new(*rotation, world.scene.pin_tip - rotation * t);
-    move_keeping_configuration(world, &pose, seed)
+    move_keeping_configuration(world, &pose, held)
 }
 
-fn move_keeping_configuration(
+/// Moves `held` to `pose` on the configuration it holds; returns whether that had to
+/// change.
+///
+/// # Errors
+/// [`TouchFault::Unreachable`] when `pose` cannot be reached.
+pub fn move_keeping_configuration(
     world: &World,
     pose: &Pose,
-    seed: &mut Joints,
+    held: &mut HeldPose,
 ) -> Result<bool, TouchFault> {
-    let (q, changed) = world
-        .robot
-        .inverse_keeping_configuration(pose, seed)
+    let robot = &world.robot;
+    let wanted = held
+        .configuration
+        .unwrap_or_else(|| robot.configuration(&held.joints));
+    let (q, reached) = robot
+        .inverse_on_configuration(pose, &held.joints, wanted)
         .map_err(|e| TouchFault::Unreachable(e.to_string()))?;
-    *seed = q;
-    Ok(changed)
+    *held = HeldPose {
+        joints: q,
+        configuration: Some(reached),
+    };
+    Ok(reached != wanted)
 }

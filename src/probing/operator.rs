@@ -8,6 +8,7 @@
 //! axis); plus the robot's own noise. The recorded pose is the nominal forward kinematics
 //! of the (noisy) recorded joints: a `point` row of the touch log.
 
+use super::configuration::{HeldPose, move_keeping_configuration};
 use super::robot_noise::RobotNoise;
 use super::touch::TouchFault;
 use crate::math::{Mat3, Vec3};
@@ -86,8 +87,8 @@ impl OperatorModel {
     }
 
     /// One alignment of stylus `stylus` on the pin at flange orientation `rotation`,
-    /// starting from the joints `seed` the arm holds and keeping their configuration
-    /// where the joint limits allow (`seed` is left at the aligned joints).
+    /// starting from the pose `held` the arm holds and keeping its configuration where
+    /// the joint limits allow (`held` is left at the aligned joints).
     ///
     /// # Errors
     /// [`TouchFault::Unreachable`] when the pose cannot be reached.
@@ -97,7 +98,7 @@ impl OperatorModel {
         noise: &RobotNoise,
         stylus: usize,
         rotation: &Mat3,
-        seed: &mut Joints,
+        held: &mut HeldPose,
         rng: &mut R,
     ) -> Result<Alignment, TouchFault> {
         let robot = &world.robot;
@@ -108,9 +109,9 @@ impl OperatorModel {
         // from the nominal one by a slowly varying offset), on the configuration the arm
         // holds (the nearest solution when a limit forces a change).
         let mut p = target - rotation * t;
-        let (mut q, configuration_changed) = robot
-            .inverse_keeping_configuration(&Pose::new(*rotation, p), seed)
-            .map_err(|e| TouchFault::Unreachable(e.to_string()))?;
+        let configuration_changed =
+            move_keeping_configuration(world, &Pose::new(*rotation, p), held)?;
+        let mut q = held.joints;
         // Jogging moves the flange by micrometres: chord steps on one factorisation.
         let Some(local) = super::local_ik::LocalIk::at(robot, &q) else {
             return Err(TouchFault::Unreachable(
@@ -144,7 +145,7 @@ impl OperatorModel {
             p += grid * self.jog_increment;
             q = jog(&p, &q)?;
         }
-        *seed = q;
+        held.joints = q;
         let joints = q + noise.sample_joint_noise(rng);
         Ok(Alignment {
             recorded: robot.nominal.forward(&joints),

@@ -2,13 +2,12 @@
 //! touch (and, for the manual method, one pin alignment per orientation), as the touch
 //! log a real cell would record, with the truth written beside it.
 
-use super::configuration::start_sphere_group;
+use super::configuration::{HeldPose, start_sphere_group};
 use super::operator::OperatorModel;
 use super::procedure::Procedure;
 use super::streams::CalibrationStreams;
 use super::touch::{ProbingModels, TouchFault, simulate_touch, simulate_touch_from};
 use crate::error::{Error, Result};
-use crate::robot::Joints;
 use crate::touchlog::{TouchKind, TouchLog, TouchLogBuilder, TouchRow};
 use crate::world::World;
 
@@ -68,15 +67,17 @@ pub fn simulate_calibration(
         configuration_changes: Vec::new(),
     };
     for &k in styli {
-        let mut sphere_seed = procedure.ik_seed;
-        let mut pin_seed = procedure.ik_seed;
+        let mut sphere_arm = HeldPose::at(procedure.ik_seed);
+        let mut pin_arm = HeldPose::at(procedure.ik_seed);
         for group in 0..procedure.orientations.len() {
             if kinds.sphere {
-                recorder.sphere_group(k, group, &mut sphere_seed)?;
+                recorder.sphere_group(k, group, &mut sphere_arm)?;
             }
             if kinds.pin {
-                pin_seed = procedure.group_seed(group, &pin_seed);
-                recorder.pin_alignment(operator, k, group, &mut pin_seed)?;
+                if let Some(own) = procedure.group_seeds.as_ref().and_then(|s| s.get(group)) {
+                    pin_arm = HeldPose::at(*own);
+                }
+                recorder.pin_alignment(operator, k, group, &mut pin_arm)?;
             }
         }
     }
@@ -125,7 +126,7 @@ impl Recorder<'_> {
     ///
     /// # Errors
     /// [`Error::Pose`] when a touch is unreachable.
-    fn sphere_group(&mut self, k: usize, group: usize, seed: &mut Joints) -> Result<()> {
+    fn sphere_group(&mut self, k: usize, group: usize, arm: &mut HeldPose) -> Result<()> {
         let (world, procedure) = (self.world, self.procedure);
         let stylus = &world.tool.styli[k];
         let axis = (stylus.ball_center - stylus.stem_from).normalize();
@@ -137,7 +138,7 @@ impl Recorder<'_> {
                 procedure.describe_orientation(group)
             )
         };
-        match start_sphere_group(world, procedure, k, group, seed) {
+        match start_sphere_group(world, procedure, k, group, arm) {
             Ok(false) => {}
             Ok(true) => self.configuration_changes.push(where_()),
             Err(fault) => {
@@ -147,8 +148,9 @@ impl Recorder<'_> {
                 });
             }
         }
+        let streams = self.streams.group(k, group);
         for target in procedure.group_targets(group, &axis) {
-            let mut rng = self.streams.touch(k, group, target.index);
+            let mut rng = streams.touch(target.index);
             // The group's first touch starts where the group began.
             let touch = if target.index == 0 {
                 simulate_touch_from(
@@ -157,7 +159,7 @@ impl Recorder<'_> {
                     k,
                     &target,
                     procedure.standoff,
-                    seed,
+                    &arm.joints,
                     &mut rng,
                 )
             } else {
@@ -167,7 +169,7 @@ impl Recorder<'_> {
                     k,
                     &target,
                     procedure.standoff,
-                    seed,
+                    &mut arm.joints,
                     &mut rng,
                 )
             };
@@ -214,7 +216,7 @@ impl Recorder<'_> {
         operator: &OperatorModel,
         k: usize,
         group: usize,
-        seed: &mut Joints,
+        arm: &mut HeldPose,
     ) -> Result<()> {
         let (world, models, procedure) = (self.world, self.models, self.procedure);
         let stylus = &world.tool.styli[k];
@@ -228,7 +230,7 @@ impl Recorder<'_> {
             )
         };
         let mut rng = self.streams.alignment(k, group);
-        match operator.align(world, &models.noise, k, &rotation, seed, &mut rng) {
+        match operator.align(world, &models.noise, k, &rotation, arm, &mut rng) {
             Ok(alignment) => {
                 if alignment.configuration_changed {
                     self.configuration_changes.push(where_());

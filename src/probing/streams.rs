@@ -98,14 +98,32 @@ impl CalibrationStreams {
     /// The stream of touch `touch` of group `group` (0-based) by stylus `stylus` (index
     /// into the tool).
     pub fn touch(&self, stylus: usize, group: usize, touch: usize) -> StreamRng {
-        StreamRng::seed_from_u64(key(
-            self.key,
-            &[TOUCH, stylus as u64, group as u64, touch as u64],
-        ))
+        self.group(stylus, group).touch(touch)
+    }
+
+    /// The streams of the touches of group `group` by stylus `stylus`.
+    pub fn group(&self, stylus: usize, group: usize) -> GroupStreams {
+        GroupStreams {
+            key: key(self.key, &[TOUCH, stylus as u64, group as u64]),
+        }
     }
 
     /// The stream of the pin alignment of stylus `stylus` at group `group`'s orientation.
     pub fn alignment(&self, stylus: usize, group: usize) -> StreamRng {
         StreamRng::seed_from_u64(key(self.key, &[ALIGNMENT, stylus as u64, group as u64]))
+    }
+}
+
+/// The streams of one group's touches ([`CalibrationStreams::group`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct GroupStreams {
+    key: u64,
+}
+
+impl GroupStreams {
+    /// The stream of touch `touch` (0-based) of the group: the same as
+    /// [`CalibrationStreams::touch`] gives for it.
+    pub fn touch(&self, touch: usize) -> StreamRng {
+        StreamRng::seed_from_u64(key(self.key, &[touch as u64]))
     }
 }

@@ -45,6 +45,9 @@ pub struct UrSolutions {
     pub joints: [Joints; 8],
     /// How many of `joints` are valid (0 when the pose is out of reach, at most 8).
     pub count: usize,
+    /// The target's D-H wrist point `p5` (D-H base frame), shared by every branch: it
+    /// decides the shoulder's side ([`UrGeometry::shoulder_front`]).
+    pub wrist_point: Vec3,
 }
 
 impl UrSolutions {
@@ -112,11 +115,12 @@ impl UrGeometry {
     /// Trigonometry is kept to the inverse functions that produce the angles (24 calls for
     /// all eight branches); sines and cosines come from the geometry directly.
     pub fn solve_all(&self, target: &Pose, theta6_hint: f64) -> UrSolutions {
+        let (t06, z6, p5) = self.wrist(target);
         let mut out = UrSolutions {
             joints: [Joints::zeros(); 8],
             count: 0,
+            wrist_point: p5,
         };
-        let (t06, z6, p5) = self.wrist(target);
         let Some(shoulders) = self.shoulders(&p5) else {
             return out;
         };
@@ -394,6 +398,7 @@ pub fn solve_ur_within_limits(
     let mut out = UrSolutions {
         joints: [Joints::zeros(); 8],
         count: 0,
+        wrist_point: raw.wrist_point,
     };
     let mut distances = [0.0; 8];
     let mut first_violation: Option<IkError> = None;

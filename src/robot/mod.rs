@@ -69,6 +69,13 @@ impl Robot {
         }
     }
 
+    /// Gives the robot the kinematic errors `errors` (its true chain becomes the nominal
+    /// one with them), keeping everything derived from the nominal chain.
+    pub fn set_errors(&mut self, errors: KinematicErrors) {
+        self.truth = errors.apply(&self.nominal);
+        self.errors = errors;
+    }
+
     /// A simulated robot: its kinematic errors drawn once from `error_model` with `rng`.
     pub fn draw<R: rand::Rng + ?Sized>(
         model: RobotModel,
@@ -117,25 +124,40 @@ impl Robot {
         seed: &Joints,
     ) -> Result<(Joints, bool), IkError> {
         let wanted = self.configuration(seed);
+        let (q, reached) = self.inverse_on_configuration(target, seed, wanted)?;
+        Ok((q, reached != wanted))
+    }
+
+    /// [`Robot::inverse_keeping_configuration`] for a caller that knows the configuration
+    /// `wanted` the arm holds at `seed` (no forward kinematics to find it). Returns the
+    /// joints and the configuration they are on (`wanted` unless a limit forced a
+    /// change).
+    ///
+    /// # Errors
+    /// [`IkError`] saying why the pose cannot be reached.
+    pub fn inverse_on_configuration(
+        &self,
+        target: &Pose,
+        seed: &Joints,
+        wanted: ArmConfiguration,
+    ) -> Result<(Joints, ArmConfiguration), IkError> {
         match self.ur.as_ref() {
             Some(g) => {
                 let solutions = solve_ur_within_limits(g, &self.nominal, target, seed)?;
                 // Every branch shares the target's wrist point: the shoulder side of a
                 // solution needs no forward kinematics.
-                let p5 = g.wrist_point(target);
+                let p5 = solutions.wrist_point;
                 let reference = &self.configuration_reference;
-                let on_branch = solutions
-                    .as_slice()
-                    .iter()
-                    .find(|q| reference.with_shoulder(q, g.shoulder_front(q, &p5)) == wanted);
+                let of = |q: &Joints| reference.with_shoulder(q, g.shoulder_front(q, &p5));
+                let on_branch = solutions.as_slice().iter().find(|q| of(q) == wanted);
                 Ok(match on_branch {
-                    Some(q) => (*q, false),
-                    None => (solutions.joints[0], true),
+                    Some(q) => (*q, wanted),
+                    None => (solutions.joints[0], of(&solutions.joints[0])),
                 })
             }
             None => {
                 let q = solve_dls(&self.nominal, target, seed, &DlsOptions::default())?;
-                Ok((q, self.configuration(&q) != wanted))
+                Ok((q, self.configuration(&q)))
             }
         }
     }

@@ -356,8 +356,9 @@ impl Scenario {
     /// The true robot of one trial: the nominal robot with kinematic errors drawn from
     /// `rng` (the trial's stream).
     pub fn true_robot(&self, rng: &mut (impl rand::Rng + ?Sized)) -> Robot {
-        let errors = self.kinematic_errors.draw(rng);
-        Robot::with_errors(self.robot.model.clone(), errors)
+        let mut robot = self.robot.clone();
+        robot.set_errors(self.kinematic_errors.draw(rng));
+        robot
     }
 
     /// The world of one trial: the cell with [`Scenario::true_robot`] drawn from `rng`.

@@ -4,7 +4,7 @@
 
 use crate::calibration::{calibrate, sphere_fit_algebraic::fit_algebraic};
 use crate::math::Vec3;
-use crate::probing::configuration::start_sphere_group;
+use crate::probing::configuration::{HeldPose, start_sphere_group};
 use crate::probing::procedure::Procedure;
 use crate::probing::simulate::{CalibrationKinds, simulate_calibration};
 use crate::probing::streams::{CalibrationStreams, TrialStreams};
@@ -189,9 +189,10 @@ impl<'a> TrialContext<'a> {
     pub fn run(&self, worlds: &mut TrialWorlds, index: u64) -> TrialOutcome {
         let s = self.scenario;
         let streams = TrialStreams::new(self.seed, index);
-        worlds.main.robot = s.true_robot(&mut streams.robot());
+        let errors = s.kinematic_errors.draw(&mut streams.robot());
+        worlds.main.robot.set_errors(errors);
         if let Some(station) = worlds.station.as_mut() {
-            station.robot = worlds.main.robot.clone();
+            station.robot.set_errors(errors);
         }
         let world = &worlds.main;
         let verify_world = worlds.station.as_ref().unwrap_or(world);
@@ -296,10 +297,10 @@ impl<'a> TrialContext<'a> {
             .map_or(&self.verification, |(_, p)| p);
         let groups = procedure.orientations.len();
         let mut centers = Vec::with_capacity(n);
-        let mut seed = procedure.ik_seed;
+        let mut arm = HeldPose::at(procedure.ik_seed);
         for j in 0..n {
             let group = j % groups;
-            start_sphere_group(world, procedure, k, group, &mut seed).ok()?;
+            start_sphere_group(world, procedure, k, group, &mut arm).ok()?;
             let mut points = Vec::with_capacity(procedure.touches_per_group);
             for target in procedure.group_targets(group, &axis) {
                 let touch = simulate_touch(
@@ -308,7 +309,7 @@ impl<'a> TrialContext<'a> {
                     k,
                     &target,
                     procedure.standoff,
-                    &mut seed,
+                    &mut arm.joints,
                     &mut streams.touch(j, group, target.index),
                 )
                 .ok()?;
