@@ -6,9 +6,7 @@ use crate::util::{tcpcal, temp_dir, text};
 use rand::{RngExt, SeedableRng};
 use std::path::Path;
 use tcpcal::math::deg;
-use tcpcal::probing::simulate::{CalibrationKinds, simulate_calibration};
 use tcpcal::probing::streams::TrialStreams;
-use tcpcal::probing::touch::ProbingModels;
 use tcpcal::robot::{ArmConfiguration, Joints, Robot, solve_ur_within_limits};
 use tcpcal::scenario::Scenario;
 
@@ -133,22 +131,8 @@ fn scenario(text: &str) -> Scenario {
 fn logged_configurations(s: &Scenario) -> Vec<(String, ArmConfiguration)> {
     let streams = TrialStreams::new(1, 0);
     let world = s.trial_world(&mut streams.robot()).unwrap();
-    let sim = simulate_calibration(
-        &world,
-        &s.procedure,
-        &ProbingModels {
-            record_joints: true,
-            ..ProbingModels::from(s)
-        },
-        &s.operator,
-        &s.styli,
-        CalibrationKinds {
-            sphere: true,
-            pin: true,
-        },
-        &streams.calibration(0),
-    )
-    .unwrap();
+    // The paper's scenario enables the pin: touches and alignments.
+    let sim = crate::probing::simulate_in(&world, s, &streams.calibration(0)).unwrap();
     let joints = sim.log.joints.as_ref().expect("recorded joints");
     sim.log
         .groups

@@ -28,7 +28,7 @@ fn simulate(s: &Scenario, seed: u64, trial: u64) -> SimulatedCalibration {
 
 /// One calibration of scenario `s`'s styli in `world` (sphere touches, and pin
 /// alignments when the scenario enables the pin).
-fn simulate_in(
+pub fn simulate_in(
     world: &World,
     s: &Scenario,
     streams: &CalibrationStreams,
