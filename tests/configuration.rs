@@ -216,3 +216,32 @@ fn check_gives_kuka_status_and_turn() {
     assert!(out.contains("(KUKA Status 'B"), "{out}");
     assert!(out.contains("Turn 'B"), "{out}");
 }
+
+#[test]
+fn robot_fk_and_ik_take_shipped_names_and_print_configurations() {
+    // KUKA's usual configuration (A3 above the stretched arm, A5 > 0, basic area) is
+    // Status 'B010'; Turn has a bit per negative axis (here A2).
+    let o = tcpcal(&[
+        "robot",
+        "fk",
+        "kr6_r900_sixx",
+        "--joints-deg=0,-90,90,0,45,0",
+    ]);
+    let (out, err) = text(&o);
+    assert!(o.status.success(), "{out}{err}");
+    assert!(out.contains("Status 'B010', Turn 'B000010'"), "{out}");
+    let o = tcpcal(&[
+        "robot",
+        "ik",
+        "ur10e",
+        "--pose-mm-deg=243.160635,497.631867,284.127920,-180,0,90",
+        "--seed-deg=90,-90,90,-90,-90,0",
+    ]);
+    let (out, err) = text(&o);
+    assert!(o.status.success(), "{out}{err}");
+    assert_eq!(out.matches("(shoulder ").count(), 8, "{out}");
+    assert!(
+        out.contains("1: 80.117751, -89.888245, 226.939659"),
+        "{out}"
+    );
+}

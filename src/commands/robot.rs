@@ -45,7 +45,8 @@ fn json(value: serde_json::Value) -> String {
 /// The arguments of `robot fk`.
 #[derive(Debug, Clone, clap::Args)]
 pub struct FkArgs {
-    /// The robot's URDF (e.g. robots/ur10e.urdf).
+    /// The robot's URDF (e.g. robots/ur10e.urdf), or a shipped robot's name (ur10e, ur5e,
+    /// kr6_r900_sixx).
     pub urdf: std::path::PathBuf,
     /// Six joint angles in degrees, comma-separated (`-10,20,…` and `=-10,20,…` both work).
     #[arg(
@@ -63,7 +64,7 @@ pub struct FkArgs {
 /// The arguments of `robot ik`.
 #[derive(Debug, Clone, clap::Args)]
 pub struct IkArgs {
-    /// The robot's URDF.
+    /// The robot's URDF, or a shipped robot's name (ur10e, ur5e, kr6_r900_sixx).
     pub urdf: std::path::PathBuf,
     /// x,y,z in mm and A,B,C in degrees (KUKA convention, R = Rz(A)·Ry(B)·Rx(C)).
     #[arg(
@@ -81,6 +82,40 @@ pub struct IkArgs {
     pub json: bool,
 }
 
+/// The robot `urdf` names: a URDF file, or a shipped robot's bare name (`ur10e`) when no
+/// such file exists here.
+///
+/// # Errors
+/// The file cannot be read or is not a six-joint arm.
+fn load_robot(urdf: &Path) -> Result<Robot> {
+    let name = urdf.to_string_lossy();
+    if !urdf.exists() && crate::shipped::is_bare_name(&name) {
+        if let Some(f) = crate::shipped::find(crate::shipped::ROBOTS, &name) {
+            return Ok(Robot::new(crate::robot::load_urdf_str(
+                f.text,
+                Path::new(f.source),
+                &crate::robot::ChainEnds::default(),
+            )?));
+        }
+    }
+    Robot::load(urdf)
+}
+
+/// The configuration of `q` for messages: the three signs, and KUKA Status/Turn for arms
+/// other than UR.
+fn configuration_text(robot: &Robot, q: &Joints) -> String {
+    let c = robot.configuration(q);
+    match robot.ur {
+        Some(_) => c.describe(),
+        None => format!(
+            "{}; Status 'B{:03b}', Turn 'B{:06b}'",
+            c.describe(),
+            c.kuka_status(),
+            crate::robot::kuka_turn(q)
+        ),
+    }
+}
+
 /// Forward kinematics of the nominal model in `urdf` at `joints_deg` (degrees): the
 /// flange pose in the base frame, as text (position mm, A, B, C deg) or as JSON
 /// `{"position_mm": [x, y, z], "rotation": [[…], […], […]]}`.
@@ -89,7 +124,7 @@ pub struct IkArgs {
 /// The URDF cannot be read or is not a six-joint arm; not exactly six finite joints.
 pub fn fk(urdf: &Path, joints_deg: &[f64], json_output: bool) -> Result<String> {
     let q_deg = six(joints_deg, "--joints-deg", "j1..j6 in degrees")?;
-    let robot = Robot::load(urdf)?;
+    let robot = load_robot(urdf)?;
     let q = joints_from_deg(&q_deg);
     let flange = robot.nominal.forward(&q);
     let p = flange.translation * 1e3;
@@ -122,6 +157,7 @@ pub fn fk(urdf: &Path, joints_deg: &[f64], json_output: bool) -> Result<String> 
         tidy(b.to_degrees()),
         tidy(c.to_degrees())
     );
+    let _ = writeln!(out, "  configuration: {}", configuration_text(&robot, &q));
     if let Some(i) = robot.nominal.first_joint_outside_limits(&q) {
         let _ = writeln!(
             out,
@@ -159,7 +195,7 @@ pub fn ik(
         Some(s) => joints_from_deg(&six(s, "--seed-deg", "j1..j6 in degrees")?),
         None => Joints::zeros(),
     };
-    let robot = Robot::load(urdf)?;
+    let robot = load_robot(urdf)?;
     let target = Pose::from_mm_abc_deg(pose_values);
     let unreachable = |e: crate::robot::IkError| Error::Usage {
         flag: "--pose-mm-deg".into(),
@@ -191,9 +227,15 @@ pub fn ik(
         robot.model.name,
         in_deg.len()
     );
-    for (k, q) in in_deg.iter().enumerate() {
+    for (k, (q, joints)) in in_deg.iter().zip(&solutions).enumerate() {
         let cells: Vec<String> = q.iter().map(|v| format!("{:.6}", tidy(*v))).collect();
-        let _ = writeln!(out, "  {}: {}", k + 1, cells.join(", "));
+        let _ = writeln!(
+            out,
+            "  {}: {}   ({})",
+            k + 1,
+            cells.join(", "),
+            configuration_text(&robot, joints)
+        );
     }
     Ok(out)
 }
