@@ -171,9 +171,26 @@ impl Block {
 
     /// `(JᵀJ)⁻¹` over the alive touches (`None` when singular).
     fn refresh(&mut self) {
-        let mut a = DMatrix::<f64>::zeros(self.params, self.params);
+        let p = self.params;
+        let mut a = DMatrix::<f64>::zeros(p, p);
+        // JᵀJ by rank-one updates in place (no temporary per touch).
         for u in self.alive() {
-            a += u.j.transpose() * &u.j;
+            for r in 0..u.j.nrows() {
+                for c in 0..p {
+                    let jc = u.j[(r, c)];
+                    if jc == 0.0 {
+                        continue;
+                    }
+                    for d in c..p {
+                        a[(c, d)] += jc * u.j[(r, d)];
+                    }
+                }
+            }
+        }
+        for c in 0..p {
+            for d in 0..c {
+                a[(c, d)] = a[(d, c)];
+            }
         }
         self.a_inv = a.cholesky().map(|c| c.inverse());
     }
@@ -193,6 +210,37 @@ impl Block {
             u.e += &u.j * &delta;
         }
     }
+}
+
+/// `eᵀ(I − J·A⁻¹·Jᵀ)⁻¹e` of touch `u` (its squared studentized residual times the noise
+/// variance), or `None` when the touch alone determines an unknown (no residual to test:
+/// an eigenvalue of `I − J·A⁻¹·Jᵀ` below 1e-9). A single residual (every sphere touch)
+/// takes the scalar path `e²/(1 − h)`, `h = j·A⁻¹·jᵀ` its leverage, without allocating.
+fn studentized_square(u: &Unit, a_inv: &DMatrix<f64>) -> Option<f64> {
+    if u.e.len() == 1 {
+        let p = a_inv.nrows();
+        let mut h = 0.0;
+        for c in 0..p {
+            let jc = u.j[(0, c)];
+            if jc == 0.0 {
+                continue;
+            }
+            let mut row = 0.0;
+            for d in 0..p {
+                row += a_inv[(c, d)] * u.j[(0, d)];
+            }
+            h += jc * row;
+        }
+        let m = 1.0 - h;
+        return (m >= 1e-9).then(|| u.e[0] * u.e[0] / m);
+    }
+    let r = u.e.len();
+    let m = DMatrix::<f64>::identity(r, r) - &u.j * a_inv * u.j.transpose();
+    if m.clone().symmetric_eigenvalues().min() < 1e-9 {
+        return None;
+    }
+    let m = m.cholesky()?;
+    Some(u.e.dot(&m.solve(&u.e)))
 }
 
 /// One test before the threshold is known.
@@ -291,13 +339,9 @@ impl Model {
                 if nu <= r {
                     continue;
                 }
-                let m = DMatrix::<f64>::identity(r, r) - &u.j * a_inv * u.j.transpose();
-                // A touch that alone determines an unknown has no residual to test.
-                if m.clone().symmetric_eigenvalues().min() < 1e-9 {
+                let Some(q) = studentized_square(u, a_inv) else {
                     continue;
-                }
-                let Some(m) = m.cholesky() else { continue };
-                let q = u.e.dot(&m.solve(&u.e));
+                };
                 let s2 = (ssr - q).max(0.0) / (nu - r) as f64;
                 let f = if s2 > 0.0 {
                     q / r as f64 / s2

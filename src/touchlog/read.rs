@@ -208,7 +208,8 @@ pub fn parse_touch_log_with(bytes: &[u8], file: &Path, options: &ReadOptions) ->
         .has_headers(false)
         .comment(Some(b'#'))
         .flexible(true)
-        .trim(csv::Trim::All)
+        // Fields are trimmed where they are read (`field`): the reader's own trimming
+        // copies every record.
         .delimiter(delimiter)
         .from_reader(text.as_bytes());
     let mut record = csv::StringRecord::new();
@@ -309,6 +310,12 @@ fn line_of(text: &[u8], record: &csv::StringRecord) -> u64 {
         )
         .1
     })
+}
+
+/// Field `i` of `record` without the spaces around it.
+#[inline]
+fn field(record: &csv::StringRecord, i: usize) -> &str {
+    record[i].trim()
 }
 
 /// Reads the next record into `record`; `false` at the end of the file.
@@ -421,7 +428,7 @@ fn read_rows(
     let mut rows = 0usize;
     while read_record(reader, &mut record, file)? {
         let line = line_of(text, &record);
-        if record.len() == 1 && record[0].is_empty() {
+        if record.len() == 1 && field(&record, 0).is_empty() {
             continue;
         }
         if record.len() != layout.width {
@@ -491,7 +498,7 @@ fn parse_header(
     options: &ReadOptions,
     delimiter: u8,
 ) -> Result<Layout, HeaderError> {
-    let names: Vec<String> = record.iter().map(str::to_string).collect();
+    let names: Vec<String> = record.iter().map(|f| f.trim().to_string()).collect();
     let keys = column_keys(&names, options)?;
     let find = |name: &str| keys.iter().position(|k| k.as_deref() == Some(name));
     check_column_names(&names, &keys, options, delimiter)?;
@@ -777,7 +784,7 @@ fn optional_set(
 type RowError = (String, String);
 
 fn number(layout: &Layout, record: &csv::StringRecord, i: usize) -> Result<f64, RowError> {
-    let text = &record[i];
+    let text = field(record, i);
     let column = || layout.names[i].clone();
     if text.is_empty() {
         return Err((column(), "empty value".into()));
@@ -836,15 +843,15 @@ fn parse_row<'r>(
     record: &'r csv::StringRecord,
     line: u64,
 ) -> Result<(&'r str, &'r str, TouchKind, TouchRow, [f64; 4]), RowError> {
-    let stylus = &record[layout.stylus];
+    let stylus = field(record, layout.stylus);
     if stylus.is_empty() {
         return Err(("stylus".into(), "empty stylus name".into()));
     }
-    let group = &record[layout.group];
+    let group = field(record, layout.group);
     if group.is_empty() {
         return Err(("group".into(), "empty group".into()));
     }
-    let kind = match &record[layout.kind] {
+    let kind = match field(record, layout.kind) {
         "sphere" => TouchKind::Sphere,
         "point" => TouchKind::Point,
         other => {
