@@ -14,6 +14,7 @@ use std::process::ExitCode;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use tcpcal::commands;
+use tcpcal::report::{ErrorNotes, Failure};
 
 /// Exit 1 when a gate failed.
 fn gated(text: String, gates_pass: bool) -> (String, u8) {
@@ -39,9 +40,9 @@ fn cancel_on_ctrl_c() -> Option<Arc<AtomicBool>> {
     Some(flag)
 }
 
-/// What a command printed and the exit code it asks for.
-fn run(cli: Cli) -> tcpcal::Result<(String, u8)> {
-    let text = |r: tcpcal::Result<String>| r.map(|t| (t, 0));
+/// What a command printed and the exit code it asks for, or its failure.
+fn run(cli: Cli) -> Result<(String, u8), Box<Failure>> {
+    let text = |r: tcpcal::Result<String>| r.map(|t| (t, 0)).map_err(Box::<Failure>::from);
     match cli.command {
         Command::Run(mut args) => {
             args.cancel = cancel_on_ctrl_c();
@@ -57,7 +58,7 @@ fn run(cli: Cli) -> tcpcal::Result<(String, u8)> {
             let report = commands::merge::merge(&args.dirs, &args.out)?;
             Ok(gated(report.text, report.gates_pass))
         }
-        Command::Calibrate(args) => text(commands::calibrate::calibrate(&args)),
+        Command::Calibrate(args) => commands::calibrate::calibrate_noting(&args).map(|t| (t, 0)),
         Command::Check(args) => text(commands::check::check(&args.scenario)),
         Command::Simulate(args) => text(commands::simulate::simulate(
             &args.scenario,
@@ -83,9 +84,10 @@ fn print_out(text: &str) {
     let _ = out.flush();
 }
 
-/// `e` as the JSON object of [`tcpcal::report::error_json`], on stdout.
-fn print_json_error(e: &tcpcal::Error) {
-    let value = tcpcal::report::error_json(e);
+/// `e` as the JSON object of [`tcpcal::report::error_json`], on stdout, with what the
+/// command noted about it.
+fn print_json_error(e: &tcpcal::Error, notes: &ErrorNotes) {
+    let value = tcpcal::report::error_json_with(e, notes);
     print_out(&(serde_json::to_string_pretty(&value).unwrap_or_default() + "\n"));
 }
 
@@ -94,7 +96,7 @@ fn main() -> ExitCode {
         Ok(cli) => cli,
         Err(e) => {
             if e.use_stderr() && cli::args_want_json(&std::env::args_os().collect::<Vec<_>>()) {
-                print_json_error(&cli::usage_error(&e));
+                print_json_error(&cli::usage_error(&e), &ErrorNotes::default());
                 return ExitCode::from(2);
             }
             let _ = e.print();
@@ -107,9 +109,10 @@ fn main() -> ExitCode {
             print_out(&text);
             ExitCode::from(code)
         }
-        Err(e) => {
+        Err(failure) => {
+            let Failure { error: e, notes } = *failure;
             if json {
-                print_json_error(&e);
+                print_json_error(&e, &notes);
             } else {
                 let _ = writeln!(std::io::stderr().lock(), "error: {e}");
             }

@@ -7,7 +7,7 @@ use crate::error::{Error, Result};
 use crate::math::mm;
 use crate::report::calibration_json::calibration_json_with_tcp;
 use crate::report::calibration_text::controller_tcp_text;
-use crate::report::{ControllerFormat, OutputFormat};
+use crate::report::{ControllerFormat, ErrorNotes, Failure, OutputFormat};
 use crate::touchlog::{Controller, OrientationFormat, ReadOptions, TouchLog, read_touch_log_with};
 use std::path::PathBuf;
 
@@ -236,13 +236,13 @@ fn merged(columns: &[(String, String)], mapping: &[(String, String)]) -> Vec<(St
 
 /// A failed calibration's error, with the suspected convention when the detection finds
 /// one: appended to its message, and noted for the JSON error object.
-fn with_suspicion(e: Error, log: &TouchLog, options: &CalibrationOptions) -> Error {
+fn with_suspicion(e: Error, log: &TouchLog, options: &CalibrationOptions) -> Box<Failure> {
     let Some(s) = options
         .detect_convention
         .then(|| suspect_convention(log, options))
         .flatten()
     else {
-        return e;
+        return e.into();
     };
     let hint = format!(" ({})", s.message);
     let e = match e {
@@ -274,8 +274,12 @@ fn with_suspicion(e: Error, log: &TouchLog, options: &CalibrationOptions) -> Err
         },
         e => e,
     };
-    crate::report::error_json::note_suspected_convention(&e, &s.columns, &s.message);
-    e
+    Box::new(Failure {
+        error: e,
+        notes: ErrorNotes {
+            suspected_convention: Some((s.columns, s.message)),
+        },
+    })
 }
 
 /// Runs `calibrate` and returns what to print.
@@ -283,7 +287,14 @@ fn with_suspicion(e: Error, log: &TouchLog, options: &CalibrationOptions) -> Err
 /// # Errors
 /// Any error of reading the log or calibrating it.
 pub fn calibrate(args: &CalibrateArgs) -> Result<String> {
-    crate::report::error_json::clear_suspected_convention();
+    calibrate_noting(args).map_err(|f| f.error)
+}
+
+/// [`calibrate`], its error with what the JSON adds to it (a suspected convention).
+///
+/// # Errors
+/// As [`calibrate`].
+pub fn calibrate_noting(args: &CalibrateArgs) -> std::result::Result<String, Box<Failure>> {
     let mut read = ReadOptions {
         controller: args.controller,
         columns: args
@@ -319,7 +330,8 @@ pub fn calibrate(args: &CalibrateArgs) -> Result<String> {
             return Err(Error::Usage {
                 flag: "--point-sigma-mm".into(),
                 message: format!("{sigma} must be a positive length"),
-            });
+            }
+            .into());
         }
     }
     let options = CalibrationOptions {

@@ -13,26 +13,31 @@
 
 use crate::error::{DataContext, Error};
 use serde_json::{Map, Value, json};
-use std::cell::RefCell;
-
-thread_local! {
-    /// The suspected convention of the error `calibrate` last returned on this thread:
-    /// (the error's message, the columns, the warning). An [`Error`] cannot carry it, and
-    /// the command's error reaches [`error_json`] through `main`.
-    static SUSPECTED: RefCell<Option<(String, String, String)>> = const { RefCell::new(None) };
+/// What a command knows about its error beyond the [`Error`] itself, for the JSON:
+/// `calibrate`'s suspected convention when another orientation convention or position
+/// unit fits the failed log significantly better.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct ErrorNotes {
+    /// The header that reads the columns correctly, and why (the warning's text).
+    pub suspected_convention: Option<(String, String)>,
 }
 
-/// Notes that the error `e` came with a suspected convention (`columns`, `warning`):
-/// [`error_json`] of the same error (same message) on this thread then names it, once.
-pub fn note_suspected_convention(e: &Error, columns: &str, warning: &str) {
-    SUSPECTED.with(|s| {
-        *s.borrow_mut() = Some((e.to_string(), columns.to_string(), warning.to_string()));
-    });
+/// A command's error with its notes: what `main` prints.
+#[derive(Debug)]
+pub struct Failure {
+    /// The error.
+    pub error: Error,
+    /// What the JSON adds to it.
+    pub notes: ErrorNotes,
 }
 
-/// Forgets a noted suspected convention (a new command starts).
-pub fn clear_suspected_convention() {
-    SUSPECTED.with(|s| *s.borrow_mut() = None);
+impl From<Error> for Box<Failure> {
+    fn from(error: Error) -> Self {
+        Box::new(Failure {
+            error,
+            notes: ErrorNotes::default(),
+        })
+    }
 }
 
 /// The stylus and group of a data problem, as fields.
@@ -62,6 +67,11 @@ pub fn error_kind(e: &Error) -> &'static str {
 
 /// `{"error": {"kind", "message", <context fields>}}` for `e` (see the module's doc).
 pub fn error_json(e: &Error) -> Value {
+    error_json_with(e, &ErrorNotes::default())
+}
+
+/// [`error_json`] with what the command noted about the error.
+pub fn error_json_with(e: &Error, notes: &ErrorNotes) -> Value {
     let mut o = Map::new();
     o.insert("kind".into(), json!(error_kind(e)));
     o.insert("message".into(), json!(e.to_string()));
@@ -104,11 +114,7 @@ pub fn error_json(e: &Error) -> Value {
         }
         Error::Cancelled => {}
     }
-    let message = e.to_string();
-    if let Some((_, columns, warning)) = SUSPECTED
-        .with(|s| s.borrow_mut().take())
-        .filter(|(m, _, _)| *m == message)
-    {
+    if let Some((columns, warning)) = &notes.suspected_convention {
         o.insert("suspected_convention".into(), json!(columns));
         o.insert("suspected_convention_warning".into(), json!(warning));
     }
@@ -136,24 +142,19 @@ mod tests {
     }
 
     #[test]
-    fn a_noted_suspicion_is_named_once_and_only_for_its_error() {
+    fn a_noted_suspicion_is_named_with_its_error() {
         let e = Error::degenerate("main", "coplanar");
-        note_suspected_convention(&e, "x_m,y_m,z_m", "metres");
-        let other = Error::degenerate("main", "something else");
-        assert!(
-            error_json(&other)["error"]
-                .get("suspected_convention")
-                .is_none()
-        );
-        note_suspected_convention(&e, "x_m,y_m,z_m", "metres");
-        let v = error_json(&e);
-        assert_eq!(v["error"]["suspected_convention"], "x_m,y_m,z_m");
-        assert_eq!(v["error"]["suspected_convention_warning"], "metres");
         assert!(
             error_json(&e)["error"]
                 .get("suspected_convention")
                 .is_none()
         );
+        let notes = ErrorNotes {
+            suspected_convention: Some(("x_m,y_m,z_m".into(), "metres".into())),
+        };
+        let v = error_json_with(&e, &notes);
+        assert_eq!(v["error"]["suspected_convention"], "x_m,y_m,z_m");
+        assert_eq!(v["error"]["suspected_convention_warning"], "metres");
     }
 
     #[test]

@@ -15,5 +15,5 @@ pub mod sweep_table;
 pub mod tcp_format;
 
 pub use calibration_format::{CalibrationFormat, OutputFormat};
-pub use error_json::error_json;
+pub use error_json::{ErrorNotes, Failure, error_json, error_json_with};
 pub use tcp_format::{ControllerFormat, TcpFormat};
