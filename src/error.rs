@@ -22,7 +22,7 @@ pub enum Error {
     },
 
     /// A touch-log CSV (or another table) is malformed at a line, optionally a column.
-    #[error("{}:{line}{}: {message}", file.display(), column.as_ref().map(|c| format!(": column `{c}`")).unwrap_or_default())]
+    #[error("{}{message}", table_place(file, *line, column.as_deref()))]
     Table {
         /// The file (or `<input>` for text without a file).
         file: PathBuf,
@@ -196,5 +196,56 @@ impl std::fmt::Display for DataContext {
             write!(f, "group `{}` (line {}): ", g.label, g.line)?;
         }
         Ok(())
+    }
+}
+
+/// Where a table error is, `file:line: column `c`: `, leaving out what is unknown (a log
+/// built in memory has no file and no lines).
+fn table_place(file: &std::path::Path, line: u64, column: Option<&str>) -> String {
+    let mut place = file.display().to_string();
+    if line > 0 {
+        place = if place.is_empty() {
+            format!("line {line}")
+        } else {
+            format!("{place}:{line}")
+        };
+    }
+    if let Some(c) = column {
+        place = if place.is_empty() {
+            format!("column `{c}`")
+        } else {
+            format!("{place}: column `{c}`")
+        };
+    }
+    if place.is_empty() {
+        place
+    } else {
+        place + ": "
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_table_error_names_what_is_known_of_its_place() {
+        let e = |file: &str, line: u64, column: Option<&str>| {
+            Error::Table {
+                file: file.into(),
+                line,
+                column: column.map(str::to_string),
+                message: "empty value".into(),
+            }
+            .to_string()
+        };
+        assert_eq!(
+            e("t.csv", 7, Some("x_mm")),
+            "t.csv:7: column `x_mm`: empty value"
+        );
+        assert_eq!(e("t.csv", 7, None), "t.csv:7: empty value");
+        // A log built in memory: no `:0:`.
+        assert_eq!(e("", 0, Some("x_mm")), "column `x_mm`: empty value");
+        assert_eq!(e("", 0, None), "empty value");
     }
 }
