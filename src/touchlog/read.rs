@@ -312,10 +312,11 @@ fn line_of(text: &[u8], record: &csv::StringRecord) -> u64 {
     })
 }
 
-/// Field `i` of `record` without the spaces around it.
+/// Field `i` of `record` without the ASCII whitespace around it (what the csv reader's
+/// own trimming removed).
 #[inline]
 fn field(record: &csv::StringRecord, i: usize) -> &str {
-    record[i].trim()
+    record[i].trim_ascii()
 }
 
 /// Reads the next record into `record`; `false` at the end of the file.
@@ -498,7 +499,7 @@ fn parse_header(
     options: &ReadOptions,
     delimiter: u8,
 ) -> Result<Layout, HeaderError> {
-    let names: Vec<String> = record.iter().map(|f| f.trim().to_string()).collect();
+    let names: Vec<String> = record.iter().map(|f| f.trim_ascii().to_string()).collect();
     let keys = column_keys(&names, options)?;
     let find = |name: &str| keys.iter().position(|k| k.as_deref() == Some(name));
     check_column_names(&names, &keys, options, delimiter)?;
