@@ -9,7 +9,7 @@ use crate::probing::configuration::{HeldPose, start_pin_alignment, start_sphere_
 use crate::probing::procedure::Procedure;
 use crate::probing::touch::{ProbingModels, simulate_touch};
 use crate::report::sweep_table::toml_text;
-use crate::robot::{ArmConfiguration, Joints, Pose, Robot, kuka_turn};
+use crate::robot::{ArmConfiguration, Joints, Pose, Robot};
 use crate::scenario::Scenario;
 use crate::study::trial::{TrialContext, TrialWorlds};
 use crate::study::{RunOptions, run as run_study};
@@ -229,7 +229,7 @@ fn check_pin_alignment(out: &mut String, s: &Scenario, world: &World, problems: 
                         out,
                         "warning: stylus `{name}`, pin alignment at {}: no solution on the arm's configuration within the joint limits; it changes to {}",
                         s.procedure.describe_orientation(g),
-                        describe_configuration(&world.robot, &arm.joints)
+                        world.robot.describe_configuration(&arm.joints)
                     );
                 }
                 Err(e) => problems.push(format!(
@@ -238,22 +238,6 @@ fn check_pin_alignment(out: &mut String, s: &Scenario, world: &World, problems: 
                 )),
             }
         }
-    }
-}
-
-/// The configuration of joints `q`: the three signs, and for arms other than UR the KUKA
-/// `Status`/`Turn` they give.
-fn describe_configuration(robot: &Robot, q: &Joints) -> String {
-    let c: ArmConfiguration = robot.configuration(q);
-    if robot.ur.is_some() {
-        c.describe()
-    } else {
-        format!(
-            "{} (KUKA Status 'B{:03b}', Turn 'B{:06b}')",
-            c.describe(),
-            c.kuka_status(),
-            kuka_turn(q)
-        )
     }
 }
 
@@ -278,7 +262,7 @@ fn write_configurations(
             out,
             "  group {}: {}; joints [{:.1}, {:.1}, {:.1}, {:.1}, {:.1}, {:.1}] deg",
             g + 1,
-            describe_configuration(robot, &q),
+            robot.describe_configuration(&q),
             deg[0],
             deg[1],
             deg[2],

@@ -101,21 +101,6 @@ fn load_robot(urdf: &Path) -> Result<Robot> {
     Robot::load(urdf)
 }
 
-/// The configuration of `q` for messages: the three signs, and KUKA Status/Turn for arms
-/// other than UR.
-fn configuration_text(robot: &Robot, q: &Joints) -> String {
-    let c = robot.configuration(q);
-    match robot.ur {
-        Some(_) => c.describe(),
-        None => format!(
-            "{}; Status 'B{:03b}', Turn 'B{:06b}'",
-            c.describe(),
-            c.kuka_status(),
-            crate::robot::kuka_turn(q)
-        ),
-    }
-}
-
 /// Forward kinematics of the nominal model in `urdf` at `joints_deg` (degrees): the
 /// flange pose in the base frame, as text (position mm, A, B, C deg) or as JSON
 /// `{"position_mm": [x, y, z], "rotation": [[…], […], […]]}`.
@@ -157,7 +142,7 @@ pub fn fk(urdf: &Path, joints_deg: &[f64], json_output: bool) -> Result<String> 
         tidy(b.to_degrees()),
         tidy(c.to_degrees())
     );
-    let _ = writeln!(out, "  configuration: {}", configuration_text(&robot, &q));
+    let _ = writeln!(out, "  configuration: {}", robot.describe_configuration(&q));
     if let Some(i) = robot.nominal.first_joint_outside_limits(&q) {
         let _ = writeln!(
             out,
@@ -234,7 +219,7 @@ pub fn ik(
             "  {}: {}   ({})",
             k + 1,
             cells.join(", "),
-            configuration_text(&robot, joints)
+            robot.describe_configuration(joints)
         );
     }
     Ok(out)

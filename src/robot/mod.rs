@@ -110,6 +110,22 @@ impl Robot {
             .configuration(&self.nominal, self.ur.as_ref(), q)
     }
 
+    /// The configuration of `q` for people: the three signs, and for arms other than UR
+    /// the KUKA `Status`/`Turn` they give (`shoulder front, elbow +, wrist + (KUKA Status
+    /// 'B010', Turn 'B000010')`).
+    pub fn describe_configuration(&self, q: &Joints) -> String {
+        let c = self.configuration(q);
+        match self.ur {
+            Some(_) => c.describe(),
+            None => format!(
+                "{} (KUKA Status 'B{:03b}', Turn 'B{:06b}')",
+                c.describe(),
+                c.kuka_status(),
+                kuka_turn(q)
+            ),
+        }
+    }
+
     /// Inverse kinematics of the nominal chain that keeps the configuration of `seed`, as
     /// a controller moving from `seed` to `target` does: for UR arms the nearest
     /// closed-form solution on `seed`'s branch (the nearest of all when no solution on
