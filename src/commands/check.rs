@@ -5,9 +5,11 @@
 
 use crate::calibration::pose_design::{PoseDesign, WEAK_SINGULAR_VALUE};
 use crate::error::{Error, Result};
-use crate::probing::configuration::{HeldPose, start_pin_alignment, start_sphere_group};
+use crate::probing::configuration::{
+    HeldPose, start_pin_alignment, start_sphere_group, touch_in_group,
+};
 use crate::probing::procedure::Procedure;
-use crate::probing::touch::{ProbingModels, simulate_touch};
+use crate::probing::touch::ProbingModels;
 use crate::report::sweep_table::toml_text;
 use crate::robot::{ArmConfiguration, Joints, Pose, Robot};
 use crate::scenario::Scenario;
@@ -219,9 +221,7 @@ fn check_pin_alignment(out: &mut String, s: &Scenario, world: &World, problems: 
         let name = &world.tool.styli[k].name;
         let mut arm = HeldPose::at(s.procedure.ik_seed);
         for (g, r) in s.procedure.orientations.iter().enumerate() {
-            if let Some(own) = s.procedure.group_seeds.as_ref().and_then(|q| q.get(g)) {
-                arm = HeldPose::at(*own);
-            }
+            arm.begin_group(&s.procedure, g);
             match start_pin_alignment(world, k, r, &mut arm) {
                 Ok(false) => {}
                 Ok(true) => {
@@ -322,15 +322,7 @@ fn check_touches(
                 stylus.name,
                 target.index + 1
             );
-            match simulate_touch(
-                world,
-                models,
-                k,
-                &target,
-                procedure.standoff,
-                &mut arm.joints,
-                rng,
-            ) {
+            match touch_in_group(world, models, k, &target, procedure.standoff, &mut arm, rng) {
                 Ok(touch) => {
                     let retract = Pose::new(
                         target.rotation,

@@ -7,11 +7,14 @@
 //! group its own seed ([`Procedure::group_seeds`]): the group starts on that seed's
 //! branch.
 
-use super::procedure::Procedure;
-use super::touch::{TouchFault, start_pose};
+use super::procedure::{Procedure, TouchTarget};
+use super::touch::{
+    ProbingModels, SimulatedTouch, TouchFault, simulate_touch, simulate_touch_from, start_pose,
+};
 use crate::math::Mat3;
 use crate::robot::{ArmConfiguration, Joints, Pose};
 use crate::world::World;
+use rand::Rng;
 
 /// The configuration the arm holds along a procedure, as far as the caller knows it: the
 /// joints and, once known, their configuration (which saves finding it again).
@@ -31,11 +34,49 @@ impl HeldPose {
             configuration: None,
         }
     }
+
+    /// The arm as group `group` of `procedure` begins: at the group's own seed when the
+    /// procedure gives one per group ([`Procedure::group_seeds`]), else as it is.
+    pub fn begin_group(&mut self, procedure: &Procedure, group: usize) {
+        if let Some(own) = procedure.group_seeds.as_ref().and_then(|s| s.get(group)) {
+            *self = HeldPose::at(*own);
+        }
+    }
+}
+
+/// One touch of a group by stylus `stylus` from the pose `arm` holds: the group's first
+/// touch starts where [`start_sphere_group`] put the arm (no second inverse kinematics),
+/// the others from the previous touch's start; `arm` is left at this touch's start.
+///
+/// # Errors
+/// A [`TouchFault`] when the touch gives no usable pose.
+pub fn touch_in_group<R: Rng + ?Sized>(
+    world: &World,
+    models: &ProbingModels,
+    stylus: usize,
+    target: &TouchTarget,
+    standoff: f64,
+    arm: &mut HeldPose,
+    rng: &mut R,
+) -> Result<SimulatedTouch, TouchFault> {
+    if target.index == 0 {
+        simulate_touch_from(world, models, stylus, target, standoff, &arm.joints, rng)
+    } else {
+        simulate_touch(
+            world,
+            models,
+            stylus,
+            target,
+            standoff,
+            &mut arm.joints,
+            rng,
+        )
+    }
 }
 
 /// Moves `held` (the pose the arm holds) to the start pose of group `group`'s first
-/// touch by stylus `stylus`, on the configuration of the group's seed
-/// ([`Procedure::group_seed`]). Returns whether the configuration had to change (no
+/// touch by stylus `stylus`, on the configuration it holds or on the group's own seed's
+/// ([`HeldPose::begin_group`]). Returns whether the configuration had to change (no
 /// solution on that branch within the joint limits).
 ///
 /// # Errors
@@ -47,9 +88,7 @@ pub fn start_sphere_group(
     group: usize,
     held: &mut HeldPose,
 ) -> Result<bool, TouchFault> {
-    if let Some(own) = procedure.group_seeds.as_ref().and_then(|s| s.get(group)) {
-        *held = HeldPose::at(*own);
-    }
+    held.begin_group(procedure, group);
     let tool = &world.tool.styli[stylus];
     let axis = (tool.ball_center - tool.stem_from).normalize();
     let Some(first) = procedure.group_targets(group, &axis).next() else {

@@ -91,17 +91,6 @@ pub fn around(pole: &Vec3, polar: f64, azimuth: f64) -> Vec3 {
 }
 
 impl Procedure {
-    /// The joints group `group`'s inverse kinematics starts from, given the joints
-    /// `previous` the arm holds when the group begins: the group's own seed when the
-    /// procedure chooses one per group, else `previous`.
-    pub fn group_seed(&self, group: usize, previous: &Joints) -> Joints {
-        self.group_seeds
-            .as_ref()
-            .and_then(|s| s.get(group))
-            .copied()
-            .unwrap_or(*previous)
-    }
-
     /// `orientation 2 (A, B, C = 0.0°, 0.0°, -180.0°)`, for messages.
     pub fn describe_orientation(&self, group: usize) -> String {
         let (a, b, c) = crate::math::matrix_to_abc(&self.orientations[group]);

@@ -2,11 +2,11 @@
 //! touch (and, for the manual method, one pin alignment per orientation), as the touch
 //! log a real cell would record, with the truth written beside it.
 
-use super::configuration::{HeldPose, start_sphere_group};
+use super::configuration::{HeldPose, start_sphere_group, touch_in_group};
 use super::operator::OperatorModel;
 use super::procedure::Procedure;
 use super::streams::CalibrationStreams;
-use super::touch::{ProbingModels, TouchFault, simulate_touch, simulate_touch_from};
+use super::touch::{ProbingModels, TouchFault};
 use crate::error::{Error, Result};
 use crate::touchlog::{TouchKind, TouchLog, TouchLogBuilder, TouchRow};
 use crate::world::World;
@@ -74,9 +74,7 @@ pub fn simulate_calibration(
                 recorder.sphere_group(k, group, &mut sphere_arm)?;
             }
             if kinds.pin {
-                if let Some(own) = procedure.group_seeds.as_ref().and_then(|s| s.get(group)) {
-                    pin_arm = HeldPose::at(*own);
-                }
+                pin_arm.begin_group(procedure, group);
                 recorder.pin_alignment(operator, k, group, &mut pin_arm)?;
             }
         }
@@ -150,29 +148,15 @@ impl Recorder<'_> {
         }
         let streams = self.streams.group(k, group);
         for target in procedure.group_targets(group, &axis) {
-            let mut rng = streams.touch(target.index);
-            // The group's first touch starts where the group began.
-            let touch = if target.index == 0 {
-                simulate_touch_from(
-                    world,
-                    self.models,
-                    k,
-                    &target,
-                    procedure.standoff,
-                    &arm.joints,
-                    &mut rng,
-                )
-            } else {
-                simulate_touch(
-                    world,
-                    self.models,
-                    k,
-                    &target,
-                    procedure.standoff,
-                    &mut arm.joints,
-                    &mut rng,
-                )
-            };
+            let touch = touch_in_group(
+                world,
+                self.models,
+                k,
+                &target,
+                procedure.standoff,
+                arm,
+                &mut streams.touch(target.index),
+            );
             match touch {
                 Ok(touch) => {
                     let mut row =

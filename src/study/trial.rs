@@ -4,11 +4,11 @@
 
 use crate::calibration::{calibrate, sphere_fit_algebraic::fit_algebraic};
 use crate::math::Vec3;
-use crate::probing::configuration::{HeldPose, start_sphere_group};
+use crate::probing::configuration::{HeldPose, start_sphere_group, touch_in_group};
 use crate::probing::procedure::Procedure;
 use crate::probing::simulate::{CalibrationKinds, simulate_calibration};
 use crate::probing::streams::{CalibrationStreams, TrialStreams};
-use crate::probing::touch::{ProbingModels, simulate_touch};
+use crate::probing::touch::ProbingModels;
 use crate::scenario::Scenario;
 use crate::world::World;
 
@@ -302,15 +302,16 @@ impl<'a> TrialContext<'a> {
             let group = j % groups;
             start_sphere_group(world, procedure, k, group, &mut arm).ok()?;
             let mut points = Vec::with_capacity(procedure.touches_per_group);
+            let group_streams = streams.group(j, group);
             for target in procedure.group_targets(group, &axis) {
-                let touch = simulate_touch(
+                let touch = touch_in_group(
                     world,
                     &self.models,
                     k,
                     &target,
                     procedure.standoff,
-                    &mut arm.joints,
-                    &mut streams.touch(j, group, target.index),
+                    &mut arm,
+                    &mut group_streams.touch(target.index),
                 )
                 .ok()?;
                 points.push(touch.recorded.rotation * tcp + touch.recorded.translation);
