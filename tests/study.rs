@@ -208,6 +208,35 @@ fn bad_scenarios_exit_2_with_line_and_key() {
             ),
             vec!["gates[0].metric"],
         ),
+        (
+            "configuration",
+            (
+                "[study]",
+                "[procedure]\nconfiguration = \"sideways\"\n[study]",
+            ),
+            vec!["configuration", "sideways"],
+        ),
+        (
+            "seed count",
+            (
+                "[study]",
+                "[procedure]\nconfiguration = \"per_group\"\ngroup_ik_seed_deg = [[90, -90, 90, -90, -90, 0]]\n[study]",
+            ),
+            vec!["procedure.group_ik_seed_deg", "one seed per orientation"],
+        ),
+        (
+            "seeds kept",
+            (
+                "[study]",
+                "[procedure]\ngroup_ik_seed_deg = [[90, -90, 90, -90, -90, 0]]\n[study]",
+            ),
+            vec!["procedure.group_ik_seed_deg", "per_group"],
+        ),
+        (
+            "gate kind",
+            ("max = 1.0", "max = 1.0\nkind = \"maybe\""),
+            vec!["kind", "maybe"],
+        ),
     ] {
         let scenario = write_scenario(&dir, &SMOKE.replace(edit.0, edit.1));
         let out = run_quiet(&scenario, &dir.join("o"));
