@@ -409,3 +409,20 @@ fn truth_lines_carry_the_effective_and_the_tool_file_tcp() {
         "{written}"
     );
 }
+
+#[test]
+fn a_seq_column_is_checked_and_ignored_by_calibration() {
+    let with = "seq,stylus,group,kind,x_mm,y_mm,z_mm,a_deg,b_deg,c_deg\n\
+        7,main,1,sphere,1,2,3,10,20,30\n";
+    let without = format!("{HEADER}{ROW}");
+    let a = parse(with).unwrap();
+    let b = parse(&without).unwrap();
+    assert_eq!(a.positions, b.positions);
+    assert_eq!(a.rotations, b.rotations);
+    let bad = "seq,stylus,group,kind,x_mm,y_mm,z_mm,a_deg,b_deg,c_deg\n\
+        -1,main,1,sphere,1,2,3,10,20,30\n";
+    let (line, column, message) = table_error(parse(bad));
+    assert_eq!(line, 2);
+    assert_eq!(column.as_deref(), Some("seq"));
+    assert!(message.contains("sequence number"), "{message}");
+}

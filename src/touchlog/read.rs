@@ -20,6 +20,9 @@ use std::path::{Path, PathBuf};
 const REQUIRED: [&str; 3] = ["stylus", "group", "kind"];
 /// The optional column naming the sphere placement of a row (default `"1"`).
 const STATION: &str = "station";
+/// The optional sequence-number column a recorder writes (`tcpcal record`): a
+/// non-negative integer, checked and otherwise ignored by calibration.
+const SEQ: &str = "seq";
 const APPROACH: [&str; 3] = ["approach_x", "approach_y", "approach_z"];
 const STOP: [&str; 3] = ["stop_x_mm", "stop_y_mm", "stop_z_mm"];
 const JOINTS: [&str; 6] = ["j1_deg", "j2_deg", "j3_deg", "j4_deg", "j5_deg", "j6_deg"];
@@ -28,6 +31,7 @@ const JOINTS: [&str; 6] = ["j1_deg", "j2_deg", "j3_deg", "j4_deg", "j5_deg", "j6
 fn canonical_columns() -> Vec<&'static str> {
     let mut known: Vec<&str> = REQUIRED.to_vec();
     known.push(STATION);
+    known.push(SEQ);
     for u in PositionUnit::ALL {
         known.extend(u.columns());
     }
@@ -182,6 +186,7 @@ struct Layout {
     group: usize,
     kind: usize,
     station: Option<usize>,
+    seq: Option<usize>,
     position: [usize; 3],
     /// The unit of the position columns.
     position_unit: PositionUnit,
@@ -567,6 +572,7 @@ fn parse_header(
         group: required[1],
         kind: required[2],
         station: find(STATION),
+        seq: find(SEQ),
         position,
         position_unit: unit,
         position_metres: unit.metres(),
@@ -714,7 +720,7 @@ fn unknown_column(
         }
     }
     message.push_str(&format!(
-        "; a touch log has {}, positions x_mm,y_mm,z_mm | x_m,y_m,z_m, one orientation set [{}], and optionally station, approach_x.., stop_x_mm.., j1_deg..j6_deg; rename a column with --column NAME=SOURCE or skip it with --ignore-columns",
+        "; a touch log has {}, positions x_mm,y_mm,z_mm | x_m,y_m,z_m, one orientation set [{}], and optionally station, seq, approach_x.., stop_x_mm.., j1_deg..j6_deg; rename a column with --column NAME=SOURCE or skip it with --ignore-columns",
         REQUIRED.join(","),
         OrientationFormat::all_columns()
     ));
@@ -914,6 +920,15 @@ fn parse_row<'r>(
         }
         None => super::DEFAULT_STATION,
     };
+    if let Some(i) = layout.seq {
+        let s = field(record, i);
+        if s.parse::<u64>().is_err() {
+            return Err((
+                SEQ.into(),
+                format!("`{s}` is not a sequence number (a non-negative integer)"),
+            ));
+        }
+    }
     let kind = match field(record, layout.kind) {
         "sphere" => TouchKind::Sphere,
         "point" => TouchKind::Point,
