@@ -426,3 +426,29 @@ fn a_seq_column_is_checked_and_ignored_by_calibration() {
     assert_eq!(column.as_deref(), Some("seq"));
     assert!(message.contains("sequence number"), "{message}");
 }
+
+#[test]
+fn joints_in_radians_read_as_the_same_joints_in_degrees() {
+    let rad = "stylus,group,kind,x_mm,y_mm,z_mm,a_deg,b_deg,c_deg,j1_rad,j2_rad,j3_rad,j4_rad,j5_rad,j6_rad\n\
+        main,1,sphere,1,2,3,0,0,0,0.5,-1,1.5,0,0.25,3\n";
+    let d = |r: f64| r.to_degrees();
+    let degrees = format!(
+        "stylus,group,kind,x_mm,y_mm,z_mm,a_deg,b_deg,c_deg,j1_deg,j2_deg,j3_deg,j4_deg,j5_deg,j6_deg\n\
+        main,1,sphere,1,2,3,0,0,0,{},{},{},0,{},{}\n",
+        d(0.5),
+        d(-1.0),
+        d(1.5),
+        d(0.25),
+        d(3.0)
+    );
+    let a = parse(rad).unwrap().joints.unwrap()[0];
+    let b = parse(&degrees).unwrap().joints.unwrap()[0];
+    for (x, y) in a.iter().zip(&b) {
+        assert!((x - y).abs() < 1e-14, "{a:?} {b:?}");
+    }
+    assert_eq!(a[5], 3.0);
+    let both = "stylus,group,kind,x_mm,y_mm,z_mm,a_deg,b_deg,c_deg,j1_rad,j2_rad,j3_rad,j4_rad,j5_rad,j6_rad,j1_deg,j2_deg,j3_deg,j4_deg,j5_deg,j6_deg\n";
+    let (_, column, message) = table_error(parse(both));
+    assert_eq!(column.as_deref(), Some("j1_rad"));
+    assert!(message.contains("two joint sets"), "{message}");
+}

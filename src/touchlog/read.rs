@@ -14,7 +14,7 @@ use super::{
     TouchRow,
 };
 use crate::error::{Error, Result};
-use crate::math::{Mat3, Vec3, deg, mm, to_mm};
+use crate::math::{Mat3, Vec3, mm, to_mm};
 use std::path::{Path, PathBuf};
 
 const REQUIRED: [&str; 3] = ["stylus", "group", "kind"];
@@ -26,6 +26,8 @@ const SEQ: &str = "seq";
 const APPROACH: [&str; 3] = ["approach_x", "approach_y", "approach_z"];
 const STOP: [&str; 3] = ["stop_x_mm", "stop_y_mm", "stop_z_mm"];
 const JOINTS: [&str; 6] = ["j1_deg", "j2_deg", "j3_deg", "j4_deg", "j5_deg", "j6_deg"];
+/// The joints in radians (what a UR program sends), instead of [`JOINTS`].
+const JOINTS_RAD: [&str; 6] = ["j1_rad", "j2_rad", "j3_rad", "j4_rad", "j5_rad", "j6_rad"];
 
 /// Every canonical column name.
 fn canonical_columns() -> Vec<&'static str> {
@@ -41,6 +43,7 @@ fn canonical_columns() -> Vec<&'static str> {
     known.extend(APPROACH);
     known.extend(STOP);
     known.extend(JOINTS);
+    known.extend(JOINTS_RAD);
     known
 }
 
@@ -197,6 +200,8 @@ struct Layout {
     approach: Option<[usize; 3]>,
     stop: Option<[usize; 3]>,
     joints: Option<[usize; 6]>,
+    /// Radians per unit of the joint columns (`j*_deg` or `j*_rad`).
+    joint_radians: f64,
     /// The field delimiter (`,`, `;` or tab).
     delimiter: u8,
     /// The names as the file writes them (for messages).
@@ -566,6 +571,21 @@ fn parse_header(
     let (unit, position) = position_columns(&find)?;
     let (format, orientation) = orientation_columns(&find, options)?;
     let to3 = |v: Vec<usize>| [v[0], v[1], v[2]];
+    let to6 = |v: Vec<usize>| [v[0], v[1], v[2], v[3], v[4], v[5]];
+    let (joints, joint_radians) = match (
+        optional_set(&JOINTS, &find)?,
+        optional_set(&JOINTS_RAD, &find)?,
+    ) {
+        (Some(_), Some(_)) => {
+            return Err((
+                Some(JOINTS_RAD[0].to_string()),
+                "two joint sets: give j1_deg..j6_deg or j1_rad..j6_rad, not both".to_string(),
+            ));
+        }
+        (Some(v), None) => (Some(to6(v)), 1f64.to_radians()),
+        (None, Some(v)) => (Some(to6(v)), 1.0),
+        (None, None) => (None, 1f64.to_radians()),
+    };
     Ok(Layout {
         width: names.len(),
         stylus: required[0],
@@ -580,7 +600,8 @@ fn parse_header(
         orientation,
         approach: optional_set(&APPROACH, &find)?.map(to3),
         stop: optional_set(&STOP, &find)?.map(to3),
-        joints: optional_set(&JOINTS, &find)?.map(|v| [v[0], v[1], v[2], v[3], v[4], v[5]]),
+        joints,
+        joint_radians,
         delimiter,
         names,
     })
@@ -720,7 +741,7 @@ fn unknown_column(
         }
     }
     message.push_str(&format!(
-        "; a touch log has {}, positions x_mm,y_mm,z_mm | x_m,y_m,z_m, one orientation set [{}], and optionally station, seq, approach_x.., stop_x_mm.., j1_deg..j6_deg; rename a column with --column NAME=SOURCE or skip it with --ignore-columns",
+        "; a touch log has {}, positions x_mm,y_mm,z_mm | x_m,y_m,z_m, one orientation set [{}], and optionally station, seq, approach_x.., stop_x_mm.., j1_deg..j6_deg or j1_rad..j6_rad; rename a column with --column NAME=SOURCE or skip it with --ignore-columns",
         REQUIRED.join(","),
         OrientationFormat::all_columns()
     ));
@@ -953,7 +974,7 @@ fn parse_row<'r>(
         Some(cols) => {
             let mut q = [0.0; 6];
             for (slot, c) in q.iter_mut().zip(cols) {
-                *slot = deg(number(layout, record, c)?);
+                *slot = number(layout, record, c)? * layout.joint_radians;
             }
             Some(q)
         }
