@@ -452,3 +452,17 @@ fn joints_in_radians_read_as_the_same_joints_in_degrees() {
     assert_eq!(column.as_deref(), Some("j1_rad"));
     assert!(message.contains("two joint sets"), "{message}");
 }
+
+#[test]
+fn locating_touches_are_checked_and_set_aside() {
+    let with =
+        format!("{HEADER}main,locate,locate,9,9,9,0,0,0\nmain,locate,locate,8,9,9,0,0,0\n{ROW}");
+    let a = parse(&with).unwrap();
+    let b = parse(&format!("{HEADER}{ROW}")).unwrap();
+    assert_eq!(a.positions, b.positions);
+    assert_eq!(a.groups.len(), 1);
+    assert_eq!(a.lines, vec![4]);
+    let bad = format!("{HEADER}main,locate,locate,9,x,9,0,0,0\n{ROW}");
+    let (line, column, _) = table_error(parse(&bad));
+    assert_eq!((line, column.as_deref()), (2, Some("y_mm")));
+}

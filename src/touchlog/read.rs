@@ -23,6 +23,9 @@ const STATION: &str = "station";
 /// The optional sequence-number column a recorder writes (`tcpcal record`): a
 /// non-negative integer, checked and otherwise ignored by calibration.
 const SEQ: &str = "seq";
+/// The `kind` of a touch of the locating stage (`tcpcal record`): read and checked like a
+/// sphere touch, then set aside (it only located the sphere for the program).
+const LOCATE_KIND: &str = "locate";
 const APPROACH: [&str; 3] = ["approach_x", "approach_y", "approach_z"];
 const STOP: [&str; 3] = ["stop_x_mm", "stop_y_mm", "stop_z_mm"];
 const JOINTS: [&str; 6] = ["j1_deg", "j2_deg", "j3_deg", "j4_deg", "j5_deg", "j6_deg"];
@@ -505,6 +508,10 @@ fn read_rows(
         }
         let (place, row, raw) =
             parse_row(layout, &record, line).map_err(|(c, m)| err(line, Some(&c), m))?;
+        if field(&record, layout.kind) == LOCATE_KIND {
+            // A touch of the locating stage: checked like any row, not calibration data.
+            continue;
+        }
         let stylus = place.stylus;
         builder
             .push_with_orientation(place, row, raw, layout.format)
@@ -951,12 +958,12 @@ fn parse_row<'r>(
         }
     }
     let kind = match field(record, layout.kind) {
-        "sphere" => TouchKind::Sphere,
+        "sphere" | LOCATE_KIND => TouchKind::Sphere,
         "point" => TouchKind::Point,
         other => {
             return Err((
                 "kind".into(),
-                format!("unknown kind `{other}` (expected `sphere` or `point`)"),
+                format!("unknown kind `{other}` (expected `sphere`, `point` or `locate`)"),
             ));
         }
     };
