@@ -7,8 +7,10 @@
 //! - [`pretravel`], [`controller`], [`robot_noise`], [`lost_motion`]: the error models;
 //! - [`operator`]: the manual pin alignment;
 //! - [`simulate`]: one whole calibration as a touch log;
+//! - [`adaptive_group`]: one group planned touch by touch ([`crate::adaptive`]);
 //! - [`streams`]: one random stream per purpose.
 
+pub mod adaptive_group;
 pub mod configuration;
 pub mod controller;
 pub mod local_ik;

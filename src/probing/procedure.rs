@@ -9,6 +9,7 @@
 //! centre at contact; its *direction* is the motion: toward the centre (`radial`) or
 //! along the stylus axis for every touch (`axial`).
 
+use crate::adaptive::AdaptiveSettings;
 use crate::math::{Mat3, Rot3, UnitVec3, Vec3};
 use crate::robot::Joints;
 use rand::RngExt;
@@ -60,6 +61,9 @@ pub struct Procedure {
     /// (a configuration chosen per group); `None`: each group continues from the
     /// previous group's joints on the same configuration, as a controller would.
     pub group_seeds: Option<Vec<Joints>>,
+    /// Adaptive probing: each group's touches planned one at a time
+    /// ([`crate::adaptive`]); `None`: the fixed pattern of [`Procedure::group_targets`].
+    pub adaptive: Option<AdaptiveSettings>,
 }
 
 /// One planned touch.

@@ -108,14 +108,14 @@ pub fn simulate_calibration(
 }
 
 /// What one simulated calibration has recorded so far.
-struct Recorder<'a> {
-    world: &'a World,
-    procedure: &'a Procedure,
-    models: &'a ProbingModels,
-    streams: &'a CalibrationStreams,
-    builder: TouchLogBuilder,
-    faults: Vec<String>,
-    configuration_changes: Vec<String>,
+pub(super) struct Recorder<'a> {
+    pub(super) world: &'a World,
+    pub(super) procedure: &'a Procedure,
+    pub(super) models: &'a ProbingModels,
+    pub(super) streams: &'a CalibrationStreams,
+    pub(super) builder: TouchLogBuilder,
+    pub(super) faults: Vec<String>,
+    pub(super) configuration_changes: Vec<String>,
 }
 
 impl Recorder<'_> {
@@ -126,6 +126,9 @@ impl Recorder<'_> {
     /// [`Error::Pose`] when a touch is unreachable.
     fn sphere_group(&mut self, k: usize, group: usize, arm: &mut HeldPose) -> Result<()> {
         let (world, procedure) = (self.world, self.procedure);
+        if let Some(settings) = &procedure.adaptive {
+            return self.adaptive_sphere_group(k, group, arm, settings);
+        }
         let stylus = &world.tool.styli[k];
         let axis = (stylus.ball_center - stylus.stem_from).normalize();
         let label = (group + 1).to_string();

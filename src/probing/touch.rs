@@ -194,6 +194,67 @@ fn touch_along<R: Rng + ?Sized>(
     record(world, models, stylus, path, &contact, rng)
 }
 
+/// A touch aimed at a planned flange contact of its own (adaptive probing) instead of
+/// the one on the nominal sphere along `target.normal`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AimedTarget {
+    /// The touch: its orientation and direction (its normal is the intended spot's).
+    pub target: TouchTarget,
+    /// The flange position at the planned contact, base frame, metres.
+    pub flange_contact: Vec3,
+    /// The stand-off before the planned contact, metres.
+    pub standoff: f64,
+}
+
+impl AimedTarget {
+    /// The flange pose at the start of the move.
+    pub fn start_pose(&self) -> Pose {
+        Pose::new(
+            self.target.rotation,
+            self.flange_contact - self.target.direction * self.standoff,
+        )
+    }
+}
+
+/// [`simulate_touch`] of an [`AimedTarget`]: the start pose solved nearest `seed`, which
+/// is updated to it.
+///
+/// # Errors
+/// A [`TouchFault`] when the touch gives no usable pose.
+pub fn simulate_aimed_touch<R: Rng + ?Sized>(
+    world: &World,
+    models: &ProbingModels,
+    stylus: usize,
+    aimed: &AimedTarget,
+    seed: &mut Joints,
+    rng: &mut R,
+) -> Result<SimulatedTouch, TouchFault> {
+    let path = TouchPath::aimed(world, stylus, aimed);
+    let q_start = world
+        .robot
+        .inverse_nominal(&Pose::new(path.rotation, path.start), seed)
+        .map_err(unreachable)?;
+    *seed = q_start;
+    touch_along(world, models, &path, stylus, &q_start, rng)
+}
+
+/// [`simulate_aimed_touch`] from known start joints `q_start` (the joints at
+/// [`AimedTarget::start_pose`]).
+///
+/// # Errors
+/// A [`TouchFault`] when the touch gives no usable pose.
+pub fn simulate_aimed_touch_from<R: Rng + ?Sized>(
+    world: &World,
+    models: &ProbingModels,
+    stylus: usize,
+    aimed: &AimedTarget,
+    q_start: &Joints,
+    rng: &mut R,
+) -> Result<SimulatedTouch, TouchFault> {
+    let path = TouchPath::aimed(world, stylus, aimed);
+    touch_along(world, models, &path, stylus, q_start, rng)
+}
+
 /// The flange pose at the start of the move of `target` by stylus `stylus` (the
 /// stand-off `standoff` before the planned contact), base frame.
 pub fn start_pose(world: &World, stylus: usize, target: &TouchTarget, standoff: f64) -> Pose {
@@ -240,6 +301,22 @@ impl<'a> TouchPath<'a> {
             standoff,
             travel: standoff + SEARCH_BEYOND,
             rho_nominal,
+        }
+    }
+
+    /// The move of an [`AimedTarget`]: toward its own planned contact.
+    #[inline]
+    fn aimed(world: &'a World, stylus: usize, aimed: &AimedTarget) -> Self {
+        let tool = &world.tool.styli[stylus];
+        let d = aimed.target.direction;
+        TouchPath {
+            stylus: tool,
+            rotation: aimed.target.rotation,
+            direction: d,
+            start: aimed.flange_contact - d * aimed.standoff,
+            standoff: aimed.standoff,
+            travel: aimed.standoff + SEARCH_BEYOND,
+            rho_nominal: world.scene.sphere_radius + tool.ball_radius,
         }
     }
 }

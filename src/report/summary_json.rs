@@ -71,6 +71,10 @@ pub fn summary_json(scenario: &str, run: &StudyRun, gates: &[GateResult], timing
                     o[metric.name()] = full(set.statistic(metric), trials);
                 }
             }
+            if set.adaptive_calibrations > 0 {
+                o[Metric::TouchesPerCalibration.name()] =
+                    full(&set.touches_per_calibration, trials);
+            }
             if set.consistency_tests > 0 {
                 o["consistency_rejected"] = set.consistency_rejected().into();
                 o["consistency_tests"] = set.consistency_tests.into();

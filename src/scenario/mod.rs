@@ -6,6 +6,7 @@
 //! line. [`Scenario::from_raw`] validates one part of the file at a time, each in a
 //! submodule of its own, in the order of the file's tables.
 
+mod adaptive_probing;
 mod compliance;
 mod context;
 mod controller;
@@ -325,7 +326,9 @@ impl Scenario {
             robot.robot.compliance = Some(compliance::validate(c, &robot.robot, &urdf, &ctx)?);
         }
         let operator = operator::validate(&raw.operator, &ctx)?;
-        let procedure = procedure::validate(&raw.procedure, raw.seed, raw.robot.ik_seed_deg, &ctx)?;
+        let mut procedure =
+            procedure::validate(&raw.procedure, raw.seed, raw.robot.ik_seed_deg, &ctx)?;
+        procedure.adaptive = adaptive_probing::validate(&raw, &ctx)?;
         let identification = raw
             .identification
             .as_ref()

@@ -56,6 +56,10 @@ pub struct RawScenario {
     /// stations (default: none, a TCP study; left out when written).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub identification: Option<RawIdentification>,
+    /// `[adaptive_probing]`: each group's touches planned one at a time from the touches
+    /// so far (default: none, the fixed pattern; left out when written).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub adaptive_probing: Option<RawAdaptiveProbing>,
 }
 
 impl Default for RawScenario {
@@ -80,6 +84,7 @@ impl Default for RawScenario {
             outputs: RawOutputs::default(),
             sweep: None,
             identification: None,
+            adaptive_probing: None,
         }
     }
 }
@@ -734,4 +739,38 @@ pub enum RawIdentificationRadius {
     Free,
     /// `nominal`: the sphere radius plus the ball radius, held.
     Nominal,
+}
+
+/// `[adaptive_probing]`: adaptive probing (see `docs/scenario.md`).
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RawAdaptiveProbing {
+    /// Plan each group's touches adaptively (default: true once the table is given).
+    pub enabled: bool,
+    /// Stop a group once its centre's standard uncertainty is at most this, mm
+    /// (default: 0.005).
+    pub target_std_mm: f64,
+    /// The fewest good touches a group stops with (default: 5).
+    pub min_touches: usize,
+    /// The most touches a group takes (default: 12).
+    pub max_touches: usize,
+    /// A touch farther than this from its group's fitted sphere is a wrong contact, mm
+    /// (default: 0.05).
+    pub residual_limit_mm: f64,
+    /// 0: stop on the data's own noise estimate; p in (0, 1): on its one-sided p upper
+    /// confidence bound (default: 0).
+    pub stop_confidence: f64,
+}
+
+impl Default for RawAdaptiveProbing {
+    fn default() -> Self {
+        RawAdaptiveProbing {
+            enabled: true,
+            target_std_mm: 0.005,
+            min_touches: 5,
+            max_touches: 12,
+            residual_limit_mm: 0.05,
+            stop_confidence: 0.0,
+        }
+    }
 }

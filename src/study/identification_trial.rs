@@ -339,6 +339,8 @@ pub(super) fn run(
                             reference: model.reference,
                             // The models' radii follow the plan's `radius`, not auto.
                             radius_free: None,
+                            touches: None,
+                            adaptive: false,
                         }));
                     }
                     Err(e) => {

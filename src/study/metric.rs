@@ -9,8 +9,8 @@ use super::accumulator::Statistic;
 use std::fmt;
 use std::str::FromStr;
 
-/// A measured quantity of a study, in millimetres: one [`Statistic`] per method and
-/// stylus (see [`super::summary::MetricSet`] for what each one is).
+/// A measured quantity of a study, in millimetres (but `touches_per_calibration`, a
+/// count): one [`Statistic`] per method and stylus (see [`super::summary::MetricSet`] for what each one is).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Metric {
     /// `true_error_mm`: |estimate − truth| of every calibration, the truth being the
@@ -57,11 +57,14 @@ pub enum Metric {
     /// tool point and the true arm's at each held-out touch's recorded joints, after the
     /// rigid motion that best aligns the two point sets (Kabsch).
     ToolPointError,
+    /// `touches_per_calibration`: sphere touches a calibration of the stylus used (a
+    /// count, not millimetres; adaptive probing varies it).
+    TouchesPerCalibration,
 }
 
 impl Metric {
     /// Every metric, in the order error messages and the documentation list them.
-    pub const ALL: [Metric; 18] = [
+    pub const ALL: [Metric; 19] = [
         Metric::TrueError,
         Metric::ToolFileError,
         Metric::ErrorX,
@@ -80,6 +83,7 @@ impl Metric {
         Metric::LengthError,
         Metric::LengthErrorSigned,
         Metric::ToolPointError,
+        Metric::TouchesPerCalibration,
     ];
 
     /// The name in files and reports (`true_error_mm`).
@@ -103,6 +107,7 @@ impl Metric {
             Metric::LengthError => "length_error_mm",
             Metric::LengthErrorSigned => "length_error_signed_mm",
             Metric::ToolPointError => "tool_point_error_mm",
+            Metric::TouchesPerCalibration => "touches_per_calibration",
         }
     }
 

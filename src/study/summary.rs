@@ -53,6 +53,12 @@ pub struct MetricSet {
     /// alignment.
     #[serde(default)]
     pub tool_point_error_mm: Statistic,
+    /// Sphere touches of every calibration that gave a result (a count).
+    #[serde(default)]
+    pub touches_per_calibration: Statistic,
+    /// Calibrations whose touches adaptive probing planned.
+    #[serde(default)]
+    pub adaptive_calibrations: u64,
     /// Consistency tests made (one per calibration that has one).
     #[serde(default)]
     pub consistency_tests: u64,
@@ -104,6 +110,7 @@ impl MetricSet {
             Metric::LengthError => &self.length_error_mm,
             Metric::LengthErrorSigned => &self.length_error_signed_mm,
             Metric::ToolPointError => &self.tool_point_error_mm,
+            Metric::TouchesPerCalibration => &self.touches_per_calibration,
         }
     }
 
@@ -127,6 +134,7 @@ impl MetricSet {
             Metric::LengthError => &mut self.length_error_mm,
             Metric::LengthErrorSigned => &mut self.length_error_signed_mm,
             Metric::ToolPointError => &mut self.tool_point_error_mm,
+            Metric::TouchesPerCalibration => &mut self.touches_per_calibration,
         }
     }
 
@@ -183,6 +191,7 @@ impl MetricSet {
         self.failures += o.failures;
         self.radius_choices += o.radius_choices;
         self.radius_freed += o.radius_freed;
+        self.adaptive_calibrations += o.adaptive_calibrations;
         self.verification_failures += o.verification_failures;
         if self.first_failure.is_none() {
             self.first_failure.clone_from(&o.first_failure);
@@ -261,6 +270,10 @@ impl StudyStats {
                             set.error_x_mm.add(to_mm(c.error.x));
                             set.error_y_mm.add(to_mm(c.error.y));
                             set.error_z_mm.add(to_mm(c.error.z));
+                            if let Some(n) = c.touches {
+                                set.touches_per_calibration.add(n as f64);
+                            }
+                            set.adaptive_calibrations += u64::from(c.adaptive);
                         }
                         None => set.failures += 1,
                     }

@@ -32,6 +32,11 @@ pub struct CalibrationResult {
     /// Whether the method estimated the stylus's radius (`Some(true)`) or held the
     /// nominal one (`Some(false)`); `None` for a method without the choice.
     pub radius_free: Option<bool>,
+    /// The sphere touches of the stylus in the calibration's log (`None`: not counted,
+    /// an identification study).
+    pub touches: Option<usize>,
+    /// Whether adaptive probing planned them ([`crate::adaptive`]).
+    pub adaptive: bool,
 }
 
 /// What one trial gave for one method and stylus.
@@ -282,6 +287,8 @@ impl<'a> TrialContext<'a> {
                             uncertainty_stated: true,
                             reference: c.reference_point,
                             radius_free: c.radius.map(|r| r.free),
+                            touches: Some(sphere_touches(&sim.log, &stylus.name)),
+                            adaptive: s.procedure.adaptive.is_some(),
                         });
                     let slot = &mut outcome.results[mi][si];
                     if result.is_none() && slot.first_failure.is_none() {
@@ -367,4 +374,16 @@ impl<'a> TrialContext<'a> {
         let spread = centers.iter().map(|c| (c - mean).norm()).sum::<f64>() / n as f64;
         Some((centers, spread))
     }
+}
+
+/// The sphere touches of stylus `name` in `log`.
+fn sphere_touches(log: &crate::touchlog::TouchLog, name: &str) -> usize {
+    let Some(k) = log.styli.iter().position(|s| s.name == name) else {
+        return 0;
+    };
+    log.groups
+        .iter()
+        .filter(|g| g.stylus == k && g.kind == crate::touchlog::TouchKind::Sphere)
+        .map(crate::touchlog::Group::len)
+        .sum()
 }
