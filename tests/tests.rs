@@ -7,6 +7,7 @@ static ALLOCATOR: allocation::CountingAllocator = allocation::CountingAllocator;
 
 mod allocation;
 
+mod adaptive;
 mod calibration;
 mod cli;
 mod compliance;
