@@ -386,3 +386,20 @@ fn bad_adaptive_settings_exit_2_naming_the_key() {
         }
     }
 }
+
+#[test]
+fn after_the_ring_the_next_touch_goes_where_the_centre_is_least_known() {
+    // Pole + a ring of 4 at 45° leave the centre least known along the pole axis: the
+    // next touches go to the pole; the first five are the fixed pattern's.
+    let (touches, _) = play(Vec3::zeros(), &settings(1e-9, 8, 8), |_| 0.0);
+    let polar: Vec<f64> = touches
+        .iter()
+        .map(|p| p.normalize().z.acos().to_degrees())
+        .collect();
+    for (i, expected) in [0.0, 45.0, 45.0, 45.0, 45.0, 0.0, 0.0, 0.0]
+        .iter()
+        .enumerate()
+    {
+        assert!((polar[i] - expected).abs() < 1e-6, "touch {i}: {polar:?}");
+    }
+}
