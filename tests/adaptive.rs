@@ -403,3 +403,20 @@ fn after_the_ring_the_next_touch_goes_where_the_centre_is_least_known() {
         assert!((polar[i] - expected).abs() < 1e-6, "touch {i}: {polar:?}");
     }
 }
+
+#[test]
+fn planning_a_touch_allocates_nothing() {
+    // A noisy group of 9 touches: every next-touch decision (fit, uncertainty, spot)
+    // runs on the stack, as a recorder answering each touch needs.
+    let noise = |i: usize| 4e-6 * (i as f64 * 1.7).cos();
+    let (touches, _) = play(Vec3::zeros(), &settings(1e-9, 9, 9), noise);
+    let (g, s) = (geometry(), settings(1e-9, 12, 12));
+    let mut plans = Vec::with_capacity(touches.len() + 1);
+    let allocations = crate::allocation::allocations_during(|| {
+        for n in 0..=touches.len() {
+            plans.push(plan_next(&touches[..n], n, &g, &s));
+        }
+    });
+    assert_eq!(allocations, 0);
+    assert!(plans.iter().all(|p| matches!(p, Plan::Touch(_))));
+}
