@@ -58,7 +58,8 @@ pub enum Plan {
 /// touch goes to the fixed pattern's next spot (pole, then the first ring) or, after
 /// it, to the spot that most shrinks the centre's worst uncertainty; from the fourth
 /// touch on it is aimed along the normal at that spot of the sphere fitted so far (a
-/// touch set aside as a wrong contact left out).
+/// touch set aside as a wrong contact left out). At most [`super::MAX_TOUCHES`] touches
+/// enter the fit (the validated `max_touches` never exceeds it); nothing is allocated.
 pub fn plan_next(
     touches: &[Vec3],
     attempted: usize,
