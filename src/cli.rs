@@ -7,6 +7,7 @@ use tcpcal::commands::calibrate::CalibrateArgs;
 use tcpcal::commands::check::CheckArgs;
 use tcpcal::commands::merge::MergeArgs;
 use tcpcal::commands::paper::PaperArgs;
+use tcpcal::commands::record::RecordArgs;
 use tcpcal::commands::robot::{FkArgs, IkArgs};
 use tcpcal::commands::run::RunArgs;
 use tcpcal::commands::simulate::SimulateArgs;
@@ -93,6 +94,9 @@ pub enum Command {
     Merge(MergeArgs),
     /// Validate a scenario: reachability, collisions, pose-set quality; print it resolved.
     Check(CheckArgs),
+    /// Record the touch log a generated robot program sends, live (loopback by default;
+    /// a network address must be given with --listen).
+    Record(RecordArgs),
     /// Simulate one calibration of a scenario and write its raw touches as a touch log.
     Simulate(SimulateArgs),
     /// Check a robot file: forward and inverse kinematics.

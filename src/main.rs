@@ -59,6 +59,7 @@ fn run(cli: Cli) -> Result<(String, u8), Box<Failure>> {
             Ok(gated(report.text, report.gates_pass))
         }
         Command::Calibrate(args) => commands::calibrate::calibrate_noting(&args).map(|t| (t, 0)),
+        Command::Record(args) => commands::record::record_command(&args).map(|t| (t, 0)),
         Command::Identify(args) => text(commands::identify::identify(&args)),
         Command::Correct(args) => text(commands::correct::correct(&args)),
         Command::Check(args) => text(commands::check::check(&args.scenario)),

@@ -21,6 +21,7 @@ mod identify_cli;
 mod outliers;
 mod probing;
 mod radius_auto;
+mod record;
 mod reference_logs;
 mod robot;
 mod rotations;

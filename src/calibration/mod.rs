@@ -56,6 +56,7 @@ pub mod sphere_fit_geometric;
 pub mod tcp_joint;
 pub mod tcp_stacked;
 pub mod tcp_virtual_reference;
+pub mod tool_check;
 mod two_step;
 pub mod warnings;
 

@@ -86,6 +86,36 @@ pub struct CalibrateArgs {
     /// TCPs then belong with that model. The file's orientation columns are not used.
     #[arg(long, value_name = "URDF", conflicts_with = "orientation")]
     pub robot: Option<PathBuf>,
+    /// Compare every stylus's calibrated TCP with its nominal ball centre in this tool
+    /// file (a path, or a shipped tool's name): warns for a stylus whose TCP is nearer
+    /// another stylus's nominal than its own (swapped or mislabelled), and for one beyond
+    /// its `tolerance_mm` (that check is skipped for a stylus without the key).
+    #[arg(long, value_name = "TOOL.toml")]
+    pub tool: Option<PathBuf>,
+}
+
+/// The tool file `--tool` names: a shipped tool's bare name, else a path.
+///
+/// # Errors
+/// [`Error::Usage`] for an unknown bare name; the tool file's errors.
+pub fn load_tool(spec: &std::path::Path) -> Result<crate::tool::Tool> {
+    let text = spec.to_string_lossy();
+    if crate::shipped::is_bare_name(&text) && !spec.exists() {
+        let shipped = crate::shipped::find(crate::shipped::TOOLS, &text).ok_or_else(|| {
+            Error::Usage {
+                flag: "--tool".into(),
+                message: format!(
+                    "`{text}` is not a shipped tool (shipped: {}); for a file of your own give a path",
+                    crate::shipped::names(crate::shipped::TOOLS)
+                ),
+            }
+        })?;
+        return crate::tool::Tool::from_toml_str(
+            shipped.text,
+            std::path::Path::new(shipped.source),
+        );
+    }
+    crate::tool::Tool::load(spec)
 }
 
 impl CalibrateArgs {
@@ -332,6 +362,7 @@ pub fn calibrate_noting(args: &CalibrateArgs) -> std::result::Result<String, Box
         )?;
         Ok((log, excluded))
     };
+    let tool = args.tool.as_deref().map(load_tool).transpose()?;
     let (mut log, mut excluded) = load(&read)?;
     let mut notes = Vec::new();
     let pose_model = match &args.robot {
@@ -392,6 +423,10 @@ pub fn calibrate_noting(args: &CalibrateArgs) -> std::result::Result<String, Box
     let mut result = result.map_err(|e| with_suspicion(e, &log, &options))?;
     result.warnings.splice(0..0, notes);
     result.excluded_lines = excluded;
+    if let Some(tool) = &tool {
+        let warnings = crate::calibration::tool_check::tool_check_warnings(&result, tool);
+        result.warnings.extend(warnings);
+    }
     if let Some(model) = &pose_model {
         result
             .warnings

@@ -9,6 +9,7 @@ pub mod correct;
 pub mod identify;
 pub mod merge;
 pub mod paper;
+pub mod record;
 pub mod robot;
 pub mod run;
 pub mod simulate;

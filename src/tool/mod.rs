@@ -17,6 +17,7 @@
 //! ball_radius_mm = 3.0
 //! stem_from_mm = [0.0, 0.0, 80.0]              # the stem runs from here to the ball centre
 //! stem_radius_mm = 2.0
+//! tolerance_mm = 1.0                           # optional: `calibrate --tool` warns beyond it
 //! ```
 
 mod raw;
@@ -87,6 +88,10 @@ pub struct Stylus {
     pub stem_from: Vec3,
     /// Stem radius, metres (smaller than the ball's).
     pub stem_radius: f64,
+    /// How far a calibrated TCP may lie from [`Stylus::ball_center`] before
+    /// `calibrate --tool` warns (`tolerance_mm`, optional), metres; `None`: that check is
+    /// skipped for this stylus (the swapped-stylus check still runs).
+    pub tolerance: Option<f64>,
 }
 
 /// A multi-stylus probe.

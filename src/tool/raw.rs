@@ -38,6 +38,8 @@ pub(super) struct RawStylus {
     ball_radius_mm: f64,
     stem_from_mm: [f64; 3],
     stem_radius_mm: f64,
+    #[serde(default)]
+    tolerance_mm: Option<f64>,
 }
 
 /// What is wrong with one key of a tool file (`body[2].radius_mm`), before the file name
@@ -219,6 +221,14 @@ impl RawStylus {
                 ),
             ));
         }
+        if let Some(t) = self.tolerance_mm {
+            if !positive(t) {
+                return Err(error(
+                    "tolerance_mm",
+                    format!("must be > 0 and ≤ {MAX_TOOL_EXTENT_MM} (got {t})"),
+                ));
+            }
+        }
         if self.name.is_empty() || taken.contains(&self.name.as_str()) {
             return Err(error(
                 "name",
@@ -231,6 +241,7 @@ impl RawStylus {
             ball_radius: mm(self.ball_radius_mm),
             stem_from: vec_mm3(self.stem_from_mm),
             stem_radius: mm(self.stem_radius_mm),
+            tolerance: self.tolerance_mm.map(mm),
         };
         if (stylus.ball_center - stylus.stem_from).norm() <= stylus.ball_radius {
             return Err(error(

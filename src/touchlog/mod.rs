@@ -13,7 +13,7 @@ mod read;
 mod station_comments;
 mod write;
 
-pub use comments::parse_positive_mm;
+pub use comments::{CommentLine, RadiusItem, RadiusTarget, parse_comment, parse_positive_mm};
 pub use controller::{Controller, ControllerPreset};
 pub use read::{
     ReadOptions, parse_touch_log, parse_touch_log_with, read_touch_log, read_touch_log_with,

@@ -1,0 +1,191 @@
+//! `tcpcal record`: the live recorder of the protocol v1 (`docs/recorder-protocol.md`).
+//!
+//! A generated robot program connects (one connection at a time; reconnects accepted)
+//! and sends the touch log line by line. Each row is checked as the touch-log reader
+//! checks it ([`row_check`]) and every accepted line is appended to the log, flushed and
+//! synced before the next is read ([`recording`]), so that a crash or a dropped
+//! connection loses nothing received; `seq` makes a resent row be written once. The
+//! recorder answers `# locate:` requests ([`locate_answer`]) and shows progress
+//! ([`progress`]).
+
+pub mod header;
+pub mod locate_answer;
+pub mod progress;
+pub mod recording;
+pub mod row_check;
+
+use crate::error::{Error, Result};
+use progress::Output;
+use recording::{Action, Connection, Recording};
+use std::io::{BufRead, BufReader, ErrorKind, Write};
+use std::net::{TcpListener, TcpStream};
+use std::path::PathBuf;
+use std::time::Duration;
+
+/// How to record.
+#[derive(Debug, Clone)]
+pub struct RecordOptions {
+    /// The log to write (continued when it holds the unfinished log of a run).
+    pub out: PathBuf,
+    /// Start a new log even when `out` holds an ended or another log.
+    pub force: bool,
+    /// Only warnings, rejected lines and the summary.
+    pub quiet: bool,
+}
+
+/// What a finished recording holds.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RecordSummary {
+    /// Touches recorded (every kind).
+    pub recorded: usize,
+    /// The announced `# expected_touches=N`.
+    pub expected: Option<usize>,
+    /// Rows received again and not written again.
+    pub duplicates: usize,
+    /// Lines reported and not written.
+    pub rejected: usize,
+    /// Connections served.
+    pub connections: usize,
+}
+
+/// How often a silent connection checks whether a new connection is waiting (a program
+/// that lost its connection without the recorder noticing reconnects: the new
+/// connection then replaces the old one).
+const POLL: Duration = Duration::from_millis(200);
+
+/// How one connection ended.
+enum Ended {
+    /// `# end` came.
+    Run,
+    /// The peer closed it, or it failed.
+    Dropped,
+    /// A new connection came while this one was silent.
+    Replaced(TcpStream),
+}
+
+/// Records one run from connections to `listener` until `# end`.
+///
+/// # Errors
+/// As [`Recording::open`]; [`Error::Io`] when the log cannot be written or the listener
+/// fails.
+pub fn record(listener: &TcpListener, options: &RecordOptions) -> Result<RecordSummary> {
+    let out = Output::new(options.quiet);
+    let mut rec = Recording::open(&options.out, options.force, &out)?;
+    let listen_error = |source: std::io::Error| Error::Io {
+        path: options.out.clone(),
+        action: "cannot accept a connection for",
+        source,
+    };
+    let mut connections = 0;
+    let mut next: Option<TcpStream> = None;
+    loop {
+        let stream = match next.take() {
+            Some(s) => s,
+            None => {
+                listener.set_nonblocking(false).map_err(listen_error)?;
+                listener.accept().map_err(listen_error)?.0
+            }
+        };
+        connections += 1;
+        let peer = stream
+            .peer_addr()
+            .map_or("?".to_string(), |a| a.to_string());
+        out.event(&format!("connection from {peer}"));
+        match serve(&mut rec, stream, listener, &out)? {
+            Ended::Run => break,
+            Ended::Dropped => out.event(&format!(
+                "connection from {peer} closed: {} touches recorded; waiting for the program to reconnect",
+                rec.recorded
+            )),
+            Ended::Replaced(s) => {
+                out.event(&format!(
+                    "a new connection came while {peer} was silent: taking that one as dropped"
+                ));
+                next = Some(s);
+            }
+        }
+    }
+    out.finish();
+    Ok(RecordSummary {
+        recorded: rec.recorded,
+        expected: rec.expected,
+        duplicates: rec.duplicates,
+        rejected: rec.rejected,
+        connections,
+    })
+}
+
+/// Serves one connection until it ends.
+fn serve(
+    rec: &mut Recording,
+    stream: TcpStream,
+    listener: &TcpListener,
+    out: &Output,
+) -> Result<Ended> {
+    let _ = stream.set_nonblocking(false);
+    let _ = stream.set_read_timeout(Some(POLL));
+    let Ok(mut writer) = stream.try_clone() else {
+        return Ok(Ended::Dropped);
+    };
+    let mut reader = BufReader::new(stream);
+    let mut conn = Connection::default();
+    rec.line = 0;
+    let mut buf = Vec::new();
+    loop {
+        match reader.read_until(b'\n', &mut buf) {
+            Ok(0) => {
+                if !buf.is_empty() {
+                    out.warn(&format!(
+                        "the connection closed in the middle of a line (`{}`): not taken; the program sends it again",
+                        String::from_utf8_lossy(&buf).trim()
+                    ));
+                }
+                return Ok(Ended::Dropped);
+            }
+            Ok(_) if !buf.ends_with(b"\n") => continue,
+            Ok(_) => {}
+            Err(e) if matches!(e.kind(), ErrorKind::WouldBlock | ErrorKind::TimedOut) => {
+                let _ = listener.set_nonblocking(true);
+                let waiting = listener.accept();
+                let _ = listener.set_nonblocking(false);
+                if let Ok((s, _)) = waiting {
+                    return Ok(Ended::Replaced(s));
+                }
+                continue;
+            }
+            Err(e) if e.kind() == ErrorKind::Interrupted => continue,
+            Err(_) => return Ok(Ended::Dropped),
+        }
+        let line = std::mem::take(&mut buf);
+        let Ok(text) = String::from_utf8(line) else {
+            rec.line += 1;
+            rec.rejected += 1;
+            out.warn(&format!(
+                "received line {}: not UTF-8 text: not written",
+                rec.line
+            ));
+            continue;
+        };
+        match rec.handle(&text, &mut conn, out)? {
+            Action::Continue => {}
+            Action::Reply(r) => {
+                if writer
+                    .write_all(format!("{r}\n").as_bytes())
+                    .and_then(|()| writer.flush())
+                    .is_err()
+                {
+                    return Ok(Ended::Dropped);
+                }
+            }
+            Action::Refuse(why) => {
+                out.warn(&format!(
+                    "connection refused and closed: {why}; still waiting for the run of {}",
+                    rec.path().display()
+                ));
+                let _ = writer.shutdown(std::net::Shutdown::Both);
+                return Ok(Ended::Dropped);
+            }
+            Action::End => return Ok(Ended::Run),
+        }
+    }
+}
