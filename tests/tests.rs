@@ -31,6 +31,7 @@ mod stations;
 mod streams;
 mod study;
 mod sweeps;
+mod tool_check;
 mod touchlog;
 mod uncertainty;
 mod world;
