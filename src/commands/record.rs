@@ -7,6 +7,7 @@ use crate::error::{Error, Result};
 use crate::recorder::{RecordOptions, record};
 use crate::report::Failure;
 use clap::Parser;
+use std::io::Write;
 use std::net::{SocketAddr, TcpListener};
 use std::path::PathBuf;
 
@@ -98,17 +99,23 @@ pub fn record_command(args: &RecordArgs) -> std::result::Result<String, Box<Fail
     } else {
         "reachable from the network"
     };
+    // With `--calibrate --json` stdout holds the JSON report alone.
+    let json = calibrate.as_ref().is_some_and(CalibrateArgs::wants_json);
     // The first line, even with --quiet: the address a port 0 picked.
-    println_flush(&format!(
-        "listening on {bound} ({loopback}), recording into {}",
-        args.out.display()
-    ));
+    println_flush(
+        json,
+        &format!(
+            "listening on {bound} ({loopback}), recording into {}",
+            args.out.display()
+        ),
+    );
     let summary = record(
         &listener,
         &RecordOptions {
             out: args.out.clone(),
             force: args.force,
             quiet: args.quiet,
+            progress_to_stderr: json,
         },
     )?;
     let mut text = format!(
@@ -131,6 +138,10 @@ pub fn record_command(args: &RecordArgs) -> std::result::Result<String, Box<Fail
         ));
     }
     if let Some(args) = calibrate {
+        if json {
+            let _ = writeln!(std::io::stderr().lock(), "{}", text.trim_end());
+            text.clear();
+        }
         text.push_str(&calibrate_noting(&args)?);
     } else if let Err(e) = crate::touchlog::read_touch_log(&args.out) {
         text.push_str(&format!(
@@ -140,8 +151,12 @@ pub fn record_command(args: &RecordArgs) -> std::result::Result<String, Box<Fail
     Ok(text)
 }
 
-fn println_flush(text: &str) {
-    use std::io::Write;
+/// A line on stdout (flushed at once), or on stderr when `to_stderr`.
+fn println_flush(to_stderr: bool, text: &str) {
+    if to_stderr {
+        let _ = writeln!(std::io::stderr().lock(), "{text}");
+        return;
+    }
     let mut out = std::io::stdout().lock();
     let _ = writeln!(out, "{text}");
     let _ = out.flush();

@@ -31,6 +31,8 @@ pub struct RecordOptions {
     pub force: bool,
     /// Only warnings, rejected lines and the summary.
     pub quiet: bool,
+    /// Progress on stderr instead of stdout (when stdout is to hold a JSON report).
+    pub progress_to_stderr: bool,
 }
 
 /// What a finished recording holds.
@@ -69,7 +71,7 @@ enum Ended {
 /// As [`Recording::open`]; [`Error::Io`] when the log cannot be written or the listener
 /// fails.
 pub fn record(listener: &TcpListener, options: &RecordOptions) -> Result<RecordSummary> {
-    let out = Output::new(options.quiet);
+    let out = Output::new(options.quiet, options.progress_to_stderr);
     let mut rec = Recording::open(&options.out, options.force, &out)?;
     let listen_error = |source: std::io::Error| Error::Io {
         path: options.out.clone(),

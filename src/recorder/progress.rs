@@ -28,14 +28,21 @@ const MIN_TOUCHES_FOR_TEST: usize = 4;
 #[derive(Debug)]
 pub struct Output {
     quiet: bool,
+    to_stderr: bool,
     bar: Option<ProgressBar>,
 }
 
 impl Output {
-    /// Plain lines unless stdout is a terminal and not `quiet` (then a bar); `quiet`
-    /// prints only warnings, rejections and the summary.
-    pub fn new(quiet: bool) -> Self {
-        let bar = (!quiet && std::io::stdout().is_terminal()).then(|| {
+    /// Plain lines unless the progress stream is a terminal and not `quiet` (then a bar);
+    /// `quiet` prints only warnings, rejections and the summary. Progress goes to stdout,
+    /// or to stderr with `to_stderr` (stdout then holds only a JSON report).
+    pub fn new(quiet: bool, to_stderr: bool) -> Self {
+        let terminal = if to_stderr {
+            std::io::stderr().is_terminal()
+        } else {
+            std::io::stdout().is_terminal()
+        };
+        let bar = (!quiet && terminal).then(|| {
             let bar = ProgressBar::new(0);
             bar.set_style(
                 ProgressStyle::with_template("{pos}/{len} touches {wide_msg}")
@@ -43,7 +50,11 @@ impl Output {
             );
             bar
         });
-        Output { quiet, bar }
+        Output {
+            quiet,
+            to_stderr,
+            bar,
+        }
     }
 
     /// A progress line (not shown when quiet).
@@ -53,6 +64,9 @@ impl Output {
         }
         match &self.bar {
             Some(bar) => bar.println(text),
+            None if self.to_stderr => {
+                let _ = writeln!(std::io::stderr().lock(), "{text}");
+            }
             None => {
                 let mut out = std::io::stdout().lock();
                 let _ = writeln!(out, "{text}");
