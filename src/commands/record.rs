@@ -119,7 +119,7 @@ pub fn record_command(args: &RecordArgs) -> std::result::Result<String, Box<Fail
         },
     )?;
     let mut text = format!(
-        "{}: run ended; {} touches recorded{}, {} resent rows not written again, {} lines rejected, {} connection{}\n",
+        "{}: run ended; {} touches recorded{}, {} resent rows not written again, {} rejected lines, {} connection{}\n",
         args.out.display(),
         summary.recorded,
         summary
