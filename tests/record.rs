@@ -564,3 +564,65 @@ fn an_unfinished_log_of_another_kind_is_not_overwritten_without_force() {
         "# tcpcal-program: version=0.1.0 scenario=x target=urscript run=f1\n# end\n"
     );
 }
+
+#[test]
+fn a_bad_radii_line_and_a_header_the_reader_refuses_are_reported_and_not_written() {
+    let dir = temp_dir("record-header");
+    let out = dir.join("recorded.csv");
+    let mut rec = Recorder::start(&out, &[]);
+    let run = "# tcpcal-program: version=0.1.0 scenario=x target=urscript run=h1";
+    let mut client = Client::connect(&rec.address);
+    client.play(&[
+        Msg::Line(run.into()),
+        Msg::Line("# sphere_radius=12.5".into()),
+        Msg::Line(
+            "seq,stylus,group,kind,x_m,y_m,z_m,rotvec_x_rad,rotvec_y_rad,rotvec_z_rad,speed".into(),
+        ),
+        Msg::Line("1,main,1,sphere,0.1,0.2,0.3,0,0,0,7".into()),
+    ]);
+    let mut rest = Vec::new();
+    let n = client.reader.read_to_end(&mut rest).unwrap_or(0);
+    assert_eq!(n, 0, "the connection is closed");
+    rec.wait_for("closed");
+    // The program with a correct header: recorded.
+    let mut client = Client::connect(&rec.address);
+    client.play(&[
+        Msg::Line(run.into()),
+        Msg::Line(
+            "seq,stylus,group,kind,x_m,y_m,z_m,rotvec_x_rad,rotvec_y_rad,rotvec_z_rad".into(),
+        ),
+        Msg::Line("1,main,1,sphere,0.1,0.2,0.3,0,0,0".into()),
+    ]);
+    rec.wait_for("recorded touch 1");
+    drop(client);
+    rec.wait_for("closed");
+    // A reconnect whose header names other columns is refused.
+    let mut client = Client::connect(&rec.address);
+    client.play(&[
+        Msg::Line(run.into()),
+        Msg::Line("seq,stylus,group,kind,x_mm,y_mm,z_mm,a_deg,b_deg,c_deg".into()),
+    ]);
+    let n = client.reader.read_to_end(&mut rest).unwrap_or(0);
+    assert_eq!(n, 0);
+    rec.wait_for("closed");
+    let mut client = Client::connect(&rec.address);
+    client.play(&[Msg::Line(run.into()), Msg::Line("# end".into())]);
+    let (status, stdout, stderr) = rec.finish();
+    assert!(status.success(), "{stdout}\n{stderr}");
+    assert!(
+        stderr.contains("`# sphere_radius=12.5` not written"),
+        "{stderr}"
+    );
+    assert!(
+        stderr.contains("column `speed`") && stderr.contains("unknown column"),
+        "{stderr}"
+    );
+    assert!(stderr.contains("differs from the log's"), "{stderr}");
+    let text = std::fs::read_to_string(&out).unwrap();
+    assert_eq!(
+        text,
+        format!(
+            "{run}\nseq,stylus,group,kind,x_m,y_m,z_m,rotvec_x_rad,rotvec_y_rad,rotvec_z_rad\n1,main,1,sphere,0.1,0.2,0.3,0,0,0\n# end\n"
+        )
+    );
+}
