@@ -13,7 +13,9 @@
 //! `located_center(...)` in `src/program/locate.rs` for the simulator at the same time;
 //! this one is built on the project's existing sphere fits
 //! ([`crate::calibration::sphere_fit_geometric::fit_known_radius`], started from the
-//! algebraic fit) and the lead is to make both use one of them.
+//! algebraic fit), with the same signature and the same centre
+//! (`fit_known_radius(flange, radius).center + R·tcp`) and the same gross check on the
+//! free radius (within half of `radius`); the lead is to make both use one of them.
 
 use crate::calibration::sphere_fit_geometric::{fit_geometric, fit_known_radius};
 use crate::error::{Error, Result};
@@ -38,7 +40,9 @@ pub struct LocatedCenter {
 ///
 /// # Errors
 /// [`Error::Degenerate`] when the fixed-radius fit cannot be made (fewer than 4 touches,
-/// coplanar touches), [`Error::NotConverged`] when it does not settle.
+/// coplanar touches) or the free-radius fit's radius differs from `radius` by more than
+/// half of it (the touches are not on one sphere); [`Error::NotConverged`] when the fit
+/// does not settle.
 pub fn located_center(
     flange: &[Vec3],
     rotation: &Mat3,
@@ -54,6 +58,15 @@ pub fn located_center(
     let free = fit_geometric(flange)
         .ok()
         .map(|f| (f.sphere.radius, f.sphere.rms(flange)));
+    if let Some((r, _)) = free {
+        if (r - radius).abs() > 0.5 * radius {
+            return Err(Error::degenerate_data(format!(
+                "the locating touches are not on one sphere: free-radius fit {:.3} mm, expected {:.3} mm",
+                crate::math::to_mm(r),
+                crate::math::to_mm(radius)
+            )));
+        }
+    }
     Ok(LocatedCenter {
         center: fixed.sphere.center + rotation * tcp,
         rms_fixed: fixed.sphere.rms(flange),
