@@ -626,3 +626,31 @@ fn a_bad_radii_line_and_a_header_the_reader_refuses_are_reported_and_not_written
         )
     );
 }
+
+#[test]
+fn a_header_needs_the_recorders_columns_and_rows_compare_by_value() {
+    use tcpcal::recorder::header::{Header, same_row};
+    let h =
+        Header::parse("SEQ; stylus; group; kind; x_mm; y_mm; z_mm; a_deg; b_deg; c_deg").unwrap();
+    assert_eq!((h.delimiter, h.seq, h.kind), (';', 0, 3));
+    assert_eq!(h.unit, tcpcal::touchlog::PositionUnit::Millimetre);
+    assert!(same_row(
+        &h,
+        "1;main;1;sphere;0.10;2;3;0;0;0",
+        "1; main;1;sphere;0.1;2.0;3;0;0;-0"
+    ));
+    assert!(!same_row(
+        &h,
+        "1;main;1;sphere;0.1;2;3;0;0;0",
+        "1;main;1;sphere;0.1000001;2;3;0;0;0"
+    ));
+    assert!(!same_row(
+        &h,
+        "1;main;1;sphere;0.1;2;3;0;0;0",
+        "1;main;2;sphere;0.1;2;3;0;0;0"
+    ));
+    let e = Header::parse("stylus,group,kind,x_m,y_m,z_m,qw,qx,qy,qz").unwrap_err();
+    assert!(e.contains("no `seq` column"), "{e}");
+    let e = Header::parse("seq,stylus,group,kind,x,y,z").unwrap_err();
+    assert!(e.contains("no position columns"), "{e}");
+}

@@ -85,19 +85,26 @@ impl Output {
         }
     }
 
-    /// The count of touches received (the bar; a plain line is printed by the caller).
+    /// A touch recorded: the bar's count on a terminal, else the line
+    /// `recorded touch K of N: WHAT` (printed only once the row is in the file).
     pub fn touches(&self, received: usize, expected: Option<usize>, what: &str) {
-        if let Some(bar) = &self.bar {
-            bar.set_length(expected.unwrap_or(received) as u64);
-            bar.set_position(received as u64);
-            bar.set_message(what.to_string());
+        match &self.bar {
+            Some(bar) => {
+                bar.set_length(expected.unwrap_or(received) as u64);
+                bar.set_position(received as u64);
+                bar.set_message(what.to_string());
+            }
+            None => {
+                let of = expected.map_or(String::new(), |n| format!(" of {n}"));
+                self.event(&format!("recorded touch {received}{of}: {what}"));
+            }
         }
     }
 
     /// Ends the bar.
     pub fn finish(&self) {
         if let Some(bar) = &self.bar {
-            bar.finish();
+            bar.finish_and_clear();
         }
     }
 }

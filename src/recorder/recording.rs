@@ -465,13 +465,11 @@ impl Recording {
         }
         self.append(text)?;
         self.take_row(&row, text, out, false);
-        let of = self.expected.map_or(String::new(), |n| format!(" of {n}"));
         let what = format!(
             "seq {} (stylus `{}`, group `{}`, {})",
             row.seq, row.stylus, row.group, row.kind
         );
         out.touches(self.recorded, self.expected, &what);
-        out.event(&format!("recorded touch {}{of}: {what}", self.recorded));
         Ok(Action::Continue)
     }
 
