@@ -10,8 +10,10 @@
 
 pub mod header;
 pub mod locate_answer;
+mod locate_request;
 pub mod progress;
 pub mod recording;
+mod resume;
 pub mod row_check;
 
 use crate::error::{Error, Result};
