@@ -654,3 +654,23 @@ fn a_header_needs_the_recorders_columns_and_rows_compare_by_value() {
     let e = Header::parse("seq,stylus,group,kind,x,y,z").unwrap_err();
     assert!(e.contains("no position columns"), "{e}");
 }
+
+#[test]
+fn a_line_without_end_is_not_buffered_without_bound() {
+    let dir = temp_dir("record-long-line");
+    let out = dir.join("recorded.csv");
+    let rec = Recorder::start(&out, &["--quiet"]);
+    let run = "# tcpcal-program: version=0.1.0 scenario=x target=urscript run=l1";
+    let mut client = Client::connect(&rec.address);
+    client.play(&[Msg::Line(run.into())]);
+    // 70 kB without a line ending, then silence: the recorder closes the connection.
+    let _ = client.stream.write_all(&vec![b'x'; 70 * 1024]);
+    let mut rest = Vec::new();
+    let n = client.reader.read_to_end(&mut rest).unwrap_or(0);
+    assert_eq!(n, 0);
+    let mut client = Client::connect(&rec.address);
+    client.play(&[Msg::Line(run.into()), Msg::Line("# end".into())]);
+    let (status, stdout, stderr) = rec.finish();
+    assert!(status.success(), "{stdout}\n{stderr}");
+    assert!(stderr.contains("longer than 65536 bytes"), "{stderr}");
+}

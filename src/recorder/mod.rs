@@ -19,7 +19,7 @@ pub mod row_check;
 use crate::error::{Error, Result};
 use progress::Output;
 use recording::{Action, Connection, Recording};
-use std::io::{BufRead, BufReader, ErrorKind, Write};
+use std::io::{BufRead, BufReader, ErrorKind, Read, Write};
 use std::net::{TcpListener, TcpStream};
 use std::path::PathBuf;
 use std::time::Duration;
@@ -56,6 +56,9 @@ pub struct RecordSummary {
 /// that lost its connection without the recorder noticing reconnects: the new
 /// connection then replaces the old one).
 const POLL: Duration = Duration::from_millis(200);
+
+/// The longest line taken (bytes): a touch-log line is a few hundred.
+const MAX_LINE: usize = 64 * 1024;
 
 /// How one connection ended.
 enum Ended {
@@ -136,7 +139,15 @@ fn serve(
     rec.line = 0;
     let mut buf = Vec::new();
     loop {
-        match reader.read_until(b'\n', &mut buf) {
+        let room = MAX_LINE.saturating_sub(buf.len()) as u64;
+        let read = (&mut reader).take(room).read_until(b'\n', &mut buf);
+        if buf.len() >= MAX_LINE && !buf.ends_with(b"\n") {
+            out.warn(&format!(
+                "a line longer than {MAX_LINE} bytes: not a touch-log line; connection closed"
+            ));
+            return Ok(Ended::Dropped);
+        }
+        match read {
             Ok(0) => {
                 if !buf.is_empty() {
                     out.warn(&format!(
