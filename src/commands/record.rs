@@ -101,14 +101,6 @@ pub fn record_command(args: &RecordArgs) -> std::result::Result<String, Box<Fail
     };
     // With `--calibrate --json` stdout holds the JSON report alone.
     let json = calibrate.as_ref().is_some_and(CalibrateArgs::wants_json);
-    // The first line, even with --quiet: the address a port 0 picked.
-    println_flush(
-        json,
-        &format!(
-            "listening on {bound} ({loopback}), recording into {}",
-            args.out.display()
-        ),
-    );
     let summary = record(
         &listener,
         &RecordOptions {
@@ -116,6 +108,16 @@ pub fn record_command(args: &RecordArgs) -> std::result::Result<String, Box<Fail
             force: args.force,
             quiet: args.quiet,
             progress_to_stderr: json,
+        },
+        // The first line, even with --quiet: the address a port 0 picked.
+        || {
+            println_flush(
+                json,
+                &format!(
+                    "listening on {bound} ({loopback}), recording into {}",
+                    args.out.display()
+                ),
+            )
         },
     )?;
     let mut text = format!(

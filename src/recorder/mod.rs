@@ -70,14 +70,23 @@ enum Ended {
     Replaced(TcpStream),
 }
 
-/// Records one run from connections to `listener` until `# end`.
+/// Records one run from connections to `listener` until `# end`; `ready` is called once
+/// the log is open (before any connection is accepted).
 ///
 /// # Errors
 /// As [`Recording::open`]; [`Error::Io`] when the log cannot be written or the listener
 /// fails.
-pub fn record(listener: &TcpListener, options: &RecordOptions) -> Result<RecordSummary> {
+pub fn record(
+    listener: &TcpListener,
+    options: &RecordOptions,
+    ready: impl FnOnce(),
+) -> Result<RecordSummary> {
     let out = Output::new(options.quiet, options.progress_to_stderr);
     let mut rec = Recording::open(&options.out, options.force, &out)?;
+    ready();
+    if let Some(note) = &rec.continued {
+        out.event(note);
+    }
     let listen_error = |source: std::io::Error| Error::Io {
         path: options.out.clone(),
         action: "cannot accept a connection for",

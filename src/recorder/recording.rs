@@ -78,6 +78,8 @@ pub struct Recording {
     pub ended: bool,
     /// Lines received in the current connection (for messages).
     pub line: u64,
+    /// What a continued log held when it was opened (`None` for a new log).
+    pub continued: Option<String>,
 }
 
 /// The first `KEY=VALUE` of `text`'s whitespace-separated items with key `key`.

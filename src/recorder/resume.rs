@@ -38,6 +38,7 @@ impl Recording {
             tracker: GroupTracker::default(),
             ended: false,
             line: 0,
+            continued: None,
         };
         let existing = if force || !path.exists() {
             String::new()
@@ -116,7 +117,7 @@ impl Recording {
                     source,
                 })?,
         );
-        out.event(&format!(
+        rec.continued = Some(format!(
             "continuing {} (run `{run}`): {} touches recorded{}",
             path.display(),
             rec.recorded,
