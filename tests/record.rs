@@ -674,3 +674,34 @@ fn a_line_without_end_is_not_buffered_without_bound() {
     assert!(status.success(), "{stdout}\n{stderr}");
     assert!(stderr.contains("longer than 65536 bytes"), "{stderr}");
 }
+
+#[test]
+fn a_last_line_cut_by_a_crash_is_removed_and_sent_again() {
+    let dir = temp_dir("record-cut");
+    let out = dir.join("recorded.csv");
+    let run = "# tcpcal-program: version=0.1.0 scenario=x target=urscript run=c1";
+    let header = "seq,stylus,group,kind,x_m,y_m,z_m,rotvec_x_rad,rotvec_y_rad,rotvec_z_rad";
+    let rows = [
+        "1,main,1,sphere,0.1,0.2,0.3,0,0,0",
+        "2,main,1,sphere,0.1,0.2,0.31,0,0,0",
+    ];
+    std::fs::write(&out, format!("{run}\n{header}\n{}\n2,main,1,sph", rows[0])).unwrap();
+    let mut rec = Recorder::start(&out, &[]);
+    rec.wait_for("continuing");
+    let mut client = Client::connect(&rec.address);
+    let mut msgs = vec![Msg::Line(run.into()), Msg::Line(header.into())];
+    msgs.extend(rows.iter().map(|r| Msg::Line(r.to_string())));
+    msgs.push(Msg::Line("# end".into()));
+    client.play(&msgs);
+    let (status, stdout, stderr) = rec.finish();
+    assert!(status.success(), "{stdout}\n{stderr}");
+    assert!(
+        stderr.contains("`2,main,1,sph` has no line ending"),
+        "{stderr}"
+    );
+    assert!(stdout.contains("recorded touch 2"), "{stdout}");
+    assert_eq!(
+        std::fs::read_to_string(&out).unwrap(),
+        format!("{run}\n{header}\n{}\n{}\n# end\n", rows[0], rows[1])
+    );
+}
