@@ -95,6 +95,10 @@ pub enum Command {
     Check(CheckArgs),
     /// Simulate one calibration of a scenario and write its raw touches as a touch log.
     Simulate(SimulateArgs),
+    /// Write the robot program (URScript, KRL or RAPID) that runs a scenario's procedure.
+    Program(tcpcal::commands::program::ProgramArgs),
+    /// Turn a KUKA data list's captured poses (a `program --transport datalist` run) into a touch log.
+    ImportKrlDat(tcpcal::commands::import_krl::ImportKrlArgs),
     /// Check a robot file: forward and inverse kinematics.
     Robot {
         /// fk | ik.

@@ -27,6 +27,7 @@ pub mod identification;
 pub mod io;
 pub mod math;
 pub mod probing;
+pub mod program;
 pub mod registry;
 pub mod report;
 pub mod robot;

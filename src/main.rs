@@ -67,6 +67,8 @@ fn run(cli: Cli) -> Result<(String, u8), Box<Failure>> {
             &args.export,
             args.seed,
         )),
+        Command::Program(args) => text(commands::program::program(&args)),
+        Command::ImportKrlDat(args) => text(commands::import_krl::import_krl_dat(&args)),
         Command::Robot { command } => match command {
             RobotCommand::Fk(a) => text(commands::robot::fk(&a.urdf, &a.joints_deg, a.json)),
             RobotCommand::Ik(a) => text(commands::robot::ik(

@@ -203,26 +203,32 @@ pub fn start_pose(world: &World, stylus: usize, target: &TouchTarget, standoff: 
 
 /// The planned move of one touch: a straight line of the flange at constant
 /// orientation, base frame, from the stand-off toward the nominal contact.
-struct TouchPath<'a> {
+pub(crate) struct TouchPath<'a> {
     /// The stylus that should touch.
     stylus: &'a Stylus,
     /// The flange orientation along the whole move.
-    rotation: Mat3,
+    pub(crate) rotation: Mat3,
     /// The unit direction of motion.
-    direction: Vec3,
+    pub(crate) direction: Vec3,
     /// The flange position at the start of the move, metres.
-    start: Vec3,
+    pub(crate) start: Vec3,
     /// The stand-off: the distance from the start to the planned contact, metres.
-    standoff: f64,
+    pub(crate) standoff: f64,
     /// The length of the move (stand-off plus [`SEARCH_BEYOND`]), metres.
-    travel: f64,
+    pub(crate) travel: f64,
     /// The nominal sphere radius plus ball radius, metres.
     rho_nominal: f64,
 }
 
 impl<'a> TouchPath<'a> {
+    /// The planned move of `target` by stylus `stylus` with stand-off `standoff`.
     #[inline]
-    fn plan(world: &'a World, stylus: usize, target: &TouchTarget, standoff: f64) -> Self {
+    pub(crate) fn plan(
+        world: &'a World,
+        stylus: usize,
+        target: &TouchTarget,
+        standoff: f64,
+    ) -> Self {
         let tool = &world.tool.styli[stylus];
         let t = tool.ball_center;
         let rho_nominal = world.scene.sphere_radius + tool.ball_radius;
