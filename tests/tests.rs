@@ -20,6 +20,7 @@ mod identified_robot;
 mod identify_cli;
 mod outliers;
 mod probing;
+mod program;
 mod radius_auto;
 mod reference_logs;
 mod robot;

@@ -35,7 +35,7 @@ pub fn generate(spec: &ProgramSpec) -> String {
     }
     let _ = writeln!(
         out,
-        "# Capture: a thread reads the probe input every control cycle (2 ms on e-Series, 8 ms on CB3); the joints of the cycle it changed in come from get_actual_joint_positions_history(TRIGGER_HISTORY_STEPS)."
+        "# Capture: a thread reads the probe input every control cycle (2 ms on e-Series, 8 ms on CB3); the joints of the cycle it changed in come from the controller's joint history (TRIGGER_HISTORY_STEPS cycles back, 0: that cycle)."
     );
     let _ = writeln!(
         out,
