@@ -8,6 +8,8 @@
 //! planned one; the tests allow 1e-9 relative. On the controller URScript, KRL and
 //! RAPID hold 32-bit floats: 6e-8 relative, 0.06 µm at 1 m, 0.2 µrad at π.
 
+#![allow(clippy::needless_range_loop)] // parallel arrays of parsed and planned numbers
+
 use crate::util::{tcpcal, temp_dir, text};
 use std::path::{Path, PathBuf};
 use tcpcal::commands::program::{ProgramArgs, program_files, program_spec};
