@@ -498,7 +498,7 @@ fn krl_data_list_round_trips_into_the_simulator_s_touch_log() {
     let (_, err) = text(&o);
     assert_eq!(o.status.code(), Some(2), "{err}");
     assert!(
-        err.contains("broken.dat") && err.contains("line") && err.contains("A1"),
+        err.contains("broken.dat:") && err.contains("`A1` is not a number"),
         "{err}"
     );
 }
@@ -568,4 +568,59 @@ fn program_bad_input_exits_2_with_a_clear_message() {
         "{err}"
     );
     assert!(!dir.join("f").exists());
+}
+
+/// `summary.json` of a run without its timing.
+fn summary_without_timing(dir: &Path) -> serde_json::Value {
+    let text = std::fs::read_to_string(dir.join("summary.json")).expect("summary.json");
+    let mut v: serde_json::Value = serde_json::from_str(&text).expect("json");
+    let o = v.as_object_mut().expect("an object");
+    o.remove("elapsed_s");
+    o.remove("trials_per_s");
+    v
+}
+
+#[test]
+fn placement_uncertainty_zero_leaves_a_study_bit_identical() {
+    let dir = temp_dir("placement-zero");
+    let original = std::fs::read_to_string(scenario("paper_table2.toml")).expect("scenario");
+    let small = original.replace("trials = 10000", "trials = 40");
+    let with_key = |value: &str| {
+        small.replace(
+            "[sphere]\n",
+            &format!("[sphere]\nplacement_uncertainty_mm = {value}\n"),
+        )
+    };
+    let mut summaries = Vec::new();
+    for (name, body) in [
+        ("plain", small.clone()),
+        ("zero", with_key("0.0")),
+        ("one", with_key("1.0")),
+    ] {
+        let file = dir.join(format!("{name}.toml"));
+        std::fs::write(&file, body).expect("write");
+        let out = dir.join(name);
+        let o = tcpcal(&[
+            "run",
+            file.to_str().unwrap(),
+            "--quiet",
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert!(
+            o.status.code() == Some(0) || o.status.code() == Some(1),
+            "{:?}",
+            text(&o)
+        );
+        summaries.push((
+            summary_without_timing(&out),
+            std::fs::read_to_string(out.join("scenario.used.toml")).ok(),
+        ));
+    }
+    assert_eq!(summaries[0].0, summaries[1].0, "σ = 0 must change nothing");
+    assert_eq!(summaries[0].1, summaries[1].1, "nor the resolved scenario");
+    assert_ne!(
+        summaries[0].0["methods"], summaries[2].0["methods"],
+        "σ = 1 mm moves the sphere"
+    );
 }

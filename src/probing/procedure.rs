@@ -60,6 +60,9 @@ pub struct Procedure {
     /// (a configuration chosen per group); `None`: each group continues from the
     /// previous group's joints on the same configuration, as a controller would.
     pub group_seeds: Option<Vec<Joints>>,
+    /// Start each stylus with a locating stage and centre the pattern on the located
+    /// centre ([`crate::program::locate`]).
+    pub locate: bool,
 }
 
 /// One planned touch.

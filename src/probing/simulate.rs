@@ -6,8 +6,11 @@ use super::configuration::{HeldPose, start_sphere_group, touch_in_group};
 use super::operator::OperatorModel;
 use super::procedure::Procedure;
 use super::streams::CalibrationStreams;
+use super::streams::GroupStreams;
 use super::touch::{ProbingModels, TouchFault};
 use crate::error::{Error, Result};
+use crate::math::Vec3;
+use crate::program::locate::{DEFAULT_MAX_SHIFT, check_shift, located_center};
 use crate::touchlog::{TouchKind, TouchLog, TouchLogBuilder, TouchRow};
 use crate::world::World;
 
@@ -69,9 +72,26 @@ pub fn simulate_calibration(
     for &k in styli {
         let mut sphere_arm = HeldPose::at(procedure.ik_seed);
         let mut pin_arm = HeldPose::at(procedure.ik_seed);
+        // With a locating stage, the stylus's pattern is planned about the located centre.
+        let located_world = match (kinds.sphere && procedure.locate)
+            .then(|| locate_sphere(world, procedure, models, k, streams.locate(k)))
+            .transpose()?
+        {
+            Some(Ok(center)) => {
+                let mut scene = world.scene;
+                scene.planned_sphere_center = Some(center);
+                Some(World::new(world.robot.clone(), world.tool.clone(), scene)?)
+            }
+            Some(Err(fault)) => {
+                recorder.faults.push(fault);
+                None
+            }
+            None => None,
+        };
+        let sphere_world = located_world.as_ref().unwrap_or(world);
         for group in 0..procedure.orientations.len() {
             if kinds.sphere {
-                recorder.sphere_group(k, group, &mut sphere_arm)?;
+                recorder.sphere_group(sphere_world, k, group, &mut sphere_arm)?;
             }
             if kinds.pin {
                 pin_arm.begin_group(procedure, group);
@@ -124,8 +144,14 @@ impl Recorder<'_> {
     ///
     /// # Errors
     /// [`Error::Pose`] when a touch is unreachable.
-    fn sphere_group(&mut self, k: usize, group: usize, arm: &mut HeldPose) -> Result<()> {
-        let (world, procedure) = (self.world, self.procedure);
+    fn sphere_group(
+        &mut self,
+        world: &World,
+        k: usize,
+        group: usize,
+        arm: &mut HeldPose,
+    ) -> Result<()> {
+        let procedure = self.procedure;
         let stylus = &world.tool.styli[k];
         let axis = (stylus.ball_center - stylus.stem_from).normalize();
         let label = (group + 1).to_string();
@@ -237,4 +263,61 @@ impl Recorder<'_> {
             }),
         }
     }
+}
+
+/// The locating stage of stylus `k`: the first group's pattern about the planned centre
+/// (each touch from `streams`), fitted as the recorder fits it
+/// ([`located_center`]). `Ok(Ok(centre))`, or `Ok(Err(why))` when the fit fails or the
+/// centre is farther than [`DEFAULT_MAX_SHIFT`] from the planned one (the program
+/// would halt; the pattern then stays at the planned centre).
+///
+/// # Errors
+/// [`Error::Pose`] when a locating pose is unreachable.
+pub fn locate_sphere(
+    world: &World,
+    procedure: &Procedure,
+    models: &ProbingModels,
+    k: usize,
+    streams: GroupStreams,
+) -> Result<std::result::Result<Vec3, String>> {
+    let stylus = &world.tool.styli[k];
+    let axis = (stylus.ball_center - stylus.stem_from).normalize();
+    let where_ = || format!("stylus `{}`, locating stage", stylus.name);
+    let mut arm = HeldPose::at(procedure.ik_seed);
+    start_sphere_group(world, procedure, k, 0, &mut arm).map_err(|f| Error::Pose {
+        pose: where_(),
+        message: f.to_string(),
+    })?;
+    let mut flange = Vec::with_capacity(procedure.touches_per_group);
+    for target in procedure.group_targets(0, &axis) {
+        let touch = touch_in_group(
+            world,
+            models,
+            k,
+            &target,
+            procedure.standoff,
+            &mut arm,
+            &mut streams.touch(target.index),
+        );
+        match touch {
+            Ok(t) => flange.push(t.recorded.translation),
+            Err(TouchFault::Unreachable(m)) => {
+                return Err(Error::Pose {
+                    pose: where_(),
+                    message: m,
+                });
+            }
+            Err(_) => {}
+        }
+    }
+    let rho = world.scene.sphere_radius + stylus.ball_radius;
+    let planned = world.scene.planned_center();
+    Ok(located_center(
+        &flange,
+        &procedure.orientations[0],
+        &stylus.ball_center,
+        rho,
+    )
+    .and_then(|l| check_shift(&l.center, &planned, DEFAULT_MAX_SHIFT).map(|_| l.center))
+    .map_err(|e| format!("{}: locating refused: {e}", where_())))
 }

@@ -46,6 +46,8 @@ const ALIGNMENT: u64 = 4;
 const VERIFICATION: u64 = 5;
 const IDENTIFICATION_STATION: u64 = 6;
 const KNOWN_DISTANCE: u64 = 7;
+const PLACEMENT: u64 = 8;
+const LOCATE: u64 = 9;
 
 /// The streams of one trial of a run.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -64,6 +66,12 @@ impl TrialStreams {
     /// The stream that draws the trial's true robot (its kinematic errors).
     pub fn robot(&self) -> StreamRng {
         StreamRng::seed_from_u64(key(self.key, &[ROBOT]))
+    }
+
+    /// The stream that draws where the trial's true sphere is placed
+    /// (`sphere.placement_uncertainty_mm`).
+    pub fn placement(&self) -> StreamRng {
+        StreamRng::seed_from_u64(key(self.key, &[PLACEMENT]))
     }
 
     /// The streams of calibration `repeat` (0-based) of the trial.
@@ -124,6 +132,14 @@ impl CalibrationStreams {
     pub fn group(&self, stylus: usize, group: usize) -> GroupStreams {
         GroupStreams {
             key: key(self.key, &[TOUCH, stylus as u64, group as u64]),
+        }
+    }
+
+    /// The streams of the locating touches of stylus `stylus` (the locating stage before
+    /// its groups).
+    pub fn locate(&self, stylus: usize) -> GroupStreams {
+        GroupStreams {
+            key: key(self.key, &[LOCATE, stylus as u64]),
         }
     }
 

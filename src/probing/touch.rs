@@ -232,7 +232,7 @@ impl<'a> TouchPath<'a> {
         let tool = &world.tool.styli[stylus];
         let t = tool.ball_center;
         let rho_nominal = world.scene.sphere_radius + tool.ball_radius;
-        let c = world.scene.sphere_center;
+        let c = world.scene.planned_center();
         let r = target.rotation;
         let d = target.direction;
         // The planned (nominal) contact and the move.

@@ -207,7 +207,7 @@ pub fn plan_program(
     }
     let plan = ProgramPlan {
         groups,
-        sphere_center: world.scene.sphere_center,
+        sphere_center: world.scene.planned_center(),
         approach_speed,
         retract: procedure.retract,
     };
@@ -227,5 +227,6 @@ pub fn plan_program(
 pub fn world_with_sphere_at(world: &World, center: &Vec3) -> Result<World> {
     let mut scene = world.scene;
     scene.sphere_center = *center;
+    scene.planned_sphere_center = None;
     World::new(world.robot.clone(), world.tool.clone(), scene)
 }

@@ -390,6 +390,16 @@ impl Scenario {
         robot
     }
 
+    /// The offset of one trial's true sphere from `sphere.center_mm` (metres): a normal
+    /// draw of σ = `sphere.placement_uncertainty_mm` per axis from `rng` (the trial's
+    /// placement stream); three draws whatever σ, so that σ = 0 gives exactly zero.
+    pub fn placement_offset(&self, rng: &mut (impl rand::Rng + ?Sized)) -> Vec3 {
+        use rand_distr::{Distribution, StandardNormal};
+        let sigma = crate::math::mm(self.raw.sphere.placement_uncertainty_mm);
+        let z: [f64; 3] = std::array::from_fn(|_| StandardNormal.sample(rng));
+        Vec3::new(z[0], z[1], z[2]) * sigma
+    }
+
     /// The world of one trial: the cell with [`Scenario::true_robot`] drawn from `rng`.
     ///
     /// # Errors

@@ -34,6 +34,7 @@ pub(super) fn validate(
         retract: mm(ctx.positive("procedure.retract_mm", pr.retract_mm)?),
         ik_seed: ik_seed_deg.map(deg).into(),
         group_seeds: group_seeds(pr, ctx)?,
+        locate: pr.locate,
     })
 }
 

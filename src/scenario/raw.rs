@@ -142,6 +142,21 @@ pub struct RawSphere {
     pub form_error_lobes: u32,
     /// Stem radius, mm (default: 5).
     pub stem_radius_mm: f64,
+    /// How well the sphere's position `center_mm` is known: the true sphere of each trial
+    /// is placed away from it by a normal draw of this σ per axis, mm, while the
+    /// procedure is planned at `center_mm` (default: 0; its draws are made at 0 too).
+    #[serde(skip_serializing_if = "is_zero")]
+    pub placement_uncertainty_mm: f64,
+}
+
+/// Whether a value is exactly 0 (a key left at its default is not written back).
+fn is_zero(v: &f64) -> bool {
+    *v == 0.0
+}
+
+/// Whether a flag is off (a key left at its default is not written back).
+fn is_false(v: &bool) -> bool {
+    !*v
 }
 
 impl Default for RawSphere {
@@ -152,6 +167,7 @@ impl Default for RawSphere {
             form_error_um: 0.0,
             form_error_lobes: 3,
             stem_radius_mm: 5.0,
+            placement_uncertainty_mm: 0.0,
         }
     }
 }
@@ -392,6 +408,11 @@ pub struct RawProcedure {
     /// With `configuration = "per_group"`: one joint seed per orientation, deg; each
     /// group's inverse kinematics starts from its own seed and keeps its configuration.
     pub group_ik_seed_deg: Vec<[f64; 6]>,
+    /// Start each stylus with a locating stage (the first group's pattern about the
+    /// nominal centre, fitted as `tcpcal record` fits it) and centre the pattern on the
+    /// located centre, as `tcpcal program --locate` does (default: false).
+    #[serde(skip_serializing_if = "is_false")]
+    pub locate: bool,
 }
 
 impl Default for RawProcedure {
@@ -413,6 +434,7 @@ impl Default for RawProcedure {
             retract_mm: 5.0,
             configuration: RawConfiguration::Keep,
             group_ik_seed_deg: Vec::new(),
+            locate: false,
         }
     }
 }

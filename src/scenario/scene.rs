@@ -18,6 +18,10 @@ pub(super) fn validate(s: &RawSphere, pin: &RawPin, ctx: &Ctx<'_>) -> Result<Sce
             lobes: s.form_error_lobes,
         });
     }
+    ctx.non_negative(
+        "sphere.placement_uncertainty_mm",
+        s.placement_uncertainty_mm,
+    )?;
     scene.pin_tip = ctx.vec3_mm("pin.tip_mm", pin.tip_mm)?;
     scene.validate().map_err(|m| ctx.bad("sphere", m))?;
     Ok(scene)

@@ -237,14 +237,30 @@ impl<'a> TrialContext<'a> {
         if let Some(plan) = &s.identification {
             return super::identification_trial::run(self, plan, worlds, &streams, index);
         }
-        let world = &worlds.main;
-        let verify_world = worlds.station.as_ref().unwrap_or(world);
         let methods = &s.study.methods;
         let mut outcome = TrialOutcome {
             index,
             results: vec![vec![MethodStylusTrial::default(); s.styli.len()]; methods.len()],
             ..TrialOutcome::default()
         };
+        // The true sphere, placed away from the planned one (three draws whatever σ).
+        let placement = s.placement_offset(&mut streams.placement());
+        let placed = if placement == crate::math::Vec3::zeros() {
+            None
+        } else {
+            let mut scene = worlds.main.scene;
+            scene.planned_sphere_center = Some(scene.planned_center());
+            scene.sphere_center += placement;
+            match World::new(worlds.main.robot.clone(), worlds.main.tool.clone(), scene) {
+                Ok(w) => Some(w),
+                Err(e) => {
+                    outcome.error = Some(e.to_string());
+                    return outcome;
+                }
+            }
+        };
+        let world = placed.as_ref().unwrap_or(&worlds.main);
+        let verify_world = worlds.station.as_ref().unwrap_or(world);
         for repeat in 0..s.study.repeats {
             let sim = match simulate_calibration(
                 world,

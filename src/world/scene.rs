@@ -63,6 +63,11 @@ pub struct SceneConfig {
     pub table_half_extents_xy: [f64; 2],
     /// Table thickness, metres (default: 50 mm).
     pub table_thickness: f64,
+    /// Where the procedure believes the sphere is, when that is not where it is
+    /// (`sphere.placement_uncertainty_mm`, or a located centre): touches are planned
+    /// about this centre and land on the true one (default: none, planned at
+    /// `sphere_center`).
+    pub planned_sphere_center: Option<Vec3>,
 }
 
 impl Default for SceneConfig {
@@ -87,7 +92,15 @@ impl SceneConfig {
             table_center_xy: [0.3, 0.5],
             table_half_extents_xy: [1.0, 1.2],
             table_thickness: mm(50.0),
+            planned_sphere_center: None,
         }
+    }
+
+    /// The centre touches are planned about: [`SceneConfig::planned_sphere_center`], or
+    /// the sphere's own centre.
+    #[inline]
+    pub fn planned_center(&self) -> Vec3 {
+        self.planned_sphere_center.unwrap_or(self.sphere_center)
     }
 
     /// Checks sizes; returns what is wrong.

@@ -124,6 +124,7 @@ impl SceneFile {
                 .table_half_extents_xy_mm
                 .map_or(d.table_half_extents_xy, |v| [mm(v[0]), mm(v[1])]),
             table_thickness: self.table_thickness_mm.map_or(d.table_thickness, mm),
+            planned_sphere_center: None,
         };
         config.validate().map_err(fail)?;
         Ok(config)
