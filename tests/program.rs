@@ -17,6 +17,7 @@ use tcpcal::math::{Mat3, Vec3, abc_to_matrix, quaternion_to_matrix, rotvec_to_ma
 use tcpcal::program::ProgramSpec;
 use tcpcal::program::targets::{plan_program, world_with_sphere_at};
 use tcpcal::program::units::{abb_confdata, kuka_status_turn};
+use tcpcal::robot::Joints;
 
 /// A scenario of the repository.
 fn scenario(name: &str) -> PathBuf {
@@ -623,4 +624,75 @@ fn placement_uncertainty_zero_leaves_a_study_bit_identical() {
         summaries[0].0["methods"], summaries[2].0["methods"],
         "σ = 1 mm moves the sphere"
     );
+}
+
+#[test]
+fn what_each_program_sends_is_a_touch_log_the_reader_takes() {
+    // The preamble and header each generator writes, with rows in the controller's units
+    // and at the precision its program writes them, read back by the touch-log reader.
+    let dir = temp_dir("program-stream");
+    let file = scenario("exact.toml");
+    let export = dir.join("sim.csv");
+    let o = tcpcal(&[
+        "simulate",
+        file.to_str().unwrap(),
+        "--export",
+        export.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{:?}", text(&o));
+    let sim = tcpcal::touchlog::read_touch_log(&export).expect("the export");
+    let sim_q = sim.joints.as_ref().expect("joints");
+    for target in ["urscript", "krl", "rapid"] {
+        let (spec, _) = generate(&file, target, Some("socket"), false);
+        let t = spec.target;
+        let mut stream = spec.preamble().join("\n") + "\n" + t.header() + "\n";
+        let mut seq = 0;
+        for g in sim
+            .groups
+            .iter()
+            .filter(|g| g.kind == tcpcal::touchlog::TouchKind::Sphere)
+        {
+            for i in g.start..g.end {
+                seq += 1;
+                let mut v: Vec<f64> = t.position(&sim.positions[i]).to_vec();
+                v.extend(t.orientation(&sim.rotations[i]));
+                let q = Joints::from(sim_q[i]);
+                v.extend(t.joints(&q));
+                let numbers: Vec<String> = v.iter().map(|x| format!("{x:.9}")).collect();
+                stream.push_str(&format!(
+                    "{seq},{},{},sphere,{}\n",
+                    sim.styli[g.stylus].name,
+                    g.label,
+                    numbers.join(",")
+                ));
+            }
+        }
+        stream.push_str("# end\n");
+        let path = dir.join(format!("{target}.csv"));
+        std::fs::write(&path, &stream).expect("write");
+        let log =
+            tcpcal::touchlog::read_touch_log(&path).unwrap_or_else(|e| panic!("{target}: {e}"));
+        assert_eq!(log.len(), seq, "{target}");
+        assert_eq!(log.sphere_radius, sim.sphere_radius, "{target}");
+        for s in &log.styli {
+            let own = sim.styli.iter().find(|x| x.name == s.name).expect("stylus");
+            assert_eq!(s.ball_radius, own.ball_radius, "{target}");
+        }
+        let sphere_rows: Vec<usize> = sim
+            .groups
+            .iter()
+            .filter(|g| g.kind == tcpcal::touchlog::TouchKind::Sphere)
+            .flat_map(|g| g.start..g.end)
+            .collect();
+        for (i, &j) in sphere_rows.iter().enumerate() {
+            assert!(
+                (log.positions[i] - sim.positions[j]).norm() < 1e-8,
+                "{target}"
+            );
+            assert!(
+                angle(&log.rotations[i], &sim.rotations[j]) < 1e-8,
+                "{target}"
+            );
+        }
+    }
 }

@@ -104,6 +104,8 @@ fn dat(spec: &ProgramSpec, name: &str) -> String {
     let _ = writeln!(out, "DECL REAL PLANNED_X={}", num(c[0]));
     let _ = writeln!(out, "DECL REAL PLANNED_Y={}", num(c[1]));
     let _ = writeln!(out, "DECL REAL PLANNED_Z={}", num(c[2]));
+    out.push_str("DECL REAL SHIFT_X=0.0\nDECL REAL SHIFT_Y=0.0\nDECL REAL SHIFT_Z=0.0\n");
+    out.push_str("DECL BOOL HIT=FALSE\nDECL E6POS HIT_POS\nDECL E6AXIS HIT_AXIS\n");
     let _ = writeln!(out, "DECL INT CAPT_COUNT=0");
     let _ = writeln!(out, "DECL E6POS CAPT_POS[{n}]");
     let _ = writeln!(out, "DECL E6AXIS CAPT_AXIS[{n}]");
@@ -273,11 +275,6 @@ DEF PROBE_HIT()
   BRAKE F
   RESUME
 END
-
-GLOBAL DECL REAL SHIFT_X, SHIFT_Y, SHIFT_Z
-GLOBAL DECL BOOL HIT
-GLOBAL DECL E6POS HIT_POS
-GLOBAL DECL E6AXIS HIT_AXIS
 "##;
 
 /// Sending rows over EthernetKRL, resending all after a reconnect, the locating

@@ -327,7 +327,9 @@ fn socket_procs(spec: &ProgramSpec, out: &mut String) {
     VAR bool ok;
     SendLocateLine k;
     SocketReceive sock \Str:=reply \Time:=60;
-    ok := StrToVal(reply, c);
+    ! The answer is one line `(X,Y,Z)` (mm) or `(0)`: without its line end, as a RAPID pos.
+    reply := StrPart(reply, 1, StrFind(reply, 1, "\0A\0D") - 1);
+    ok := StrToVal(StrMap(reply, "()", "[]"), c);
     IF NOT ok THEN
       ErrWrite "tcpcal", "the recorder refused the located centre: " + reply;
       Stop;
