@@ -28,6 +28,7 @@ pub mod identification;
 pub mod io;
 pub mod math;
 pub mod probing;
+pub mod program;
 pub mod recorder;
 pub mod registry;
 pub mod report;

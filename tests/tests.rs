@@ -21,6 +21,7 @@ mod identified_robot;
 mod identify_cli;
 mod outliers;
 mod probing;
+mod program;
 mod radius_auto;
 mod record;
 mod reference_logs;

@@ -32,7 +32,8 @@ pub struct AdaptiveGroupSetup {
     /// The group (index into the procedure's orientations).
     pub group: usize,
     /// The sphere's nominal centre the planner starts from, base frame, metres (the
-    /// world's sphere centre in a study).
+    /// planned centre of the world's scene in a study: the true one, unless the sphere
+    /// was placed away from it or located).
     pub nominal_centre: Vec3,
 }
 
@@ -180,12 +181,13 @@ impl Recorder<'_> {
     /// [`Error::Pose`] when a touch is unreachable.
     pub(super) fn adaptive_sphere_group(
         &mut self,
+        world: &World,
         k: usize,
         group: usize,
         arm: &mut HeldPose,
         settings: &AdaptiveSettings,
     ) -> Result<()> {
-        let (world, procedure) = (self.world, self.procedure);
+        let procedure = self.procedure;
         let stylus = &world.tool.styli[k];
         let where_ = || {
             format!(
@@ -197,7 +199,7 @@ impl Recorder<'_> {
         let setup = AdaptiveGroupSetup {
             stylus: k,
             group,
-            nominal_centre: world.scene.sphere_center,
+            nominal_centre: world.scene.planned_center(),
         };
         let streams = self.streams.group(k, group);
         let run = simulate_adaptive_group(

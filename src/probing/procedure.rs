@@ -64,6 +64,9 @@ pub struct Procedure {
     /// Adaptive probing: each group's touches planned one at a time
     /// ([`crate::adaptive`]); `None`: the fixed pattern of [`Procedure::group_targets`].
     pub adaptive: Option<AdaptiveSettings>,
+    /// Start each stylus with a locating stage and centre the pattern on the located
+    /// centre ([`crate::program::locate`]).
+    pub locate: bool,
 }
 
 /// One planned touch.

@@ -35,6 +35,7 @@ pub(super) fn validate(
         ik_seed: ik_seed_deg.map(deg).into(),
         group_seeds: group_seeds(pr, ctx)?,
         adaptive: None,
+        locate: pr.locate,
     })
 }
 
