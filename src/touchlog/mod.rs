@@ -8,6 +8,8 @@
 
 mod comments;
 pub mod controller;
+mod decimal;
+mod fast_rows;
 pub mod plausible;
 mod read;
 mod station_comments;
@@ -647,9 +649,46 @@ pub struct TouchLogBuilder {
     positions: Vec<Vec3>,
     rotations: Vec<Mat3>,
     lines: Vec<u64>,
-    approach: Vec<Option<Vec3>>,
-    stop: Vec<Option<Vec3>>,
-    joints: Vec<Option<[f64; 6]>>,
+    /// The optional columns: the values of the rows that have them (all rows or none in
+    /// a consistent log), so that a log without them stores nothing per row.
+    approach: Extra<Vec3>,
+    stop: Extra<Vec3>,
+    joints: Extra<[f64; 6]>,
+}
+
+/// An optional column's values in row order, of the rows that have one, and whether a
+/// row without one came before any with one.
+#[derive(Debug)]
+struct Extra<T> {
+    values: Vec<T>,
+    /// Rows pushed without a value.
+    missing: usize,
+    /// Room to reserve at the first value (the builder's capacity).
+    capacity: usize,
+}
+
+impl<T> Default for Extra<T> {
+    fn default() -> Self {
+        Extra {
+            values: Vec::new(),
+            missing: 0,
+            capacity: 0,
+        }
+    }
+}
+
+impl<T> Extra<T> {
+    fn push(&mut self, value: Option<T>) {
+        match value {
+            Some(v) => {
+                if self.values.capacity() == 0 {
+                    self.values.reserve(self.capacity);
+                }
+                self.values.push(v);
+            }
+            None => self.missing += 1,
+        }
+    }
 }
 
 impl TouchLogBuilder {
@@ -665,9 +704,18 @@ impl TouchLogBuilder {
             positions: Vec::with_capacity(rows),
             rotations: Vec::with_capacity(rows),
             lines: Vec::with_capacity(rows),
-            approach: Vec::with_capacity(rows),
-            stop: Vec::with_capacity(rows),
-            joints: Vec::with_capacity(rows),
+            approach: Extra {
+                capacity: rows,
+                ..Extra::default()
+            },
+            stop: Extra {
+                capacity: rows,
+                ..Extra::default()
+            },
+            joints: Extra {
+                capacity: rows,
+                ..Extra::default()
+            },
             ..Self::default()
         }
     }
@@ -848,12 +896,9 @@ impl TouchLogBuilder {
         let positions = permuted(self.positions, order);
         let rotations = permuted(self.rotations, order);
         let lines = permuted(self.lines, order);
-        let approach = extra(
-            permuted(self.approach, order),
-            "approach_x,approach_y,approach_z",
-        )?;
-        let stop = extra(permuted(self.stop, order), "stop_x_mm,stop_y_mm,stop_z_mm")?;
-        let joints = extra(permuted(self.joints, order), "j1_deg..j6_deg")?;
+        let approach = extra(self.approach, order, "approach_x,approach_y,approach_z")?;
+        let stop = extra(self.stop, order, "stop_x_mm,stop_y_mm,stop_z_mm")?;
+        let joints = extra(self.joints, order, "j1_deg..j6_deg")?;
         let source_columns = self
             .groups
             .iter()
@@ -917,19 +962,15 @@ fn permuted<T: Copy>(values: Vec<T>, order: Option<&[usize]>) -> Vec<T> {
     }
 }
 
-/// An optional column: all rows have it, or none.
-fn extra<T>(values: Vec<Option<T>>, name: &'static str) -> Result<Option<Vec<T>>, BuildError> {
-    match values.first() {
-        None | Some(None) => {
-            if values.iter().any(Option::is_some) {
-                return Err(BuildError::InconsistentExtras(name));
-            }
-            Ok(None)
-        }
-        Some(Some(_)) => values
-            .into_iter()
-            .map(|v| v.ok_or(BuildError::InconsistentExtras(name)))
-            .collect::<Result<Vec<T>, _>>()
-            .map(Some),
+/// An optional column: all rows have it (laid out by `order`), or none.
+fn extra<T: Copy>(
+    values: Extra<T>,
+    order: Option<&[usize]>,
+    name: &'static str,
+) -> Result<Option<Vec<T>>, BuildError> {
+    match (values.values.is_empty(), values.missing) {
+        (true, _) => Ok(None),
+        (false, 0) => Ok(Some(permuted(values.values, order))),
+        (false, _) => Err(BuildError::InconsistentExtras(name)),
     }
 }

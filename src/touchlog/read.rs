@@ -25,7 +25,7 @@ const STATION: &str = "station";
 const SEQ: &str = "seq";
 /// The `kind` of a touch of the locating stage (`tcpcal record`): read and checked like a
 /// sphere touch, then set aside (it only located the sphere for the program).
-const LOCATE_KIND: &str = "locate";
+pub(super) const LOCATE_KIND: &str = "locate";
 const APPROACH: [&str; 3] = ["approach_x", "approach_y", "approach_z"];
 const STOP: [&str; 3] = ["stop_x_mm", "stop_y_mm", "stop_z_mm"];
 const JOINTS: [&str; 6] = ["j1_deg", "j2_deg", "j3_deg", "j4_deg", "j5_deg", "j6_deg"];
@@ -186,11 +186,13 @@ pub fn read_touch_log_with(path: &Path, options: &ReadOptions) -> Result<TouchLo
 }
 
 /// Where each column sits in a row.
-struct Layout {
-    width: usize,
+pub(super) struct Layout {
+    /// The number of fields of a row.
+    pub(super) width: usize,
     stylus: usize,
     group: usize,
-    kind: usize,
+    /// The `kind` column.
+    pub(super) kind: usize,
     station: Option<usize>,
     seq: Option<usize>,
     position: [usize; 3],
@@ -198,7 +200,8 @@ struct Layout {
     position_unit: PositionUnit,
     /// Metres per unit of the position columns.
     position_metres: f64,
-    format: OrientationFormat,
+    /// The orientation columns' format.
+    pub(super) format: OrientationFormat,
     orientation: [usize; 4],
     approach: Option<[usize; 3]>,
     stop: Option<[usize; 3]>,
@@ -206,7 +209,7 @@ struct Layout {
     /// Radians per unit of the joint columns (`j*_deg` or `j*_rad`).
     joint_radians: f64,
     /// The field delimiter (`,`, `;` or tab).
-    delimiter: u8,
+    pub(super) delimiter: u8,
     /// The names as the file writes them (for messages).
     names: Vec<String>,
 }
@@ -257,7 +260,21 @@ pub fn parse_touch_log_with(bytes: &[u8], file: &Path, options: &ReadOptions) ->
     let header_line = line_of(text.as_bytes(), &record);
     let layout = parse_header(&record, options, delimiter)
         .map_err(|(c, m)| err(header_line, c.as_deref(), m))?;
-    let builder = read_rows(&mut reader, &layout, text.as_bytes(), file)?;
+    // The fast path when the header is a plain line (no quote, no lone carriage return)
+    // on the line the csv reader read it from; the general path for the rest.
+    let header_end = text[header_start..].find('\n').map(|n| header_start + n);
+    let fast = header_end
+        .filter(|&end| {
+            let raw = &text[header_start..end];
+            header_line == record_start(text.as_bytes(), 0, 1).1
+                && !raw.contains('"')
+                && !raw.strip_suffix('\r').unwrap_or(raw).contains('\r')
+        })
+        .and_then(|end| super::fast_rows::read_rows_fast(text, end + 1, header_line + 1, &layout));
+    let builder = match fast {
+        Some(builder) => builder,
+        None => read_rows(&mut reader, &layout, text.as_bytes(), file)?,
+    };
     let Some(builder) = builder else {
         return Err(err(
             header_line,
@@ -351,11 +368,25 @@ fn line_of(text: &[u8], record: &csv::StringRecord) -> u64 {
     })
 }
 
+/// The fields of one data row, as the csv reader or the fast path ([`super::fast_rows`])
+/// splits it.
+pub(super) trait Fields {
+    /// Field `i` as written (with the whitespace around it).
+    fn raw(&self, i: usize) -> &str;
+}
+
+impl Fields for csv::StringRecord {
+    #[inline]
+    fn raw(&self, i: usize) -> &str {
+        &self[i]
+    }
+}
+
 /// Field `i` of `record` without the ASCII whitespace around it (what the csv reader's
 /// own trimming removed).
 #[inline]
-fn field(record: &csv::StringRecord, i: usize) -> &str {
-    record[i].trim_ascii()
+fn field<R: Fields>(record: &R, i: usize) -> &str {
+    record.raw(i).trim_ascii()
 }
 
 /// Reads the next record into `record`; `false` at the end of the file.
@@ -484,6 +515,7 @@ fn read_rows(
         |line: u64, column: Option<&str>, message: String| table_error(file, line, column, message);
     let mut record = csv::StringRecord::new();
     let mut builder = TouchLogBuilder::new();
+    let mut rotations = RotationCache::default();
     let mut rows = 0usize;
     while read_record(reader, &mut record, file)? {
         let line = line_of(text, &record);
@@ -506,8 +538,8 @@ fn read_rows(
                 ),
             ));
         }
-        let (place, row, raw) =
-            parse_row(layout, &record, line).map_err(|(c, m)| err(line, Some(&c), m))?;
+        let (place, row, raw) = parse_row(layout, &record, line, &mut rotations)
+            .map_err(|(c, m)| err(line, Some(&c), m))?;
         if field(&record, layout.kind) == LOCATE_KIND {
             // A touch of the locating stage: checked like any row, not calibration data.
             continue;
@@ -870,15 +902,20 @@ fn optional_set(
 
 type RowError = (String, String);
 
-fn number(layout: &Layout, record: &csv::StringRecord, i: usize) -> Result<f64, RowError> {
+fn number<R: Fields>(layout: &Layout, record: &R, i: usize) -> Result<f64, RowError> {
     let text = field(record, i);
     let column = || layout.names[i].clone();
     if text.is_empty() {
         return Err((column(), "empty value".into()));
     }
-    let v: f64 = match text.parse() {
-        Ok(v) => v,
-        Err(_) => decimal_comma(text, layout.delimiter).map_err(|m| (column(), m))?,
+    // Plain decimals (nearly every number of a log) without the general parser; the
+    // same value (see `decimal`).
+    let v: f64 = match super::decimal::parse_plain_decimal(text.as_bytes()) {
+        Some(v) => v,
+        None => match text.parse() {
+            Ok(v) => v,
+            Err(_) => decimal_comma(text, layout.delimiter).map_err(|m| (column(), m))?,
+        },
     };
     if !v.is_finite() {
         return Err((column(), format!("`{text}` is not a finite number")));
@@ -917,7 +954,7 @@ fn decimal_comma(text: &str, delimiter: u8) -> Result<f64, String> {
         .ok_or_else(not_a_number)
 }
 
-fn vec3(layout: &Layout, record: &csv::StringRecord, cols: [usize; 3]) -> Result<Vec3, RowError> {
+fn vec3<R: Fields>(layout: &Layout, record: &R, cols: [usize; 3]) -> Result<Vec3, RowError> {
     Ok(Vec3::new(
         number(layout, record, cols[0])?,
         number(layout, record, cols[1])?,
@@ -925,10 +962,11 @@ fn vec3(layout: &Layout, record: &csv::StringRecord, cols: [usize; 3]) -> Result
     ))
 }
 
-fn parse_row<'r>(
+pub(super) fn parse_row<'r, R: Fields>(
     layout: &Layout,
-    record: &'r csv::StringRecord,
+    record: &'r R,
     line: u64,
+    cache: &mut RotationCache,
 ) -> Result<(RowPlace<'r>, TouchRow, [f64; 4]), RowError> {
     let stylus = field(record, layout.stylus);
     if stylus.is_empty() {
@@ -968,7 +1006,7 @@ fn parse_row<'r>(
         }
     };
     let position = vec3(layout, record, layout.position)? * layout.position_metres;
-    let (rotation, raw) = parse_rotation(layout, record)?;
+    let (rotation, raw) = parse_rotation(layout, record, cache)?;
     let approach = match layout.approach {
         Some(cols) => Some(parse_approach(layout, record, cols)?),
         None => None,
@@ -1008,14 +1046,21 @@ fn parse_row<'r>(
 
 /// The row's flange orientation from its orientation columns, in the header's format,
 /// and the numbers as written (in the order of the format's columns).
-fn parse_rotation(
+fn parse_rotation<R: Fields>(
     layout: &Layout,
-    record: &csv::StringRecord,
+    record: &R,
+    cache: &mut RotationCache,
 ) -> Result<(Mat3, [f64; 4]), RowError> {
     let o = layout.orientation;
     let mut raw = [0.0; 4];
     for (v, &c) in raw.iter_mut().zip(&o).take(layout.format.column_count()) {
         *v = number(layout, record, c)?;
+    }
+    let bits = raw.map(f64::to_bits);
+    if let Some((cached, rotation)) = &cache.0 {
+        if *cached == bits {
+            return Ok((*rotation, raw));
+        }
     }
     let rotation = layout.format.matrix(&raw).ok_or_else(|| {
         let n = raw.iter().map(|v| v * v).sum::<f64>().sqrt();
@@ -1024,14 +1069,20 @@ fn parse_rotation(
             format!("quaternion norm {n} is not 1 (within 1e-4)"),
         )
     })?;
+    cache.0 = Some((bits, rotation));
     Ok((rotation, raw))
 }
 
+/// The last row's orientation numbers (their bits) and the rotation they stand for: the
+/// rows of a group usually repeat them, and the same numbers give the same rotation.
+#[derive(Debug, Default)]
+pub(super) struct RotationCache(Option<([u64; 4], Mat3)>);
+
 /// The approach direction in columns `cols`, normalised; its length must be within
 /// 1e-3 of one.
-fn parse_approach(
+fn parse_approach<R: Fields>(
     layout: &Layout,
-    record: &csv::StringRecord,
+    record: &R,
     cols: [usize; 3],
 ) -> Result<Vec3, RowError> {
     let v = vec3(layout, record, cols)?;

@@ -1,0 +1,219 @@
+//! The touch-log reader's fast path for the common case: plain lines without quotes,
+//! split at the delimiter in one pass over the bytes (no csv record, no copy of a field).
+//!
+//! It reads the data rows exactly as the csv reader would for such text, and gives up
+//! (`None`, the caller then reads the whole text the general way) on anything it does
+//! not handle itself: a quote outside a comment line, a carriage return anywhere but
+//! before a line feed, and every problem of a row, so that each error message (file,
+//! line, column) is the general path's own.
+
+use super::TouchLogBuilder;
+use super::read::{Fields, LOCATE_KIND, Layout, RotationCache, parse_row};
+
+/// One data line split at the delimiter: each field as written.
+struct SplitLine<'t>(Vec<&'t str>);
+
+impl Fields for SplitLine<'_> {
+    #[inline]
+    fn raw(&self, i: usize) -> &str {
+        self.0[i]
+    }
+}
+
+/// What ended a line's scan.
+enum LineEnd {
+    /// A line feed (or the end of the text) at this byte, after the line's text
+    /// (a carriage return before the line feed excluded).
+    At { text_end: usize, next: usize },
+    /// A quote or a lone carriage return: not for the fast path.
+    Quirk,
+}
+
+/// Splits the line at `start` into `fields` (cleared first), in one pass.
+#[inline]
+fn split_line<'t>(
+    text: &'t str,
+    start: usize,
+    delimiter: u8,
+    fields: &mut Vec<&'t str>,
+) -> LineEnd {
+    let bytes = text.as_bytes();
+    fields.clear();
+    let mut field_start = start;
+    let mut i = start;
+    while i < bytes.len() {
+        let b = bytes[i];
+        if b == delimiter {
+            fields.push(&text[field_start..i]);
+            field_start = i + 1;
+        } else if b == b'\n' {
+            break;
+        } else if b == b'"' {
+            return LineEnd::Quirk;
+        } else if b == b'\r' {
+            if bytes.get(i + 1) != Some(&b'\n') {
+                return LineEnd::Quirk;
+            }
+            fields.push(&text[field_start..i]);
+            return LineEnd::At {
+                text_end: i,
+                next: i + 2,
+            };
+        }
+        i += 1;
+    }
+    fields.push(&text[field_start..i]);
+    LineEnd::At {
+        text_end: i,
+        next: i + 1,
+    }
+}
+
+/// Every byte 0x01.
+const ONES: u64 = u64::from_le_bytes([0x01; 8]);
+/// Every byte 0x80.
+const HIGHS: u64 = u64::from_le_bytes([0x80; 8]);
+
+/// The high bit of each byte of `word` that may equal the byte of `pattern` (a pattern
+/// repeated in every byte): exact for the lowest such byte, possibly also set for a
+/// higher byte after it (the caller checks each byte it is given).
+#[inline]
+fn candidates(word: u64, pattern: u64) -> u64 {
+    let x = word ^ pattern;
+    x.wrapping_sub(ONES) & !x & HIGHS
+}
+
+/// [`split_line`] for text without quotes and carriage returns (the caller checked):
+/// the delimiters and the line feed are found eight bytes at a time.
+#[inline]
+fn split_plain_line<'t>(
+    text: &'t str,
+    start: usize,
+    delimiter: u8,
+    fields: &mut Vec<&'t str>,
+) -> LineEnd {
+    let bytes = text.as_bytes();
+    let delimiters = ONES * u64::from(delimiter);
+    let line_feeds = ONES * u64::from(b'\n');
+    fields.clear();
+    let mut field_start = start;
+    let mut i = start;
+    while i + 8 <= bytes.len() {
+        let word = u64::from_le_bytes(bytes[i..i + 8].try_into().expect("eight bytes"));
+        let mut hits = candidates(word, delimiters) | candidates(word, line_feeds);
+        while hits != 0 {
+            let at = i + (hits.trailing_zeros() / 8) as usize;
+            hits &= hits - 1;
+            let b = bytes[at];
+            if b == delimiter {
+                fields.push(&text[field_start..at]);
+                field_start = at + 1;
+            } else if b == b'\n' {
+                fields.push(&text[field_start..at]);
+                return LineEnd::At {
+                    text_end: at,
+                    next: at + 1,
+                };
+            }
+        }
+        i += 8;
+    }
+    // The last bytes of the text, one at a time.
+    while i < bytes.len() {
+        let b = bytes[i];
+        if b == delimiter {
+            fields.push(&text[field_start..i]);
+            field_start = i + 1;
+        } else if b == b'\n' {
+            break;
+        }
+        i += 1;
+    }
+    fields.push(&text[field_start..i]);
+    LineEnd::At {
+        text_end: i,
+        next: i + 1,
+    }
+}
+
+/// The end of the comment line at `start` (as [`LineEnd`]), or a quirk for a lone
+/// carriage return in it.
+fn skip_line(bytes: &[u8], start: usize) -> LineEnd {
+    let end = bytes[start..]
+        .iter()
+        .position(|&b| b == b'\n')
+        .map_or(bytes.len(), |n| start + n);
+    let body = &bytes[start..end];
+    let body = body.strip_suffix(b"\r").unwrap_or(body);
+    if body.contains(&b'\r') {
+        return LineEnd::Quirk;
+    }
+    LineEnd::At {
+        text_end: end,
+        next: end + 1,
+    }
+}
+
+/// Reads the data rows of `text` from byte `start` (the beginning of line `line`) into a
+/// builder: `Some(None)` when there are none, `None` when the general path must read the
+/// text (a quirk or a problem).
+pub(super) fn read_rows_fast(
+    text: &str,
+    start: usize,
+    mut line: u64,
+    layout: &Layout,
+) -> Option<Option<TouchLogBuilder>> {
+    let bytes = text.as_bytes();
+    let data = &bytes[start.min(bytes.len())..];
+    // A quote anywhere (a comment line too): the general path. Without a carriage
+    // return, lines are split a word at a time ([`split_plain_line`]).
+    let plain = match memchr::memchr2(b'"', b'\r', data) {
+        Some(i) if data[i] == b'"' => return None,
+        Some(_) => false,
+        None => true,
+    };
+    // Room for every line, so that the arrays never grow by copying.
+    let lines = memchr::memchr_iter(b'\n', data).count() + 1;
+    let mut builder = TouchLogBuilder::with_capacity(lines);
+    let mut fields = SplitLine(Vec::with_capacity(layout.width));
+    let mut rotations = RotationCache::default();
+    let mut rows = 0usize;
+    let mut pos = start;
+    while pos < bytes.len() {
+        let this_line = line;
+        line += 1;
+        if bytes[pos] == b'#' {
+            match skip_line(bytes, pos) {
+                LineEnd::At { next, .. } => pos = next,
+                LineEnd::Quirk => return None,
+            }
+            continue;
+        }
+        let end = if plain {
+            split_plain_line(text, pos, layout.delimiter, &mut fields.0)
+        } else {
+            split_line(text, pos, layout.delimiter, &mut fields.0)
+        };
+        let (text_end, next) = match end {
+            LineEnd::At { text_end, next } => (text_end, next),
+            LineEnd::Quirk => return None,
+        };
+        let empty = text_end == pos;
+        pos = next;
+        if empty || (fields.0.len() == 1 && fields.0[0].trim_ascii().is_empty()) {
+            continue;
+        }
+        if fields.0.len() != layout.width {
+            return None;
+        }
+        let (place, row, raw) = parse_row(layout, &fields, this_line, &mut rotations).ok()?;
+        if fields.raw(layout.kind).trim_ascii() == LOCATE_KIND {
+            continue;
+        }
+        builder
+            .push_with_orientation(place, row, raw, layout.format)
+            .ok()?;
+        rows += 1;
+    }
+    Some((rows > 0).then_some(builder))
+}
