@@ -14,6 +14,7 @@ mod configuration;
 mod controllers;
 mod convention;
 mod correct;
+mod fast_reader;
 mod identification;
 mod identification_study;
 mod identified_robot;

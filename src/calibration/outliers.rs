@@ -45,7 +45,7 @@ use super::{
 use crate::error::Result;
 use crate::math::Mat3;
 use crate::touchlog::{TouchKind, TouchLog};
-use nalgebra::{DMatrix, DVector};
+use nalgebra::{DMatrix, DMatrixView, DVector, DVectorView, DVectorViewMut};
 
 /// The family-wise false-alarm rate of the outlier test: the probability that a clean log
 /// raises any outlier warning (Bonferroni over every test of the log).
@@ -127,14 +127,14 @@ impl RobustRefit {
     }
 }
 
-/// One touch (or alignment) in the linearised fit: its residual components `e` (1, or 3
-/// for an alignment) and their rows `J` of its block's Jacobian.
+/// One touch (or alignment) in the linearised fit; its residual components `e` (1, or 3
+/// for an alignment) and their rows `J` of its block's Jacobian are in the block's flat
+/// arrays ([`Block::e`], [`Block::j`]), so that a million touches do not make two million
+/// small allocations.
 struct Unit {
     stylus: usize,
     group: usize,
     row: usize,
-    j: DMatrix<f64>,
-    e: DVector<f64>,
     alive: bool,
 }
 
@@ -143,29 +143,62 @@ struct Unit {
 struct Block {
     own_group: bool,
     params: usize,
+    /// Residual components of each touch (the same for every touch of a block).
+    components: usize,
     units: Vec<Unit>,
+    /// Each touch's `components × params` rows of `J`, column-major, touch after touch.
+    jacobian: Vec<f64>,
+    /// Each touch's `components` residuals, touch after touch.
+    residuals: Vec<f64>,
     a_inv: Option<DMatrix<f64>>,
 }
 
 impl Block {
-    fn new(own_group: bool, params: usize, units: Vec<Unit>) -> Self {
+    fn new(
+        own_group: bool,
+        params: usize,
+        components: usize,
+        units: Vec<Unit>,
+        jacobian: Vec<f64>,
+        residuals: Vec<f64>,
+    ) -> Self {
         let mut b = Block {
             own_group,
             params,
+            components,
             units,
+            jacobian,
+            residuals,
             a_inv: None,
         };
         b.refresh();
         b
     }
 
-    fn alive(&self) -> impl Iterator<Item = &Unit> {
-        self.units.iter().filter(|u| u.alive)
+    /// Touch `i`'s rows of `J`.
+    fn j(&self, i: usize) -> DMatrixView<'_, f64> {
+        let n = self.components * self.params;
+        DMatrixView::from_slice(
+            &self.jacobian[i * n..(i + 1) * n],
+            self.components,
+            self.params,
+        )
+    }
+
+    /// Touch `i`'s residuals.
+    fn e(&self, i: usize) -> DVectorView<'_, f64> {
+        let r = self.components;
+        DVectorView::from_slice(&self.residuals[i * r..(i + 1) * r], r)
+    }
+
+    /// The indices of the alive touches.
+    fn alive(&self) -> impl Iterator<Item = usize> + '_ {
+        (0..self.units.len()).filter(|&i| self.units[i].alive)
     }
 
     /// Residual components of the alive touches.
     fn components(&self) -> usize {
-        self.alive().map(|u| u.e.len()).sum()
+        self.alive().count() * self.components
     }
 
     /// `(JᵀJ)⁻¹` over the alive touches (`None` when singular).
@@ -173,15 +206,16 @@ impl Block {
         let p = self.params;
         let mut a = DMatrix::<f64>::zeros(p, p);
         // JᵀJ by rank-one updates in place (no temporary per touch).
-        for u in self.alive() {
-            for r in 0..u.j.nrows() {
+        for i in self.alive() {
+            let j = self.j(i);
+            for r in 0..j.nrows() {
                 for c in 0..p {
-                    let jc = u.j[(r, c)];
+                    let jc = j[(r, c)];
                     if jc == 0.0 {
                         continue;
                     }
                     for d in c..p {
-                        a[(c, d)] += jc * u.j[(r, d)];
+                        a[(c, d)] += jc * j[(r, d)];
                     }
                 }
             }
@@ -201,45 +235,51 @@ impl Block {
         self.refresh();
         let Some(a_inv) = &self.a_inv else { return };
         let mut g = DVector::<f64>::zeros(self.params);
-        for u in self.alive() {
-            g += u.j.transpose() * &u.e;
+        for k in self.alive() {
+            g += self.j(k).transpose() * self.e(k);
         }
         let delta = -(a_inv * g);
-        for u in self.units.iter_mut().filter(|u| u.alive) {
-            u.e += &u.j * &delta;
+        let alive: Vec<usize> = self.alive().collect();
+        let r = self.components;
+        for k in alive {
+            let step = self.j(k) * &delta;
+            let mut e = DVectorViewMut::from_slice(&mut self.residuals[k * r..(k + 1) * r], r);
+            e += step;
         }
     }
 }
 
-/// `eᵀ(I − J·A⁻¹·Jᵀ)⁻¹e` of touch `u` (its squared studentized residual times the noise
-/// variance), or `None` when the touch alone determines an unknown (no residual to test:
-/// an eigenvalue of `I − J·A⁻¹·Jᵀ` below 1e-9). A single residual (every sphere touch)
-/// takes the scalar path `e²/(1 − h)`, `h = j·A⁻¹·jᵀ` its leverage, without allocating.
-fn studentized_square(u: &Unit, a_inv: &DMatrix<f64>) -> Option<f64> {
-    if u.e.len() == 1 {
+/// `eᵀ(I − J·A⁻¹·Jᵀ)⁻¹e` of touch `i` of block `b` (its squared studentized residual
+/// times the noise variance), or `None` when the touch alone determines an unknown (no
+/// residual to test: an eigenvalue of `I − J·A⁻¹·Jᵀ` below 1e-9). A single residual
+/// (every sphere touch) takes the scalar path `e²/(1 − h)`, `h = j·A⁻¹·jᵀ` its leverage,
+/// without allocating.
+fn studentized_square(b: &Block, i: usize, a_inv: &DMatrix<f64>) -> Option<f64> {
+    let (j, e) = (b.j(i), b.e(i));
+    if e.len() == 1 {
         let p = a_inv.nrows();
         let mut h = 0.0;
         for c in 0..p {
-            let jc = u.j[(0, c)];
+            let jc = j[(0, c)];
             if jc == 0.0 {
                 continue;
             }
             let mut row = 0.0;
             for d in 0..p {
-                row += a_inv[(c, d)] * u.j[(0, d)];
+                row += a_inv[(c, d)] * j[(0, d)];
             }
             h += jc * row;
         }
         let m = 1.0 - h;
-        return (m >= 1e-9).then(|| u.e[0] * u.e[0] / m);
+        return (m >= 1e-9).then(|| e[0] * e[0] / m);
     }
-    let r = u.e.len();
-    let m = DMatrix::<f64>::identity(r, r) - &u.j * a_inv * u.j.transpose();
+    let r = e.len();
+    let m = DMatrix::<f64>::identity(r, r) - j * a_inv * j.transpose();
     if m.clone().symmetric_eigenvalues().min() < 1e-9 {
         return None;
     }
     let m = m.cholesky()?;
-    Some(u.e.dot(&m.solve(&u.e)))
+    Some(e.dot(&m.solve(&e)))
 }
 
 /// One test before the threshold is known.
@@ -267,7 +307,7 @@ impl Model {
     /// Every test of the model. Only a statistic beyond the critical value at `level` gets
     /// its exact p-value (the incomplete beta function is the costly part on a big log);
     /// the others get 1.
-    fn tests(&self, level: f64) -> Vec<Test> {
+    fn tests(&self, level: f64, sink: &mut dyn FnMut(Test)) {
         let mut critical: Vec<((usize, usize), f64)> = Vec::new();
         let mut p_value = |f: f64, d1: usize, d2: usize| {
             let crit = match critical.iter().find(|(d, _)| *d == (d1, d2)) {
@@ -293,30 +333,28 @@ impl Model {
         let ssr: f64 = self
             .blocks
             .iter()
-            .flat_map(Block::alive)
-            .map(|u| u.e.norm_squared())
+            .flat_map(|b| b.alive().map(move |i| b.e(i).norm_squared()))
             .sum();
         let nu = self
             .blocks
             .iter()
             .map(|b| b.components().saturating_sub(b.params))
             .sum::<usize>();
-        let mut tests = Vec::new();
         for (bi, b) in self.blocks.iter().enumerate() {
             let dof_b = b.components().saturating_sub(b.params);
-            let Some(first) = b.alive().next() else {
+            let Some(first) = b.alive().next().map(|i| &b.units[i]) else {
                 continue;
             };
             if b.own_group && dof_b == 1 && nu >= 2 {
                 // One residual dof: every touch has the same |t|; test the group.
-                let ssr_b: f64 = b.alive().map(|u| u.e.norm_squared()).sum();
+                let ssr_b: f64 = b.alive().map(|i| b.e(i).norm_squared()).sum();
                 let others = (ssr - ssr_b).max(0.0) / (nu - 1) as f64;
                 let f = if others > 0.0 {
                     ssr_b / others
                 } else {
                     f64::INFINITY
                 };
-                tests.push(Test {
+                sink(Test {
                     stylus: first.stylus,
                     group: first.group,
                     location: OutlierLocation::Group { dof: 1 },
@@ -333,12 +371,13 @@ impl Model {
                 continue;
             }
             let Some(a_inv) = &b.a_inv else { continue };
-            for (ui, u) in b.units.iter().enumerate().filter(|(_, u)| u.alive) {
-                let r = u.e.len();
+            for ui in b.alive() {
+                let u = &b.units[ui];
+                let r = b.components;
                 if nu <= r {
                     continue;
                 }
-                let Some(q) = studentized_square(u, a_inv) else {
+                let Some(q) = studentized_square(b, ui, a_inv) else {
                     continue;
                 };
                 let s2 = (ssr - q).max(0.0) / (nu - r) as f64;
@@ -347,14 +386,14 @@ impl Model {
                 } else {
                     f64::INFINITY
                 };
-                tests.push(Test {
+                sink(Test {
                     stylus: u.stylus,
                     group: u.group,
                     location: OutlierLocation::Touch {
                         line: 0,
                         row: u.row,
                     },
-                    residual: u.e.norm(),
+                    residual: b.e(ui).norm(),
                     statistic: if r == 1 { f.sqrt() } else { f },
                     is_t: r == 1,
                     dof: (r, nu - r),
@@ -363,7 +402,6 @@ impl Model {
                 });
             }
         }
-        tests
     }
 
     /// The alive touches.
@@ -400,7 +438,11 @@ pub fn detect(input: &MethodInput<'_>, output: &MethodOutput) -> Vec<Outlier> {
             });
         }
     }
-    let m: usize = models.iter().map(|model| model.tests(0.0).len()).sum();
+    // Counted, not collected: a big log has a test per touch.
+    let mut m = 0usize;
+    for model in &models {
+        model.tests(0.0, &mut |_| m += 1);
+    }
     let level = OUTLIER_FALSE_ALARM_RATE / m.max(1) as f64;
     let flags = |t: &Test| t.p_value < level && t.residual > OUTLIER_FLOOR_M;
     let mut found = Vec::new();
@@ -408,7 +450,12 @@ pub fn detect(input: &MethodInput<'_>, output: &MethodOutput) -> Vec<Outlier> {
         let cap = model.touches() / 10;
         let mut removed = 0;
         loop {
-            let mut flagged: Vec<Test> = model.tests(level).into_iter().filter(flags).collect();
+            let mut flagged: Vec<Test> = Vec::new();
+            model.tests(level, &mut |t| {
+                if flags(&t) {
+                    flagged.push(t);
+                }
+            });
             let worst = flagged
                 .iter()
                 .enumerate()
@@ -490,28 +537,26 @@ fn group_fit_model(log: &TouchLog, k: usize, s: &StylusInput<'_>) -> Model {
         .map(|(gi, f)| {
             let sphere = &f.fit.sphere;
             let params = f.fit.parameters();
-            let units = (f.group.start..f.group.end)
-                .map(|i| {
-                    let p = log.positions[i];
-                    let u = (p - sphere.center).normalize();
-                    let mut j = DMatrix::zeros(1, params);
-                    for a in 0..3 {
-                        j[(0, a)] = -u[a];
-                    }
-                    if params == 4 {
-                        j[(0, 3)] = -1.0;
-                    }
-                    Unit {
-                        stylus: k,
-                        group: gi,
-                        row: i,
-                        j,
-                        e: DVector::from_element(1, sphere.residual(&p)),
-                        alive: true,
-                    }
-                })
-                .collect();
-            Block::new(true, params, units)
+            let n = f.group.len();
+            let mut units = Vec::with_capacity(n);
+            let mut jacobian = Vec::with_capacity(n * params);
+            let mut residuals = Vec::with_capacity(n);
+            for i in f.group.start..f.group.end {
+                let p = log.positions[i];
+                let u = (p - sphere.center).normalize();
+                jacobian.extend([-u[0], -u[1], -u[2]]);
+                if params == 4 {
+                    jacobian.push(-1.0);
+                }
+                residuals.push(sphere.residual(&p));
+                units.push(Unit {
+                    stylus: k,
+                    group: gi,
+                    row: i,
+                    alive: true,
+                });
+            }
+            Block::new(true, params, 1, units, jacobian, residuals)
         })
         .collect();
     Model { blocks }
@@ -554,6 +599,8 @@ fn joint_model(
         _ => 0.0,
     };
     let mut units = Vec::new();
+    let mut jacobian = Vec::new();
+    let mut residuals = Vec::new();
     for (k, s) in input.styli.iter().enumerate() {
         let (off, rho_free) = offsets[k];
         let r = results.get(k)?;
@@ -566,27 +613,28 @@ fn joint_model(
                 let d = log.rotations[i] * r.tcp + log.positions[i] - center;
                 let u = d.normalize();
                 let dt = log.rotations[i].transpose() * u;
-                let mut j = DMatrix::zeros(1, params);
+                let at = jacobian.len();
+                jacobian.resize(at + params, 0.0);
+                let j = &mut jacobian[at..];
                 for a in 0..3 {
-                    j[(0, 3 * a_station + a)] = -u[a];
-                    j[(0, off + a)] = dt[a];
+                    j[3 * a_station + a] = -u[a];
+                    j[off + a] = dt[a];
                 }
                 if rho_free {
-                    j[(0, off + 3)] = -1.0;
+                    j[off + 3] = -1.0;
                 }
+                residuals.push(d.norm() - rho);
                 units.push(Unit {
                     stylus: k,
                     group: gi,
                     row: i,
-                    j,
-                    e: DVector::from_element(1, d.norm() - rho),
                     alive: true,
                 });
             }
         }
     }
     Some(Model {
-        blocks: vec![Block::new(false, params, units)],
+        blocks: vec![Block::new(false, params, 1, units, jacobian, residuals)],
     })
 }
 
@@ -599,24 +647,26 @@ fn four_point_model(
     result: &StylusCalibration,
 ) -> Model {
     let mut units = Vec::new();
+    let mut jacobian = Vec::new();
+    let mut residuals = Vec::new();
     for (gi, g) in s.groups.iter().enumerate() {
         for i in g.start..g.end {
             let mut j = DMatrix::zeros(3, 6);
             j.view_mut((0, 0), (3, 3)).copy_from(&log.rotations[i]);
             j.view_mut((0, 3), (3, 3)).copy_from(&(-Mat3::identity()));
             let e = log.rotations[i] * result.tcp + log.positions[i] - result.reference_point;
+            jacobian.extend_from_slice(j.as_slice());
+            residuals.extend_from_slice(e.as_slice());
             units.push(Unit {
                 stylus: k,
                 group: gi,
                 row: i,
-                j,
-                e: DVector::from_column_slice(e.as_slice()),
                 alive: true,
             });
         }
     }
     Model {
-        blocks: vec![Block::new(false, 6, units)],
+        blocks: vec![Block::new(false, 6, 3, units, jacobian, residuals)],
     }
 }
 

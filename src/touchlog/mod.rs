@@ -17,6 +17,7 @@ mod write;
 
 pub use comments::parse_positive_mm;
 pub use controller::{Controller, ControllerPreset};
+pub use decimal::parse_plain_decimal;
 pub use read::{
     ReadOptions, parse_touch_log, parse_touch_log_with, read_touch_log, read_touch_log_with,
 };

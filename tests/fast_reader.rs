@@ -1,0 +1,182 @@
+//! The touch-log reader's fast path (plain lines split in place, plain decimals parsed
+//! without the general parser) reads exactly what the csv path reads, and leaves every
+//! error to it. A quote in a data row sends a document down the csv path, so each
+//! document is compared with itself with one field quoted.
+
+use std::path::Path;
+use tcpcal::touchlog::{parse_plain_decimal, parse_touch_log};
+
+/// The document with the stylus of its last `main` row quoted (`"main"`, the same field
+/// to the csv reader): read by the general path.
+fn quoted(doc: &str) -> String {
+    let at = doc.rfind("main").expect("a data row of stylus main");
+    format!("{}\"main\"{}", &doc[..at], &doc[at + 4..])
+}
+
+/// What a document reads as: the log's debug text, or the error's (file, line, column,
+/// message).
+fn read(doc: &str) -> String {
+    match parse_touch_log(doc.as_bytes(), Path::new("t.csv")) {
+        Ok(log) => format!("{log:?}"),
+        Err(e) => format!("error: {e:?}"),
+    }
+}
+
+fn assert_same(doc: &str) {
+    let fast = read(doc);
+    let general = read(&quoted(doc));
+    assert_eq!(fast, general, "document:\n{doc}");
+}
+
+const HEADER: &str = "# sphere_radius_mm=12.5, ball_radius_mm=1\n\
+    # truth: stylus=main tcp_mm=1,2,300\n\
+    stylus,group,kind,x_mm,y_mm,z_mm,a_deg,b_deg,c_deg\n";
+
+/// Rows with comments, blank and whitespace-only lines between them, interleaved groups,
+/// locating rows and numbers the fast decimal path leaves to the general parser.
+const ROWS: &str = "main,1,sphere,384.637196,907.820374,661.931410,0.000000000,20.000000000,180.000000000\n\
+    main,1,sphere,383.291229,917.355772,658.224468,0.000000000,20.000000000,180.000000000\n\
+    # a note between rows\n\
+    \n\
+    \x20 \x20\n\
+    other,7,sphere,1e2,+2.5,.5,5.,-0.000,179.9999999999999999999\n\
+    main,locate,locate,1,2,3,0,0,0\n\
+    main,2, sphere ,-1.870,  -0.023 ,389.313,10,20,30\n\
+    main,1,sphere,12345678901234567890,1,2,0.000000000,20.000000000,180.000000000\n\
+    main,2,sphere,1,2,3,10,20,30";
+
+#[test]
+fn the_fast_path_reads_what_the_csv_path_reads() {
+    let lf = format!("{HEADER}{ROWS}");
+    assert_same(&lf);
+    assert_same(&format!("{lf}\n"));
+    assert_same(&format!("\u{FEFF}{lf}\n"));
+    // Windows line ends.
+    assert_same(&format!("{lf}\n").replace('\n', "\r\n"));
+    // Semicolons and tabs, with decimal commas.
+    let semicolons = format!("{HEADER}{ROWS}\n").replace(',', ";");
+    assert_same(&semicolons);
+    assert_same(&semicolons.replace(';', "\t"));
+    let commas = "stylus;group;kind;x_mm;y_mm;z_mm;a_deg;b_deg;c_deg\n\
+        main;1;sphere;12,5;1;2;0;0;0\nmain;1;sphere;1;2,25;3;0;0;0\n";
+    assert_same(commas);
+    // Optional columns, stations, a sequence number and a quaternion.
+    let extras = "seq,station,stylus,group,kind,x_mm,y_mm,z_mm,qw,qx,qy,qz,approach_x,approach_y,approach_z,stop_x_mm,stop_y_mm,stop_z_mm,j1_deg,j2_deg,j3_deg,j4_deg,j5_deg,j6_deg\n\
+        1,A,main,1,sphere,1,2,3,1,0,0,0,0,0,1,1,2,3.1,10,20,30,40,50,60\n\
+        2,B,main,2,sphere,1,2,3,0,1,0,0,0,1,0,1,2,3.1,10,20,30,40,50,61\n\
+        3,A,main,1,sphere,1,2,4,1,0,0,0,1,0,0,1,2,4.1,10,20,30,40,50,62\n";
+    assert_same(extras);
+    let long = (0..300)
+        .map(|i| {
+            format!(
+                "main,{},sphere,{}.25,{},-{}.125,1,2,3\n",
+                i / 5,
+                i,
+                i % 7,
+                i
+            )
+        })
+        .collect::<String>();
+    assert_same(&format!("{HEADER}{long}"));
+}
+
+#[test]
+fn errors_are_the_general_paths_own() {
+    let bad_rows = [
+        "main,1,sphere,1,2,3,0,0\n",
+        "main,1,sphere,1,2,3,0,0,0,0\n",
+        "main,1,sphere,1,x,3,0,0,0\n",
+        "main,1,sphere,1,2,,0,0,0\n",
+        "main,1,sphere,1,2,inf,0,0,0\n",
+        "main,1,sphere,12,5,3,0,0,0\n",
+        "main,1,point,1,2,3,0,0,0\n",
+        "main,1,probe,1,2,3,0,0,0\n",
+        ",1,sphere,1,2,3,0,0,0\n",
+        "main,,sphere,1,2,3,0,0,0\n",
+        "main,1,sphere,1,2\r,3,0,0,0\n",
+        "main,1,sphere,1,2,3,0,0,0\r\r\n",
+        "# a comment with a lone \r carriage return\n",
+    ];
+    for bad in bad_rows {
+        let doc = format!("{HEADER}main,1,sphere,1,2,3,0,0,0\n{bad}main,1,sphere,1,2,3,0,0,1\n");
+        assert_same(&doc);
+    }
+    let error = read(&format!(
+        "{HEADER}main,1,sphere,1,x,3,0,0,0\nmain,1,sphere,1,2,3,0,0,1\n"
+    ));
+    assert!(
+        error.contains("line: 4") && error.contains("y_mm"),
+        "{error}"
+    );
+}
+
+#[test]
+fn plain_decimals_parse_as_the_standard_parser() {
+    let mut state: u64 = 0x9E37_79B9_7F4A_7C15;
+    let mut next = || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        state
+    };
+    let alphabet = b"0123456789.-+e";
+    let mut answered = 0;
+    for _ in 0..200_000 {
+        let len = 1 + (next() % 22) as usize;
+        let text: Vec<u8> = (0..len)
+            .map(|i| {
+                let r = next();
+                // Mostly digits, a point now and then, a sign or an exponent rarely.
+                let k = if i == 0 && r % 7 == 0 {
+                    10 + (r % 3) as usize
+                } else if r % 9 == 0 {
+                    10
+                } else if r % 101 == 0 {
+                    13
+                } else {
+                    (r % 10) as usize
+                };
+                alphabet[k]
+            })
+            .collect();
+        let s = std::str::from_utf8(&text).unwrap();
+        if let Some(v) = parse_plain_decimal(&text) {
+            answered += 1;
+            assert_eq!(
+                Some(v.to_bits()),
+                s.parse::<f64>().ok().map(f64::to_bits),
+                "{s}"
+            );
+        }
+    }
+    assert!(answered > 50_000, "{answered}");
+    for s in [
+        "-179.999999999",
+        "245.113500",
+        "0",
+        "-0.000",
+        "1.",
+        ".5",
+        "+3.25",
+    ] {
+        let v = parse_plain_decimal(s.as_bytes()).expect(s);
+        assert_eq!(v.to_bits(), s.parse::<f64>().unwrap().to_bits(), "{s}");
+    }
+    for s in [
+        "",
+        ".",
+        "-",
+        "+",
+        "1e3",
+        "inf",
+        "NaN",
+        "1.2.3",
+        "12,5",
+        " 1",
+        "1 ",
+        "1-",
+        "12345678901234567890",
+    ] {
+        assert_eq!(parse_plain_decimal(s.as_bytes()), None, "{s}");
+    }
+}
