@@ -40,12 +40,14 @@
 
 use super::calibrate::calibrate;
 use super::{
-    Calibration, CalibrationOptions, MethodInput, MethodOutput, StylusCalibration, StylusInput,
+    Calibration, CalibrationOptions, FittedGroup, MethodInput, MethodOutput, StylusCalibration,
+    StylusInput,
 };
 use crate::error::Result;
 use crate::math::Mat3;
 use crate::touchlog::{TouchKind, TouchLog};
 use nalgebra::{DMatrix, DMatrixView, DVector, DVectorView, DVectorViewMut};
+use std::collections::BTreeMap;
 
 /// The family-wise false-alarm rate of the outlier test: the probability that a clean log
 /// raises any outlier warning (Bonferroni over every test of the log).
@@ -298,11 +300,89 @@ struct Test {
 
 /// Blocks whose scatter is pooled: one stylus of a two-step method or `four-point`, or
 /// every stylus of `joint`.
-struct Model {
-    blocks: Vec<Block>,
+struct Model<'a> {
+    blocks: Blocks<'a>,
 }
 
-impl Model {
+/// A model's blocks: stored (`joint`, `four-point`: one block), or, for the two-step
+/// methods' one small block per group (200,000 of them in a million-touch log), made from
+/// the group fits whenever needed, only the blocks a deletion changed kept.
+enum Blocks<'a> {
+    Stored(Vec<Block>),
+    Groups {
+        log: &'a TouchLog,
+        stylus: usize,
+        fits: &'a [FittedGroup<'a>],
+        changed: BTreeMap<usize, Block>,
+    },
+}
+
+impl Model<'_> {
+    /// The number of blocks.
+    fn len(&self) -> usize {
+        match &self.blocks {
+            Blocks::Stored(blocks) => blocks.len(),
+            Blocks::Groups { fits, .. } => fits.len(),
+        }
+    }
+
+    /// `f` of block `bi`.
+    fn with_block<R>(&self, bi: usize, f: impl FnOnce(&Block) -> R) -> R {
+        match &self.blocks {
+            Blocks::Stored(blocks) => f(&blocks[bi]),
+            Blocks::Groups {
+                log,
+                stylus,
+                fits,
+                changed,
+            } => match changed.get(&bi) {
+                Some(b) => f(b),
+                None => f(&group_block(log, *stylus, bi, &fits[bi])),
+            },
+        }
+    }
+
+    /// Adds the squared residuals of block `bi`'s alive touches to `ssr` (in touch
+    /// order) and returns its residual degrees of freedom.
+    fn add_scatter(&self, bi: usize, ssr: &mut f64) -> usize {
+        if let Blocks::Groups {
+            log, fits, changed, ..
+        } = &self.blocks
+        {
+            if !changed.contains_key(&bi) {
+                // A group as fitted: its residuals without its leverages.
+                let f = &fits[bi];
+                for p in log.group_positions(f.group) {
+                    let e = f.fit.sphere.residual(p);
+                    *ssr += e * e;
+                }
+                return f.group.len().saturating_sub(f.fit.parameters());
+            }
+        }
+        self.with_block(bi, |b| {
+            for i in b.alive() {
+                *ssr += b.e(i).norm_squared();
+            }
+            b.components().saturating_sub(b.params)
+        })
+    }
+
+    /// Removes touch `ui` of block `bi` ([`Block::delete`]).
+    fn delete(&mut self, bi: usize, ui: usize) {
+        match &mut self.blocks {
+            Blocks::Stored(blocks) => blocks[bi].delete(ui),
+            Blocks::Groups {
+                log,
+                stylus,
+                fits,
+                changed,
+            } => changed
+                .entry(bi)
+                .or_insert_with(|| group_block(log, *stylus, bi, &fits[bi]))
+                .delete(ui),
+        }
+    }
+
     /// Every test of the model as its touches stand (see the module documentation).
     /// Every test of the model. Only a statistic beyond the critical value at `level` gets
     /// its exact p-value (the incomplete beta function is the costly part on a big log);
@@ -330,83 +410,101 @@ impl Model {
                 1.0
             }
         };
-        let ssr: f64 = self
-            .blocks
-            .iter()
-            .flat_map(|b| b.alive().map(move |i| b.e(i).norm_squared()))
-            .sum();
-        let nu = self
-            .blocks
-            .iter()
-            .map(|b| b.components().saturating_sub(b.params))
-            .sum::<usize>();
-        for (bi, b) in self.blocks.iter().enumerate() {
-            let dof_b = b.components().saturating_sub(b.params);
-            let Some(first) = b.alive().next().map(|i| &b.units[i]) else {
-                continue;
-            };
-            if b.own_group && dof_b == 1 && nu >= 2 {
-                // One residual dof: every touch has the same |t|; test the group.
-                let ssr_b: f64 = b.alive().map(|i| b.e(i).norm_squared()).sum();
-                let others = (ssr - ssr_b).max(0.0) / (nu - 1) as f64;
-                let f = if others > 0.0 {
-                    ssr_b / others
-                } else {
-                    f64::INFINITY
-                };
-                sink(Test {
-                    stylus: first.stylus,
-                    group: first.group,
-                    location: OutlierLocation::Group { dof: 1 },
-                    residual: (ssr_b / b.alive().count() as f64).sqrt(),
-                    statistic: f,
-                    is_t: false,
-                    dof: (1, nu - 1),
-                    p_value: p_value(f, 1, nu - 1),
-                    unit: None,
-                });
-                continue;
-            }
-            if b.own_group && dof_b < 2 {
-                continue;
-            }
-            let Some(a_inv) = &b.a_inv else { continue };
-            for ui in b.alive() {
-                let u = &b.units[ui];
-                let r = b.components;
-                if nu <= r {
-                    continue;
-                }
-                let Some(q) = studentized_square(b, ui, a_inv) else {
-                    continue;
-                };
-                let s2 = (ssr - q).max(0.0) / (nu - r) as f64;
-                let f = if s2 > 0.0 {
-                    q / r as f64 / s2
-                } else {
-                    f64::INFINITY
-                };
-                sink(Test {
-                    stylus: u.stylus,
-                    group: u.group,
-                    location: OutlierLocation::Touch {
-                        line: 0,
-                        row: u.row,
-                    },
-                    residual: b.e(ui).norm(),
-                    statistic: if r == 1 { f.sqrt() } else { f },
-                    is_t: r == 1,
-                    dof: (r, nu - r),
-                    p_value: p_value(f, r, nu - r),
-                    unit: Some((bi, ui)),
-                });
-            }
+        let mut ssr = 0.0;
+        let mut nu = 0usize;
+        for bi in 0..self.len() {
+            nu += self.add_scatter(bi, &mut ssr);
+        }
+        for bi in 0..self.len() {
+            self.with_block(bi, |b| block_tests(b, bi, ssr, nu, &mut p_value, sink));
         }
     }
 
     /// The alive touches.
     fn touches(&self) -> usize {
-        self.blocks.iter().map(|b| b.alive().count()).sum()
+        match &self.blocks {
+            Blocks::Stored(blocks) => blocks.iter().map(|b| b.alive().count()).sum(),
+            Blocks::Groups { fits, changed, .. } => fits
+                .iter()
+                .enumerate()
+                .map(|(bi, f)| {
+                    changed
+                        .get(&bi)
+                        .map_or(f.group.len(), |b| b.alive().count())
+                })
+                .sum(),
+        }
+    }
+}
+
+/// The tests of block `bi` given the model's pooled `ssr` and `nu` (see [`Model::tests`]).
+fn block_tests(
+    b: &Block,
+    bi: usize,
+    ssr: f64,
+    nu: usize,
+    p_value: &mut dyn FnMut(f64, usize, usize) -> f64,
+    sink: &mut dyn FnMut(Test),
+) {
+    let dof_b = b.components().saturating_sub(b.params);
+    let Some(first) = b.alive().next().map(|i| &b.units[i]) else {
+        return;
+    };
+    if b.own_group && dof_b == 1 && nu >= 2 {
+        // One residual dof: every touch has the same |t|; test the group.
+        let ssr_b: f64 = b.alive().map(|i| b.e(i).norm_squared()).sum();
+        let others = (ssr - ssr_b).max(0.0) / (nu - 1) as f64;
+        let f = if others > 0.0 {
+            ssr_b / others
+        } else {
+            f64::INFINITY
+        };
+        sink(Test {
+            stylus: first.stylus,
+            group: first.group,
+            location: OutlierLocation::Group { dof: 1 },
+            residual: (ssr_b / b.alive().count() as f64).sqrt(),
+            statistic: f,
+            is_t: false,
+            dof: (1, nu - 1),
+            p_value: p_value(f, 1, nu - 1),
+            unit: None,
+        });
+        return;
+    }
+    if b.own_group && dof_b < 2 {
+        return;
+    }
+    let Some(a_inv) = &b.a_inv else { return };
+    for ui in b.alive() {
+        let u = &b.units[ui];
+        let r = b.components;
+        if nu <= r {
+            continue;
+        }
+        let Some(q) = studentized_square(b, ui, a_inv) else {
+            continue;
+        };
+        let s2 = (ssr - q).max(0.0) / (nu - r) as f64;
+        let f = if s2 > 0.0 {
+            q / r as f64 / s2
+        } else {
+            f64::INFINITY
+        };
+        sink(Test {
+            stylus: u.stylus,
+            group: u.group,
+            location: OutlierLocation::Touch {
+                line: 0,
+                row: u.row,
+            },
+            residual: b.e(ui).norm(),
+            statistic: if r == 1 { f.sqrt() } else { f },
+            is_t: r == 1,
+            dof: (r, nu - r),
+            p_value: p_value(f, r, nu - r),
+            unit: Some((bi, ui)),
+        });
     }
 }
 
@@ -469,7 +567,7 @@ pub fn detect(input: &MethodInput<'_>, output: &MethodOutput) -> Vec<Outlier> {
             };
             let t = flagged.swap_remove(worst);
             if let Some((bi, ui)) = t.unit {
-                model.blocks[bi].delete(ui);
+                model.delete(bi, ui);
             }
             removed += 1;
             found.push(t);
@@ -529,37 +627,42 @@ fn f_upper_tail(f: f64, d1: usize, d2: usize) -> f64 {
 
 /// Two-step methods: each group's own sphere fit is a block, rows `[u_iᵀ, −1]` (`[u_iᵀ]`
 /// with a known radius), residuals about the fitted sphere.
-fn group_fit_model(log: &TouchLog, k: usize, s: &StylusInput<'_>) -> Model {
-    let blocks = s
-        .fits
-        .iter()
-        .enumerate()
-        .map(|(gi, f)| {
-            let sphere = &f.fit.sphere;
-            let params = f.fit.parameters();
-            let n = f.group.len();
-            let mut units = Vec::with_capacity(n);
-            let mut jacobian = Vec::with_capacity(n * params);
-            let mut residuals = Vec::with_capacity(n);
-            for i in f.group.start..f.group.end {
-                let p = log.positions[i];
-                let u = (p - sphere.center).normalize();
-                jacobian.extend([-u[0], -u[1], -u[2]]);
-                if params == 4 {
-                    jacobian.push(-1.0);
-                }
-                residuals.push(sphere.residual(&p));
-                units.push(Unit {
-                    stylus: k,
-                    group: gi,
-                    row: i,
-                    alive: true,
-                });
-            }
-            Block::new(true, params, 1, units, jacobian, residuals)
-        })
-        .collect();
-    Model { blocks }
+fn group_fit_model<'a>(log: &'a TouchLog, k: usize, s: &'a StylusInput<'a>) -> Model<'a> {
+    Model {
+        blocks: Blocks::Groups {
+            log,
+            stylus: k,
+            fits: &s.fits,
+            changed: BTreeMap::new(),
+        },
+    }
+}
+
+/// The block of group `gi` (fit `f`) of stylus `k` as fitted: rows `[u_iᵀ, −1]`
+/// (`[u_iᵀ]` with a known radius), residuals about the fitted sphere.
+fn group_block(log: &TouchLog, k: usize, gi: usize, f: &FittedGroup<'_>) -> Block {
+    let sphere = &f.fit.sphere;
+    let params = f.fit.parameters();
+    let n = f.group.len();
+    let mut units = Vec::with_capacity(n);
+    let mut jacobian = Vec::with_capacity(n * params);
+    let mut residuals = Vec::with_capacity(n);
+    for i in f.group.start..f.group.end {
+        let p = log.positions[i];
+        let u = (p - sphere.center).normalize();
+        jacobian.extend([-u[0], -u[1], -u[2]]);
+        if params == 4 {
+            jacobian.push(-1.0);
+        }
+        residuals.push(sphere.residual(&p));
+        units.push(Unit {
+            stylus: k,
+            group: gi,
+            row: i,
+            alive: true,
+        });
+    }
+    Block::new(true, params, 1, units, jacobian, residuals)
 }
 
 /// `joint`: one block over every stylus, rows `[−u_jᵀ | (R_jᵀu_j)ᵀ, −1]` for the shared
@@ -569,7 +672,7 @@ fn joint_model(
     input: &MethodInput<'_>,
     results: &[StylusCalibration],
     centers: &[super::StationPoint],
-) -> Option<Model> {
+) -> Option<Model<'static>> {
     let log = input.log;
     let mut offsets = Vec::with_capacity(input.styli.len());
     // The centres first (3 each), then per stylus its TCP and free ρ.
@@ -634,7 +737,9 @@ fn joint_model(
         }
     }
     Some(Model {
-        blocks: vec![Block::new(false, params, 1, units, jacobian, residuals)],
+        blocks: Blocks::Stored(vec![Block::new(
+            false, params, 1, units, jacobian, residuals,
+        )]),
     })
 }
 
@@ -645,7 +750,7 @@ fn four_point_model(
     k: usize,
     s: &StylusInput<'_>,
     result: &StylusCalibration,
-) -> Model {
+) -> Model<'static> {
     let mut units = Vec::new();
     let mut jacobian = Vec::new();
     let mut residuals = Vec::new();
@@ -666,7 +771,7 @@ fn four_point_model(
         }
     }
     Model {
-        blocks: vec![Block::new(false, 6, 3, units, jacobian, residuals)],
+        blocks: Blocks::Stored(vec![Block::new(false, 6, 3, units, jacobian, residuals)]),
     }
 }
 
