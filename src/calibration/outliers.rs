@@ -46,7 +46,7 @@ use super::{
 use crate::error::Result;
 use crate::math::Mat3;
 use crate::touchlog::{TouchKind, TouchLog};
-use nalgebra::{DMatrix, DMatrixView, DVector, DVectorView, DVectorViewMut};
+use nalgebra::{DMatrix, DMatrixView, DVector, DVectorView, DVectorViewMut, SMatrix};
 use std::collections::BTreeMap;
 
 /// The family-wise false-alarm rate of the outlier test: the probability that a clean log
@@ -205,6 +205,13 @@ impl Block {
 
     /// `(JᵀJ)⁻¹` over the alive touches (`None` when singular).
     fn refresh(&mut self) {
+        // A group's own fit (3 or 4 unknowns) in a fixed-size matrix: the same arithmetic
+        // in the same order, without the allocations of a dynamic one.
+        match self.params {
+            3 => return self.a_inv = self.fixed_inverse::<3>(),
+            4 => return self.a_inv = self.fixed_inverse::<4>(),
+            _ => {}
+        }
         let p = self.params;
         let mut a = DMatrix::<f64>::zeros(p, p);
         // JᵀJ by rank-one updates in place (no temporary per touch).
@@ -228,6 +235,32 @@ impl Block {
             }
         }
         self.a_inv = a.cholesky().map(|c| c.inverse());
+    }
+
+    /// [`Block::refresh`]'s `(JᵀJ)⁻¹` for `P = params` unknowns.
+    fn fixed_inverse<const P: usize>(&self) -> Option<DMatrix<f64>> {
+        let mut a = SMatrix::<f64, P, P>::zeros();
+        for i in self.alive() {
+            let j = self.j(i);
+            for r in 0..j.nrows() {
+                for c in 0..P {
+                    let jc = j[(r, c)];
+                    if jc == 0.0 {
+                        continue;
+                    }
+                    for d in c..P {
+                        a[(c, d)] += jc * j[(r, d)];
+                    }
+                }
+            }
+        }
+        for c in 0..P {
+            for d in 0..c {
+                a[(c, d)] = a[(d, c)];
+            }
+        }
+        a.cholesky()
+            .map(|c| DMatrix::from_column_slice(P, P, c.inverse().as_slice()))
     }
 
     /// Removes touch `i` and refits the rest by one Gauss–Newton step of the linearised
