@@ -40,12 +40,14 @@
 
 use super::calibrate::calibrate;
 use super::{
-    Calibration, CalibrationOptions, MethodInput, MethodOutput, StylusCalibration, StylusInput,
+    Calibration, CalibrationOptions, FittedGroup, MethodInput, MethodOutput, StylusCalibration,
+    StylusInput,
 };
 use crate::error::Result;
 use crate::math::Mat3;
 use crate::touchlog::{TouchKind, TouchLog};
-use nalgebra::{DMatrix, DVector};
+use nalgebra::{DMatrix, DMatrixView, DVector, DVectorView, DVectorViewMut, SMatrix};
+use std::collections::BTreeMap;
 
 /// The family-wise false-alarm rate of the outlier test: the probability that a clean log
 /// raises any outlier warning (Bonferroni over every test of the log).
@@ -127,14 +129,14 @@ impl RobustRefit {
     }
 }
 
-/// One touch (or alignment) in the linearised fit: its residual components `e` (1, or 3
-/// for an alignment) and their rows `J` of its block's Jacobian.
+/// One touch (or alignment) in the linearised fit; its residual components `e` (1, or 3
+/// for an alignment) and their rows `J` of its block's Jacobian are in the block's flat
+/// arrays ([`Block::e`], [`Block::j`]), so that a million touches do not make two million
+/// small allocations.
 struct Unit {
     stylus: usize,
     group: usize,
     row: usize,
-    j: DMatrix<f64>,
-    e: DVector<f64>,
     alive: bool,
 }
 
@@ -143,45 +145,86 @@ struct Unit {
 struct Block {
     own_group: bool,
     params: usize,
+    /// Residual components of each touch (the same for every touch of a block).
+    components: usize,
     units: Vec<Unit>,
+    /// Each touch's `components × params` rows of `J`, column-major, touch after touch.
+    jacobian: Vec<f64>,
+    /// Each touch's `components` residuals, touch after touch.
+    residuals: Vec<f64>,
     a_inv: Option<DMatrix<f64>>,
 }
 
 impl Block {
-    fn new(own_group: bool, params: usize, units: Vec<Unit>) -> Self {
+    fn new(
+        own_group: bool,
+        params: usize,
+        components: usize,
+        units: Vec<Unit>,
+        jacobian: Vec<f64>,
+        residuals: Vec<f64>,
+    ) -> Self {
         let mut b = Block {
             own_group,
             params,
+            components,
             units,
+            jacobian,
+            residuals,
             a_inv: None,
         };
         b.refresh();
         b
     }
 
-    fn alive(&self) -> impl Iterator<Item = &Unit> {
-        self.units.iter().filter(|u| u.alive)
+    /// Touch `i`'s rows of `J`.
+    fn j(&self, i: usize) -> DMatrixView<'_, f64> {
+        let n = self.components * self.params;
+        DMatrixView::from_slice(
+            &self.jacobian[i * n..(i + 1) * n],
+            self.components,
+            self.params,
+        )
+    }
+
+    /// Touch `i`'s residuals.
+    fn e(&self, i: usize) -> DVectorView<'_, f64> {
+        let r = self.components;
+        DVectorView::from_slice(&self.residuals[i * r..(i + 1) * r], r)
+    }
+
+    /// The indices of the alive touches.
+    fn alive(&self) -> impl Iterator<Item = usize> + '_ {
+        (0..self.units.len()).filter(|&i| self.units[i].alive)
     }
 
     /// Residual components of the alive touches.
     fn components(&self) -> usize {
-        self.alive().map(|u| u.e.len()).sum()
+        self.alive().count() * self.components
     }
 
     /// `(JᵀJ)⁻¹` over the alive touches (`None` when singular).
     fn refresh(&mut self) {
+        // A group's own fit (3 or 4 unknowns) in a fixed-size matrix: the same arithmetic
+        // in the same order, without the allocations of a dynamic one.
+        match self.params {
+            3 => return self.a_inv = self.fixed_inverse::<3>(),
+            4 => return self.a_inv = self.fixed_inverse::<4>(),
+            _ => {}
+        }
         let p = self.params;
         let mut a = DMatrix::<f64>::zeros(p, p);
         // JᵀJ by rank-one updates in place (no temporary per touch).
-        for u in self.alive() {
-            for r in 0..u.j.nrows() {
+        for i in self.alive() {
+            let j = self.j(i);
+            for r in 0..j.nrows() {
                 for c in 0..p {
-                    let jc = u.j[(r, c)];
+                    let jc = j[(r, c)];
                     if jc == 0.0 {
                         continue;
                     }
                     for d in c..p {
-                        a[(c, d)] += jc * u.j[(r, d)];
+                        a[(c, d)] += jc * j[(r, d)];
                     }
                 }
             }
@@ -194,6 +237,32 @@ impl Block {
         self.a_inv = a.cholesky().map(|c| c.inverse());
     }
 
+    /// [`Block::refresh`]'s `(JᵀJ)⁻¹` for `P = params` unknowns.
+    fn fixed_inverse<const P: usize>(&self) -> Option<DMatrix<f64>> {
+        let mut a = SMatrix::<f64, P, P>::zeros();
+        for i in self.alive() {
+            let j = self.j(i);
+            for r in 0..j.nrows() {
+                for c in 0..P {
+                    let jc = j[(r, c)];
+                    if jc == 0.0 {
+                        continue;
+                    }
+                    for d in c..P {
+                        a[(c, d)] += jc * j[(r, d)];
+                    }
+                }
+            }
+        }
+        for c in 0..P {
+            for d in 0..c {
+                a[(c, d)] = a[(d, c)];
+            }
+        }
+        a.cholesky()
+            .map(|c| DMatrix::from_column_slice(P, P, c.inverse().as_slice()))
+    }
+
     /// Removes touch `i` and refits the rest by one Gauss–Newton step of the linearised
     /// problem (exact for a linear one): `δ = −(JᵀJ)⁻¹Jᵀe`, `e ← e + J·δ`.
     fn delete(&mut self, i: usize) {
@@ -201,45 +270,51 @@ impl Block {
         self.refresh();
         let Some(a_inv) = &self.a_inv else { return };
         let mut g = DVector::<f64>::zeros(self.params);
-        for u in self.alive() {
-            g += u.j.transpose() * &u.e;
+        for k in self.alive() {
+            g += self.j(k).transpose() * self.e(k);
         }
         let delta = -(a_inv * g);
-        for u in self.units.iter_mut().filter(|u| u.alive) {
-            u.e += &u.j * &delta;
+        let alive: Vec<usize> = self.alive().collect();
+        let r = self.components;
+        for k in alive {
+            let step = self.j(k) * &delta;
+            let mut e = DVectorViewMut::from_slice(&mut self.residuals[k * r..(k + 1) * r], r);
+            e += step;
         }
     }
 }
 
-/// `eᵀ(I − J·A⁻¹·Jᵀ)⁻¹e` of touch `u` (its squared studentized residual times the noise
-/// variance), or `None` when the touch alone determines an unknown (no residual to test:
-/// an eigenvalue of `I − J·A⁻¹·Jᵀ` below 1e-9). A single residual (every sphere touch)
-/// takes the scalar path `e²/(1 − h)`, `h = j·A⁻¹·jᵀ` its leverage, without allocating.
-fn studentized_square(u: &Unit, a_inv: &DMatrix<f64>) -> Option<f64> {
-    if u.e.len() == 1 {
+/// `eᵀ(I − J·A⁻¹·Jᵀ)⁻¹e` of touch `i` of block `b` (its squared studentized residual
+/// times the noise variance), or `None` when the touch alone determines an unknown (no
+/// residual to test: an eigenvalue of `I − J·A⁻¹·Jᵀ` below 1e-9). A single residual
+/// (every sphere touch) takes the scalar path `e²/(1 − h)`, `h = j·A⁻¹·jᵀ` its leverage,
+/// without allocating.
+fn studentized_square(b: &Block, i: usize, a_inv: &DMatrix<f64>) -> Option<f64> {
+    let (j, e) = (b.j(i), b.e(i));
+    if e.len() == 1 {
         let p = a_inv.nrows();
         let mut h = 0.0;
         for c in 0..p {
-            let jc = u.j[(0, c)];
+            let jc = j[(0, c)];
             if jc == 0.0 {
                 continue;
             }
             let mut row = 0.0;
             for d in 0..p {
-                row += a_inv[(c, d)] * u.j[(0, d)];
+                row += a_inv[(c, d)] * j[(0, d)];
             }
             h += jc * row;
         }
         let m = 1.0 - h;
-        return (m >= 1e-9).then(|| u.e[0] * u.e[0] / m);
+        return (m >= 1e-9).then(|| e[0] * e[0] / m);
     }
-    let r = u.e.len();
-    let m = DMatrix::<f64>::identity(r, r) - &u.j * a_inv * u.j.transpose();
+    let r = e.len();
+    let m = DMatrix::<f64>::identity(r, r) - j * a_inv * j.transpose();
     if m.clone().symmetric_eigenvalues().min() < 1e-9 {
         return None;
     }
     let m = m.cholesky()?;
-    Some(u.e.dot(&m.solve(&u.e)))
+    Some(e.dot(&m.solve(&e)))
 }
 
 /// One test before the threshold is known.
@@ -258,16 +333,94 @@ struct Test {
 
 /// Blocks whose scatter is pooled: one stylus of a two-step method or `four-point`, or
 /// every stylus of `joint`.
-struct Model {
-    blocks: Vec<Block>,
+struct Model<'a> {
+    blocks: Blocks<'a>,
 }
 
-impl Model {
+/// A model's blocks: stored (`joint`, `four-point`: one block), or, for the two-step
+/// methods' one small block per group (200,000 of them in a million-touch log), made from
+/// the group fits whenever needed, only the blocks a deletion changed kept.
+enum Blocks<'a> {
+    Stored(Vec<Block>),
+    Groups {
+        log: &'a TouchLog,
+        stylus: usize,
+        fits: &'a [FittedGroup<'a>],
+        changed: BTreeMap<usize, Block>,
+    },
+}
+
+impl Model<'_> {
+    /// The number of blocks.
+    fn len(&self) -> usize {
+        match &self.blocks {
+            Blocks::Stored(blocks) => blocks.len(),
+            Blocks::Groups { fits, .. } => fits.len(),
+        }
+    }
+
+    /// `f` of block `bi`.
+    fn with_block<R>(&self, bi: usize, f: impl FnOnce(&Block) -> R) -> R {
+        match &self.blocks {
+            Blocks::Stored(blocks) => f(&blocks[bi]),
+            Blocks::Groups {
+                log,
+                stylus,
+                fits,
+                changed,
+            } => match changed.get(&bi) {
+                Some(b) => f(b),
+                None => f(&group_block(log, *stylus, bi, &fits[bi])),
+            },
+        }
+    }
+
+    /// Adds the squared residuals of block `bi`'s alive touches to `ssr` (in touch
+    /// order) and returns its residual degrees of freedom.
+    fn add_scatter(&self, bi: usize, ssr: &mut f64) -> usize {
+        if let Blocks::Groups {
+            log, fits, changed, ..
+        } = &self.blocks
+        {
+            if !changed.contains_key(&bi) {
+                // A group as fitted: its residuals without its leverages.
+                let f = &fits[bi];
+                for p in log.group_positions(f.group) {
+                    let e = f.fit.sphere.residual(p);
+                    *ssr += e * e;
+                }
+                return f.group.len().saturating_sub(f.fit.parameters());
+            }
+        }
+        self.with_block(bi, |b| {
+            for i in b.alive() {
+                *ssr += b.e(i).norm_squared();
+            }
+            b.components().saturating_sub(b.params)
+        })
+    }
+
+    /// Removes touch `ui` of block `bi` ([`Block::delete`]).
+    fn delete(&mut self, bi: usize, ui: usize) {
+        match &mut self.blocks {
+            Blocks::Stored(blocks) => blocks[bi].delete(ui),
+            Blocks::Groups {
+                log,
+                stylus,
+                fits,
+                changed,
+            } => changed
+                .entry(bi)
+                .or_insert_with(|| group_block(log, *stylus, bi, &fits[bi]))
+                .delete(ui),
+        }
+    }
+
     /// Every test of the model as its touches stand (see the module documentation).
     /// Every test of the model. Only a statistic beyond the critical value at `level` gets
     /// its exact p-value (the incomplete beta function is the costly part on a big log);
     /// the others get 1.
-    fn tests(&self, level: f64) -> Vec<Test> {
+    fn tests(&self, level: f64, sink: &mut dyn FnMut(Test)) {
         let mut critical: Vec<((usize, usize), f64)> = Vec::new();
         let mut p_value = |f: f64, d1: usize, d2: usize| {
             let crit = match critical.iter().find(|(d, _)| *d == (d1, d2)) {
@@ -290,85 +443,101 @@ impl Model {
                 1.0
             }
         };
-        let ssr: f64 = self
-            .blocks
-            .iter()
-            .flat_map(Block::alive)
-            .map(|u| u.e.norm_squared())
-            .sum();
-        let nu = self
-            .blocks
-            .iter()
-            .map(|b| b.components().saturating_sub(b.params))
-            .sum::<usize>();
-        let mut tests = Vec::new();
-        for (bi, b) in self.blocks.iter().enumerate() {
-            let dof_b = b.components().saturating_sub(b.params);
-            let Some(first) = b.alive().next() else {
-                continue;
-            };
-            if b.own_group && dof_b == 1 && nu >= 2 {
-                // One residual dof: every touch has the same |t|; test the group.
-                let ssr_b: f64 = b.alive().map(|u| u.e.norm_squared()).sum();
-                let others = (ssr - ssr_b).max(0.0) / (nu - 1) as f64;
-                let f = if others > 0.0 {
-                    ssr_b / others
-                } else {
-                    f64::INFINITY
-                };
-                tests.push(Test {
-                    stylus: first.stylus,
-                    group: first.group,
-                    location: OutlierLocation::Group { dof: 1 },
-                    residual: (ssr_b / b.alive().count() as f64).sqrt(),
-                    statistic: f,
-                    is_t: false,
-                    dof: (1, nu - 1),
-                    p_value: p_value(f, 1, nu - 1),
-                    unit: None,
-                });
-                continue;
-            }
-            if b.own_group && dof_b < 2 {
-                continue;
-            }
-            let Some(a_inv) = &b.a_inv else { continue };
-            for (ui, u) in b.units.iter().enumerate().filter(|(_, u)| u.alive) {
-                let r = u.e.len();
-                if nu <= r {
-                    continue;
-                }
-                let Some(q) = studentized_square(u, a_inv) else {
-                    continue;
-                };
-                let s2 = (ssr - q).max(0.0) / (nu - r) as f64;
-                let f = if s2 > 0.0 {
-                    q / r as f64 / s2
-                } else {
-                    f64::INFINITY
-                };
-                tests.push(Test {
-                    stylus: u.stylus,
-                    group: u.group,
-                    location: OutlierLocation::Touch {
-                        line: 0,
-                        row: u.row,
-                    },
-                    residual: u.e.norm(),
-                    statistic: if r == 1 { f.sqrt() } else { f },
-                    is_t: r == 1,
-                    dof: (r, nu - r),
-                    p_value: p_value(f, r, nu - r),
-                    unit: Some((bi, ui)),
-                });
-            }
+        let mut ssr = 0.0;
+        let mut nu = 0usize;
+        for bi in 0..self.len() {
+            nu += self.add_scatter(bi, &mut ssr);
         }
-        tests
+        for bi in 0..self.len() {
+            self.with_block(bi, |b| block_tests(b, bi, ssr, nu, &mut p_value, sink));
+        }
     }
 
     /// The alive touches.
     fn touches(&self) -> usize {
-        self.blocks.iter().map(|b| b.alive().count()).sum()
+        match &self.blocks {
+            Blocks::Stored(blocks) => blocks.iter().map(|b| b.alive().count()).sum(),
+            Blocks::Groups { fits, changed, .. } => fits
+                .iter()
+                .enumerate()
+                .map(|(bi, f)| {
+                    changed
+                        .get(&bi)
+                        .map_or(f.group.len(), |b| b.alive().count())
+                })
+                .sum(),
+        }
+    }
+}
+
+/// The tests of block `bi` given the model's pooled `ssr` and `nu` (see [`Model::tests`]).
+fn block_tests(
+    b: &Block,
+    bi: usize,
+    ssr: f64,
+    nu: usize,
+    p_value: &mut dyn FnMut(f64, usize, usize) -> f64,
+    sink: &mut dyn FnMut(Test),
+) {
+    let dof_b = b.components().saturating_sub(b.params);
+    let Some(first) = b.alive().next().map(|i| &b.units[i]) else {
+        return;
+    };
+    if b.own_group && dof_b == 1 && nu >= 2 {
+        // One residual dof: every touch has the same |t|; test the group.
+        let ssr_b: f64 = b.alive().map(|i| b.e(i).norm_squared()).sum();
+        let others = (ssr - ssr_b).max(0.0) / (nu - 1) as f64;
+        let f = if others > 0.0 {
+            ssr_b / others
+        } else {
+            f64::INFINITY
+        };
+        sink(Test {
+            stylus: first.stylus,
+            group: first.group,
+            location: OutlierLocation::Group { dof: 1 },
+            residual: (ssr_b / b.alive().count() as f64).sqrt(),
+            statistic: f,
+            is_t: false,
+            dof: (1, nu - 1),
+            p_value: p_value(f, 1, nu - 1),
+            unit: None,
+        });
+        return;
+    }
+    if b.own_group && dof_b < 2 {
+        return;
+    }
+    let Some(a_inv) = &b.a_inv else { return };
+    for ui in b.alive() {
+        let u = &b.units[ui];
+        let r = b.components;
+        if nu <= r {
+            continue;
+        }
+        let Some(q) = studentized_square(b, ui, a_inv) else {
+            continue;
+        };
+        let s2 = (ssr - q).max(0.0) / (nu - r) as f64;
+        let f = if s2 > 0.0 {
+            q / r as f64 / s2
+        } else {
+            f64::INFINITY
+        };
+        sink(Test {
+            stylus: u.stylus,
+            group: u.group,
+            location: OutlierLocation::Touch {
+                line: 0,
+                row: u.row,
+            },
+            residual: b.e(ui).norm(),
+            statistic: if r == 1 { f.sqrt() } else { f },
+            is_t: r == 1,
+            dof: (r, nu - r),
+            p_value: p_value(f, r, nu - r),
+            unit: Some((bi, ui)),
+        });
     }
 }
 
@@ -400,7 +569,11 @@ pub fn detect(input: &MethodInput<'_>, output: &MethodOutput) -> Vec<Outlier> {
             });
         }
     }
-    let m: usize = models.iter().map(|model| model.tests(0.0).len()).sum();
+    // Counted, not collected: a big log has a test per touch.
+    let mut m = 0usize;
+    for model in &models {
+        model.tests(0.0, &mut |_| m += 1);
+    }
     let level = OUTLIER_FALSE_ALARM_RATE / m.max(1) as f64;
     let flags = |t: &Test| t.p_value < level && t.residual > OUTLIER_FLOOR_M;
     let mut found = Vec::new();
@@ -408,7 +581,12 @@ pub fn detect(input: &MethodInput<'_>, output: &MethodOutput) -> Vec<Outlier> {
         let cap = model.touches() / 10;
         let mut removed = 0;
         loop {
-            let mut flagged: Vec<Test> = model.tests(level).into_iter().filter(flags).collect();
+            let mut flagged: Vec<Test> = Vec::new();
+            model.tests(level, &mut |t| {
+                if flags(&t) {
+                    flagged.push(t);
+                }
+            });
             let worst = flagged
                 .iter()
                 .enumerate()
@@ -422,7 +600,7 @@ pub fn detect(input: &MethodInput<'_>, output: &MethodOutput) -> Vec<Outlier> {
             };
             let t = flagged.swap_remove(worst);
             if let Some((bi, ui)) = t.unit {
-                model.blocks[bi].delete(ui);
+                model.delete(bi, ui);
             }
             removed += 1;
             found.push(t);
@@ -482,39 +660,42 @@ fn f_upper_tail(f: f64, d1: usize, d2: usize) -> f64 {
 
 /// Two-step methods: each group's own sphere fit is a block, rows `[u_iᵀ, −1]` (`[u_iᵀ]`
 /// with a known radius), residuals about the fitted sphere.
-fn group_fit_model(log: &TouchLog, k: usize, s: &StylusInput<'_>) -> Model {
-    let blocks = s
-        .fits
-        .iter()
-        .enumerate()
-        .map(|(gi, f)| {
-            let sphere = &f.fit.sphere;
-            let params = f.fit.parameters();
-            let units = (f.group.start..f.group.end)
-                .map(|i| {
-                    let p = log.positions[i];
-                    let u = (p - sphere.center).normalize();
-                    let mut j = DMatrix::zeros(1, params);
-                    for a in 0..3 {
-                        j[(0, a)] = -u[a];
-                    }
-                    if params == 4 {
-                        j[(0, 3)] = -1.0;
-                    }
-                    Unit {
-                        stylus: k,
-                        group: gi,
-                        row: i,
-                        j,
-                        e: DVector::from_element(1, sphere.residual(&p)),
-                        alive: true,
-                    }
-                })
-                .collect();
-            Block::new(true, params, units)
-        })
-        .collect();
-    Model { blocks }
+fn group_fit_model<'a>(log: &'a TouchLog, k: usize, s: &'a StylusInput<'a>) -> Model<'a> {
+    Model {
+        blocks: Blocks::Groups {
+            log,
+            stylus: k,
+            fits: &s.fits,
+            changed: BTreeMap::new(),
+        },
+    }
+}
+
+/// The block of group `gi` (fit `f`) of stylus `k` as fitted: rows `[u_iᵀ, −1]`
+/// (`[u_iᵀ]` with a known radius), residuals about the fitted sphere.
+fn group_block(log: &TouchLog, k: usize, gi: usize, f: &FittedGroup<'_>) -> Block {
+    let sphere = &f.fit.sphere;
+    let params = f.fit.parameters();
+    let n = f.group.len();
+    let mut units = Vec::with_capacity(n);
+    let mut jacobian = Vec::with_capacity(n * params);
+    let mut residuals = Vec::with_capacity(n);
+    for i in f.group.start..f.group.end {
+        let p = log.positions[i];
+        let u = (p - sphere.center).normalize();
+        jacobian.extend([-u[0], -u[1], -u[2]]);
+        if params == 4 {
+            jacobian.push(-1.0);
+        }
+        residuals.push(sphere.residual(&p));
+        units.push(Unit {
+            stylus: k,
+            group: gi,
+            row: i,
+            alive: true,
+        });
+    }
+    Block::new(true, params, 1, units, jacobian, residuals)
 }
 
 /// `joint`: one block over every stylus, rows `[−u_jᵀ | (R_jᵀu_j)ᵀ, −1]` for the shared
@@ -524,7 +705,7 @@ fn joint_model(
     input: &MethodInput<'_>,
     results: &[StylusCalibration],
     centers: &[super::StationPoint],
-) -> Option<Model> {
+) -> Option<Model<'static>> {
     let log = input.log;
     let mut offsets = Vec::with_capacity(input.styli.len());
     // The centres first (3 each), then per stylus its TCP and free ρ.
@@ -554,6 +735,8 @@ fn joint_model(
         _ => 0.0,
     };
     let mut units = Vec::new();
+    let mut jacobian = Vec::new();
+    let mut residuals = Vec::new();
     for (k, s) in input.styli.iter().enumerate() {
         let (off, rho_free) = offsets[k];
         let r = results.get(k)?;
@@ -566,27 +749,30 @@ fn joint_model(
                 let d = log.rotations[i] * r.tcp + log.positions[i] - center;
                 let u = d.normalize();
                 let dt = log.rotations[i].transpose() * u;
-                let mut j = DMatrix::zeros(1, params);
+                let at = jacobian.len();
+                jacobian.resize(at + params, 0.0);
+                let j = &mut jacobian[at..];
                 for a in 0..3 {
-                    j[(0, 3 * a_station + a)] = -u[a];
-                    j[(0, off + a)] = dt[a];
+                    j[3 * a_station + a] = -u[a];
+                    j[off + a] = dt[a];
                 }
                 if rho_free {
-                    j[(0, off + 3)] = -1.0;
+                    j[off + 3] = -1.0;
                 }
+                residuals.push(d.norm() - rho);
                 units.push(Unit {
                     stylus: k,
                     group: gi,
                     row: i,
-                    j,
-                    e: DVector::from_element(1, d.norm() - rho),
                     alive: true,
                 });
             }
         }
     }
     Some(Model {
-        blocks: vec![Block::new(false, params, units)],
+        blocks: Blocks::Stored(vec![Block::new(
+            false, params, 1, units, jacobian, residuals,
+        )]),
     })
 }
 
@@ -597,26 +783,28 @@ fn four_point_model(
     k: usize,
     s: &StylusInput<'_>,
     result: &StylusCalibration,
-) -> Model {
+) -> Model<'static> {
     let mut units = Vec::new();
+    let mut jacobian = Vec::new();
+    let mut residuals = Vec::new();
     for (gi, g) in s.groups.iter().enumerate() {
         for i in g.start..g.end {
             let mut j = DMatrix::zeros(3, 6);
             j.view_mut((0, 0), (3, 3)).copy_from(&log.rotations[i]);
             j.view_mut((0, 3), (3, 3)).copy_from(&(-Mat3::identity()));
             let e = log.rotations[i] * result.tcp + log.positions[i] - result.reference_point;
+            jacobian.extend_from_slice(j.as_slice());
+            residuals.extend_from_slice(e.as_slice());
             units.push(Unit {
                 stylus: k,
                 group: gi,
                 row: i,
-                j,
-                e: DVector::from_column_slice(e.as_slice()),
                 alive: true,
             });
         }
     }
     Model {
-        blocks: vec![Block::new(false, 6, units)],
+        blocks: Blocks::Stored(vec![Block::new(false, 6, 3, units, jacobian, residuals)]),
     }
 }
 
