@@ -19,6 +19,7 @@
 //! Inside the crate every quantity is SI (metres, radians) in `f64` ([`math`]); files use
 //! millimetres and degrees with the unit in every key.
 
+pub mod api;
 pub mod calibration;
 pub mod commands;
 pub mod correction;

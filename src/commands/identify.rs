@@ -2,17 +2,12 @@
 //! stylus's TCP and every station's sphere centre from touches recorded with joints.
 
 use crate::error::{Error, Result};
-use crate::identification::from_log::{largest_pose_gap, problem_from_log};
-use crate::identification::{RadiusMode, identify as run_identification};
+use crate::identification::RadiusMode;
 use crate::math::to_mm;
 use crate::report::identification_json::identification_json;
 use crate::report::identification_text::identification_text;
 use crate::touchlog::{Controller, ReadOptions, read_touch_log_with};
 use std::path::PathBuf;
-
-/// A recorded flange pose this far (metres) from the nominal forward kinematics of its
-/// joints means the poses and joints do not belong together.
-const POSE_GAP_WARNING_M: f64 = 5e-3;
 
 /// The arguments of `identify`.
 #[derive(Debug, Clone, clap::Args)]
@@ -70,20 +65,7 @@ pub fn identify(args: &IdentifyArgs) -> Result<String> {
     } else {
         RadiusMode::Free
     };
-    let problem = problem_from_log(&log, radius)?;
-    let mut warnings = Vec::new();
-    if let Some((gap, line)) = largest_pose_gap(&log, &robot.nominal) {
-        if gap > POSE_GAP_WARNING_M {
-            warnings.push(format!(
-                "the log's flange poses differ from the nominal forward kinematics of its \
-                 joints by up to {:.2} mm (line {line}): another robot model, a base or tool \
-                 frame active in the controller, or joints in other units. Identification \
-                 uses the joints only",
-                to_mm(gap)
-            ));
-        }
-    }
-    let id = run_identification(&robot.nominal, &robot.model.joint_names, &problem)?;
+    let (id, problem, warnings) = crate::api::identify_log(&log, &robot, radius)?;
     let source = args.touches.display().to_string();
     let robot_name = args.robot.display().to_string();
     if let Some(path) = &args.out_urdf {

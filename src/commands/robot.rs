@@ -158,6 +158,35 @@ pub fn fk(urdf: &Path, joints_deg: &[f64], json_output: bool) -> Result<String> 
     Ok(out)
 }
 
+/// Every inverse-kinematics solution of `robot`'s nominal model for the flange pose
+/// `target`, and the solver that found them (see [`ik`]): every closed-form branch within
+/// the joint limits for UR arms (nearest `seed` first), for a nearly UR-shaped chain each
+/// branch of the nearest UR geometry refined by damped least squares, otherwise the
+/// damped least-squares solution from `seed`.
+///
+/// # Errors
+/// The pose is unreachable (the error says why).
+pub fn ik_solutions(
+    robot: &Robot,
+    target: &Pose,
+    seed: &Joints,
+) -> std::result::Result<(&'static str, Vec<Joints>), crate::robot::IkError> {
+    Ok(match (&robot.ur, &robot.ur_nearest) {
+        (Some(g), _) => {
+            let all = solve_ur_within_limits(g, &robot.nominal, target, seed)?;
+            ("closed-form", all.as_slice().to_vec())
+        }
+        (None, Some(g)) => {
+            let all = solve_near_ur_within_limits(g, &robot.nominal, target, seed)?;
+            ("closed-form-refined", all.as_slice().to_vec())
+        }
+        (None, None) => {
+            let q = solve_dls(&robot.nominal, target, seed, &DlsOptions::default())?;
+            ("damped-least-squares", vec![q])
+        }
+    })
+}
+
 /// Inverse kinematics of the nominal model in `urdf` for the flange pose `pose_mm_deg`
 /// (x, y, z mm; A, B, C deg, `R = Rz(A)·Ry(B)·Rx(C)`): every closed-form branch within
 /// the joint limits for UR arms (nearest `seed_deg` first; for a nearly UR-shaped chain,
@@ -190,23 +219,7 @@ pub fn ik(
         flag: "--pose-mm-deg".into(),
         message: format!("{}: robot `{}`: {e}", urdf.display(), robot.model.name),
     };
-    let (solver, solutions): (&str, Vec<Joints>) = match (&robot.ur, &robot.ur_nearest) {
-        (Some(g), _) => {
-            let all =
-                solve_ur_within_limits(g, &robot.nominal, &target, &seed).map_err(unreachable)?;
-            ("closed-form", all.as_slice().to_vec())
-        }
-        (None, Some(g)) => {
-            let all = solve_near_ur_within_limits(g, &robot.nominal, &target, &seed)
-                .map_err(unreachable)?;
-            ("closed-form-refined", all.as_slice().to_vec())
-        }
-        (None, None) => {
-            let q = solve_dls(&robot.nominal, &target, &seed, &DlsOptions::default())
-                .map_err(unreachable)?;
-            ("damped-least-squares", vec![q])
-        }
-    };
+    let (solver, solutions) = ik_solutions(&robot, &target, &seed).map_err(unreachable)?;
     let in_deg: Vec<[f64; 6]> = solutions.iter().map(joints_to_deg).collect();
     if json_output {
         return Ok(json(serde_json::json!({
