@@ -26,4 +26,4 @@ cd "$here"
 # The venv's pytest (not `python -m pytest`, which would put python/ on sys.path and
 # import the source tree's tcpcal/ without its native module): tests import the installed
 # package.
-"$venv/bin/pytest" -p no:cacheprovider --import-mode=importlib tests "$@"
+"$venv/bin/pytest" -p no:cacheprovider tests "$@"
