@@ -21,6 +21,10 @@ if ! python -m pip install --no-build-isolation --verbose "$here" >"$build_log" 
     exit 1
 fi
 grep -E 'Finished|Successfully installed' "$build_log" || true
+# The CLI from the same sources, lock and profile (the tests compare with it); it reuses
+# the library the extension build compiled.
+(cd "$here" && cargo build --release --locked --quiet -p tcpcal --bin tcpcal)
+export TCPCAL_CLI="$here/target/release/tcpcal"
 python -c 'import tcpcal; print("tcpcal", tcpcal.__version__, "from", tcpcal.__file__)'
 cd "$here"
 # The venv's pytest (not `python -m pytest`, which would put python/ on sys.path and
