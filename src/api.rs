@@ -67,7 +67,7 @@ pub fn calibrate_log(
             Error::Usage {
                 flag: "--exclude".into(),
                 message: format!(
-                    "{} {} of {} holds no touch",
+                    "{} {} of {} holds no touch (comments, the header and blank lines hold none)",
                     if unknown.len() == 1 { "line" } else { "lines" },
                     list.join(", "),
                     log.source.display()

@@ -379,14 +379,14 @@ impl TouchLog {
         self.inner.sphere_radius.map(to_mm)
     }
 
-    /// Ball radius in mm per stylus (`None` when unknown).
+    /// Ball radius in mm per stylus, `{name: mm}` (`None` when unknown).
     #[getter]
-    fn ball_radius_mm(&self) -> Vec<(String, Option<f64>)> {
-        self.inner
-            .styli
-            .iter()
-            .map(|s| (s.name.clone(), s.ball_radius.map(to_mm)))
-            .collect()
+    fn ball_radius_mm<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(py);
+        for s in &self.inner.styli {
+            d.set_item(&s.name, s.ball_radius.map(to_mm))?;
+        }
+        Ok(d)
     }
 
     /// Each touch's line in its file (the row number, 1-based, for a log from arrays).

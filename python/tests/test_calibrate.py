@@ -84,7 +84,7 @@ def test_arrays_out_have_the_documented_shapes_and_units(in_repo):
 @pytest.mark.parametrize("name", REFERENCE_LOGS)
 def test_a_log_from_arrays_calibrates_as_its_file(in_repo, name):
     log = tcpcal.read_touch_log(rel(name))
-    radii = {s: r for s, r in log.ball_radius_mm if r is not None}
+    radii = {s: r for s, r in log.ball_radius_mm.items() if r is not None}
     want = tcpcal.calibrate(log)
     common = dict(sphere_radius_mm=log.sphere_radius_mm, ball_radius_mm=radii or None)
     from_matrices = tcpcal.TouchLog.from_arrays(

@@ -93,6 +93,14 @@ def test_bad_arguments_are_usage_errors():
         tcpcal.run_study(DATA.parent.parent / "scenarios" / "exact.toml", trials=0)
 
 
+def test_a_usage_error_has_the_cli_message(cli, in_repo):
+    path = "tests/data/paper-table1-exact.csv"
+    with pytest.raises(tcpcal.UsageError) as e:
+        tcpcal.calibrate(tcpcal.read_touch_log(path), exclude=[1, 2])
+    done = cli.run("calibrate", path, "--exclude", "1,2", check=False)
+    assert done.returncode == 2 and str(e.value) in done.stderr
+
+
 def test_bad_values_from_arrays_name_the_row_and_column():
     p = np.array([[0.0, 0.0, 500.0], [0.0, np.nan, 500.0]])
     with pytest.raises(tcpcal.InputError) as e:

@@ -59,3 +59,17 @@ def test_identify_needs_joints():
     log = tcpcal.read_touch_log(DATA / "one-stylus-exact-rotvec.csv")
     with pytest.raises(tcpcal.InputError):
         tcpcal.identify(log, tcpcal.Robot.load("ur10e"))
+
+
+def test_identify_equals_the_cli_json(cli, tmp_path):
+    from conftest import REPO
+
+    path = tmp_path / "touches.csv"
+    cli.run("simulate", REPO / "scenarios" / "studies" / "identification_stations.toml", "--export", path)
+    want = cli.json("identify", path, "--robot", "ur10e", "--json")
+    log = tcpcal.read_touch_log(path)
+    assert log.joints_deg.shape == (len(log), 6)
+    got = tcpcal.identify(log, tcpcal.Robot.load("ur10e"))
+    assert got == want
+    nominal = cli.json("identify", path, "--robot", "ur10e", "--json", "--radius", "nominal")
+    assert tcpcal.identify(log, tcpcal.Robot.load("ur10e"), radius="nominal") == nominal
