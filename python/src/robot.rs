@@ -14,6 +14,9 @@ use tcpcal::commands::robot::{ik_solutions, load_robot};
 use tcpcal::math::{Mat3, Vec3, abc_to_matrix, mm, to_mm};
 use tcpcal::robot::{Joints, Pose};
 
+/// A numpy array of `f64`.
+type Array<'py> = Bound<'py, PyArrayDyn<f64>>;
+
 /// A six-axis robot's nominal model.
 #[pyclass(module = "tcpcal", name = "Robot", frozen)]
 pub struct Robot {
@@ -96,7 +99,7 @@ impl Robot {
         py: Python<'py>,
         joints_deg: Option<&Bound<'py, PyAny>>,
         joints_rad: Option<&Bound<'py, PyAny>>,
-    ) -> PyResult<(Bound<'py, PyArrayDyn<f64>>, Bound<'py, PyArrayDyn<f64>>)> {
+    ) -> PyResult<(Array<'py>, Array<'py>)> {
         let (qs, single) = joints(py, joints_deg, joints_rad, ("joints_deg", "joints_rad"))?;
         let robot = self.inner.clone();
         let poses: Vec<Pose> = py.detach(|| qs.iter().map(|q| robot.nominal.forward(q)).collect());
