@@ -46,3 +46,15 @@ def test_keyboard_interrupt_stops_a_study_and_writes_nothing(tmp_path):
         timer.cancel()
     assert time.monotonic() - start < 30.0
     assert not (tmp_path / "summary.json").exists()
+
+
+def test_the_gil_is_released_while_a_study_runs():
+    finished = threading.Event()
+    worker = threading.Thread(target=lambda: (tcpcal.run_study(EXACT, trials=300, threads=1), finished.set()))
+    worker.start()
+    ticks = 0
+    while not finished.is_set():  # with the GIL held by the study, this loop could not run
+        ticks += 1
+        time.sleep(0.002)
+    worker.join()
+    assert ticks >= 20
