@@ -19,6 +19,7 @@
 //! Inside the crate every quantity is SI (metres, radians) in `f64` ([`math`]); files use
 //! millimetres and degrees with the unit in every key.
 
+pub mod adaptive;
 pub mod api;
 pub mod calibration;
 pub mod commands;
@@ -28,6 +29,7 @@ pub mod identification;
 pub mod io;
 pub mod math;
 pub mod probing;
+pub mod recorder;
 pub mod registry;
 pub mod report;
 pub mod robot;

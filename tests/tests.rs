@@ -7,6 +7,7 @@ static ALLOCATOR: allocation::CountingAllocator = allocation::CountingAllocator;
 
 mod allocation;
 
+mod adaptive;
 mod calibration;
 mod cli;
 mod compliance;
@@ -21,6 +22,7 @@ mod identify_cli;
 mod outliers;
 mod probing;
 mod radius_auto;
+mod record;
 mod reference_logs;
 mod robot;
 mod rotations;
@@ -30,6 +32,7 @@ mod stations;
 mod streams;
 mod study;
 mod sweeps;
+mod tool_check;
 mod touchlog;
 mod uncertainty;
 mod world;
