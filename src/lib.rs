@@ -20,6 +20,7 @@
 //! millimetres and degrees with the unit in every key.
 
 pub mod adaptive;
+pub mod api;
 pub mod calibration;
 pub mod commands;
 pub mod correction;

@@ -217,7 +217,7 @@ fn parse_header(
 /// Parses pose-table text; `file` names it in messages.
 ///
 /// # Errors
-/// [`Error::Table`] naming the line and column of the first problem (an unknown or
+/// [`Error::Table`](crate::error::Error::Table) naming the line and column of the first problem (an unknown or
 /// missing column, a value that is not a finite number, a quaternion whose norm is not
 /// 1, a row of the wrong length, no rows).
 pub fn parse_pose_table(
@@ -330,7 +330,7 @@ pub fn parse_pose_table(
 /// Reads a pose table from a file.
 ///
 /// # Errors
-/// [`Error::Io`] when the file cannot be read; as [`parse_pose_table`].
+/// [`Error::Io`](crate::error::Error::Io) when the file cannot be read; as [`parse_pose_table`].
 pub fn read_pose_table(path: &Path, controller: Option<Controller>) -> Result<PoseTable> {
     let text = crate::io::read_to_string(path, "cannot read the pose table")?;
     parse_pose_table(&text, path, controller)

@@ -846,10 +846,7 @@ fn orientation_columns(
         .columns
         .iter()
         .any(|(n, _)| format.columns().contains(&n.to_lowercase().as_str()));
-    if let Some(p) = preset
-        && p.orientation != format
-        && !mapped
-    {
+    if let Some(p) = preset.filter(|p| p.orientation != format && !mapped) {
         return Err((
             None,
             format!(
