@@ -650,3 +650,58 @@ proptest! {
         }
     }
 }
+
+/// The nearest-branch search gives bit for bit the full closed form's first solution (or
+/// its error): seeds near the solution, anywhere, at the wrist singularity and a
+/// stretched elbow, with joint zero offsets, and with limits that cut branches off.
+#[test]
+fn the_nearest_closed_form_solution_is_the_full_solvers_first_bit_for_bit() {
+    let ur = load("ur10e.urdf").chain;
+    let mut offset = ur;
+    offset.zero_offsets_rad = [1e-3, -2e-3, 5e-4, 0.0, -1e-3, 3e-3];
+    let mut tight = ur;
+    tight.lower_rad = [-1.0, -3.0, -2.5, -3.0, -2.0, -1.5];
+    tight.upper_rad = [2.0, 0.2, 2.5, 1.0, 2.0, 4.0];
+    let mut state = 0x2545_f491_4f6c_dd1d_u64;
+    let mut uniform = move |lo: f64, hi: f64| {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        lo + (hi - lo) * ((state >> 11) as f64 / (1u64 << 53) as f64)
+    };
+    let bits = |q: &Joints| q.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+    let mut compared = [0usize; 2];
+    for chain in [ur, offset, tight] {
+        let geometry = UrGeometry::from_chain(&chain).expect("UR");
+        for case in 0..3000 {
+            let mut q = Joints::from_fn(|i, _| uniform(-PI, PI) + if i == 1 { -1.0 } else { 0.0 });
+            match case % 6 {
+                3 => q[4] = uniform(-1e-6, 1e-6),
+                4 => q[2] = uniform(-1e-5, 1e-5),
+                _ => {}
+            }
+            let target = chain.forward(&q);
+            let spread = [0.02, 0.3, 3.0, 7.0][case % 4];
+            let seed = q + Joints::from_fn(|_, _| uniform(-spread, spread));
+            let nearest =
+                tcpcal::robot::nearest_ur_within_limits(&geometry, &chain, &target, &seed);
+            match solve_ur_within_limits(&geometry, &chain, &target, &seed) {
+                Ok(all) => {
+                    let nearest = nearest.expect("the full solver has a solution");
+                    assert_eq!(bits(&nearest), bits(&all.joints[0]), "{q:?} from {seed:?}");
+                    compared[0] += 1;
+                }
+                Err(e) => {
+                    assert_eq!(nearest.unwrap_err().to_string(), e.to_string());
+                    compared[1] += 1;
+                }
+            }
+        }
+    }
+    // Both outcomes were exercised (the tight limits reject some targets).
+    assert!(compared[0] > 6000 && compared[1] > 0, "{compared:?}");
+    let far = Pose::from_translation(Vec3::new(3.0, 0.0, 0.5));
+    let geometry = UrGeometry::from_chain(&ur).expect("UR");
+    let err = tcpcal::robot::nearest_ur_within_limits(&geometry, &ur, &far, &Joints::zeros());
+    assert!(matches!(err, Err(IkError::Unreachable { .. })));
+}

@@ -148,7 +148,7 @@ impl UrGeometry {
     /// The target of D-H frame 6 in the D-H base frame, its `z` axis, and the wrist
     /// point `p5 = p6 − d6·z6` for the flange pose `target`.
     #[inline]
-    fn wrist(&self, target: &Pose) -> (Pose, Vec3, Vec3) {
+    pub(crate) fn wrist(&self, target: &Pose) -> (Pose, Vec3, Vec3) {
         let t06 =
             self.base.inverse() * *target * Pose::from_rotation(self.flange_rotation.transpose());
         let z6 = t06.rotation.column(2).into_owned();
@@ -173,7 +173,7 @@ impl UrGeometry {
     /// The two shoulder branches `θ1 = ψ + φ` and `θ1 = ψ + π − φ` for the wrist point
     /// `p5`; `None` when `p5` is inside the cylinder of radius `|d4|` about the base axis.
     #[inline]
-    fn shoulders(&self, p5: &Vec3) -> Option<[Shoulder; 2]> {
+    pub(crate) fn shoulders(&self, p5: &Vec3) -> Option<[Shoulder; 2]> {
         let radial = (p5.x * p5.x + p5.y * p5.y).sqrt();
         if radial.is_nan() || radial < self.d4.abs() || radial == 0.0 {
             return None;
@@ -210,11 +210,39 @@ impl UrGeometry {
         p5: &Vec3,
         theta6_hint: f64,
     ) {
+        let Some(frame) = self.wrist_frame(shoulder, t06, z6, theta6_hint) else {
+            return;
+        };
+        let mut theta234_up = f64::NAN;
+        for sign5 in [1.0, -1.0] {
+            let branch = self.wrist_branch(&frame, shoulder, p5, sign5, theta234_up);
+            if !branch.flipped {
+                theta234_up = branch.theta234();
+            }
+            if let Some(elbow) = self.elbow(branch.x, branch.y) {
+                for sign3 in [1.0, -1.0] {
+                    out.joints[out.count] = self.leaf(&branch, &elbow, sign3);
+                    out.count += 1;
+                }
+            }
+        }
+    }
+
+    /// What both wrist branches of one shoulder share; `None` when the wrist axis cannot
+    /// reach the target's (`|cos θ5| > 1`).
+    #[inline]
+    pub(crate) fn wrist_frame(
+        &self,
+        shoulder: &Shoulder,
+        t06: &Pose,
+        z6: &Vec3,
+        theta6_hint: f64,
+    ) -> Option<WristFrame> {
         let (s1, c1, z1) = (shoulder.sin, shoulder.cos, shoulder.z1);
         let r = &t06.rotation;
         let c5 = z6.dot(&z1);
         if c5.abs() > 1.0 + 1e-12 {
-            return;
+            return None;
         }
         let c5 = c5.clamp(-1.0, 1.0);
         let w0 = r.column(0).dot(&z1);
@@ -239,37 +267,73 @@ impl UrGeometry {
             let h = (y6 * y6 + x6 * x6).sqrt();
             (y6.atan2(x6), y6 / h, x6 / h)
         };
-        let mut theta234_up = f64::NAN;
-        let z1_cross_z6 = z1.cross(z6);
-        for sign5 in [1.0, -1.0] {
-            let s5 = sign5 * s5_abs;
-            let theta5 = sign5 * acos5;
-            let flipped = sign5 < 0.0 && s5_abs >= 1e-12;
-            let (theta6, s6, c6) = if flipped {
-                (theta6_up + PI, -s6_up, -c6_up)
+        Some(WristFrame {
+            c5,
+            s5_abs,
+            acos5,
+            a,
+            theta6_up,
+            s6_up,
+            c6_up,
+            z1_cross_z6: z1.cross(z6),
+        })
+    }
+
+    /// `θ5` and `θ6` of the wrist branch `sign5` (`+1` up, `−1` flipped) of `frame`,
+    /// without the rest of the branch.
+    #[inline]
+    pub(crate) fn wrist_angles(frame: &WristFrame, sign5: f64) -> (f64, f64) {
+        let flipped = sign5 < 0.0 && frame.s5_abs >= 1e-12;
+        let theta6 = if flipped {
+            frame.theta6_up + PI
+        } else {
+            frame.theta6_up
+        };
+        (sign5 * frame.acos5, theta6)
+    }
+
+    /// The wrist branch `sign5` (`+1` up, `−1` flipped) of one shoulder: `[θ1, θ234, θ5,
+    /// θ6]` and the wrist centre in the plane of joints 2 and 3. `theta234_up` is the up
+    /// branch's `θ234` (NaN when not known: computed again).
+    #[inline]
+    pub(crate) fn wrist_branch(
+        &self,
+        frame: &WristFrame,
+        shoulder: &Shoulder,
+        p5: &Vec3,
+        sign5: f64,
+        theta234_up: f64,
+    ) -> WristBranch {
+        let (s1, c1, z1) = (shoulder.sin, shoulder.cos, shoulder.z1);
+        let s5_abs = frame.s5_abs;
+        let s5 = sign5 * s5_abs;
+        let theta5 = sign5 * frame.acos5;
+        let flipped = sign5 < 0.0 && s5_abs >= 1e-12;
+        let (theta6, s6, c6) = if flipped {
+            (frame.theta6_up + PI, -frame.s6_up, -frame.c6_up)
+        } else {
+            (frame.theta6_up, frame.s6_up, frame.c6_up)
+        };
+        let (theta234, x, y) = if s5_abs > WRIST_DIRECT_MIN_SIN {
+            // Away from the wrist singularity: z4 = (z1 × z6)/sin θ5 and x4 = z1 × z4
+            // (y4 = z1), so the wrist position and θ234 need no θ6.
+            let z4 = frame.z1_cross_z6 / s5;
+            let p4 = p5 - z4 * self.d5;
+            let x4 = z1.cross(&z4);
+            let theta234 = if flipped && theta234_up.is_finite() {
+                theta234_up + PI
             } else {
-                (theta6_up, s6_up, c6_up)
+                x4.z.atan2(x4.x * c1 + x4.y * s1)
             };
-            let (theta234, x, y) = if s5_abs > WRIST_DIRECT_MIN_SIN {
-                // Away from the wrist singularity: z4 = (z1 × z6)/sin θ5 and x4 = z1 × z4
-                // (y4 = z1), so the wrist position and θ234 need no θ6.
-                let z4 = z1_cross_z6 / s5;
-                let p4 = p5 - z4 * self.d5;
-                let x4 = z1.cross(&z4);
-                let theta234 = if flipped && theta234_up.is_finite() {
-                    theta234_up + PI
-                } else {
-                    x4.z.atan2(x4.x * c1 + x4.y * s1)
-                };
-                (theta234, c1 * p4.x + s1 * p4.y, p4.z - self.d1)
-            } else {
-                self.wrist_through_transforms(&a, c5, s5, c6, s6)
-            };
-            if !flipped {
-                theta234_up = theta234;
-            }
-            let wrist = [shoulder.theta1, theta234, theta5, theta6];
-            self.push_elbows(out, wrist, x, y);
+            (theta234, c1 * p4.x + s1 * p4.y, p4.z - self.d1)
+        } else {
+            self.wrist_through_transforms(&frame.a, frame.c5, s5, c6, s6)
+        };
+        WristBranch {
+            wrist: [shoulder.theta1, theta234, theta5, theta6],
+            x,
+            y,
+            flipped,
         }
     }
 
@@ -297,42 +361,90 @@ impl UrGeometry {
         (r14[(1, 0)].atan2(r14[(0, 0)]), p14.x, p14.y)
     }
 
-    /// Pushes both elbows (`±θ3`) of one wrist branch `[θ1, θ234, θ5, θ6]` whose wrist
-    /// centre is at `(x, y)` in the plane of joints 2 and 3; none when out of reach.
+    /// What both elbows (`±θ3`) of a wrist branch whose wrist centre is at `(x, y)` in
+    /// the plane of joints 2 and 3 share; `None` when out of reach.
     #[inline]
-    fn push_elbows(&self, out: &mut UrSolutions, wrist: [f64; 4], x: f64, y: f64) {
-        let [theta1, theta234, theta5, theta6] = wrist;
+    pub(crate) fn elbow(&self, x: f64, y: f64) -> Option<Elbow> {
         let (a2, a3) = (self.a2, self.a3);
         let c3 = (x * x + y * y - a2 * a2 - a3 * a3) / (2.0 * a2 * a3);
         // A stretched elbow computes |c3| a little above 1 by rounding (more so near
         // the wrist singularity); 1e-9 in c3 is at most ~3e-10 m of reach.
         if c3.abs() > 1.0 + ELBOW_COSINE_SLACK {
-            return;
+            return None;
         }
         let c3 = c3.clamp(-1.0, 1.0);
         let s3_abs = (1.0 - c3 * c3).max(0.0).sqrt();
         let acos3 = s3_abs.atan2(c3);
         let alpha = y.atan2(x);
         let beta = (a3 * s3_abs).atan2(a2 + a3 * c3);
-        for sign3 in [1.0, -1.0] {
-            let theta3 = sign3 * acos3;
-            let theta2 = alpha - sign3 * beta;
-            let theta4 = theta234 - theta2 - theta3;
-            let raw = [theta1, theta2, theta3, theta4, theta5, theta6];
-            let q = &mut out.joints[out.count];
-            for i in 0..JOINT_COUNT {
-                q[i] = wrap_angle(raw[i] - self.zero_offsets_rad[i]);
-            }
-            out.count += 1;
-        }
+        Some(Elbow { acos3, alpha, beta })
     }
+
+    /// The solution of wrist branch `branch` with elbow `sign3` (`+1`, `−1`) of `elbow`,
+    /// each joint wrapped to (−π, π].
+    #[inline]
+    pub(crate) fn leaf(&self, branch: &WristBranch, elbow: &Elbow, sign3: f64) -> Joints {
+        let [theta1, theta234, theta5, theta6] = branch.wrist;
+        let theta3 = sign3 * elbow.acos3;
+        let theta2 = elbow.alpha - sign3 * elbow.beta;
+        let theta4 = theta234 - theta2 - theta3;
+        let raw = [theta1, theta2, theta3, theta4, theta5, theta6];
+        let mut q = Joints::zeros();
+        for i in 0..JOINT_COUNT {
+            q[i] = wrap_angle(raw[i] - self.zero_offsets_rad[i]);
+        }
+        q
+    }
+}
+
+/// What both wrist branches (`±θ5`) of one shoulder share ([`UrGeometry::wrist_frame`]).
+#[derive(Clone, Copy)]
+pub(crate) struct WristFrame {
+    c5: f64,
+    s5_abs: f64,
+    acos5: f64,
+    /// `T01⁻¹·T06`.
+    a: Pose,
+    theta6_up: f64,
+    s6_up: f64,
+    c6_up: f64,
+    z1_cross_z6: Vec3,
+}
+
+/// One wrist branch of one shoulder ([`UrGeometry::wrist_branch`]).
+#[derive(Clone, Copy)]
+pub(crate) struct WristBranch {
+    /// `[θ1, θ234, θ5, θ6]`.
+    wrist: [f64; 4],
+    /// The wrist centre in the plane of joints 2 and 3.
+    pub(crate) x: f64,
+    pub(crate) y: f64,
+    /// The flipped wrist (`−θ5`, `θ6 + π`) of a non-singular one.
+    pub(crate) flipped: bool,
+}
+
+impl WristBranch {
+    /// Its `θ234`.
+    #[inline]
+    pub(crate) fn theta234(&self) -> f64 {
+        self.wrist[1]
+    }
+}
+
+/// What both elbows of one wrist branch share ([`UrGeometry::elbow`]).
+#[derive(Clone, Copy)]
+pub(crate) struct Elbow {
+    /// `|θ3|`.
+    acos3: f64,
+    alpha: f64,
+    beta: f64,
 }
 
 /// One shoulder branch: `θ1`, its sine and cosine, and the joint-2 axis
 /// `z1 = (sin θ1, −cos θ1, 0)`.
 #[derive(Clone, Copy)]
-struct Shoulder {
-    theta1: f64,
+pub(crate) struct Shoulder {
+    pub(crate) theta1: f64,
     sin: f64,
     cos: f64,
     z1: Vec3,
@@ -371,7 +483,12 @@ pub fn wrap_angle(a: f64) -> f64 {
 
 /// `angle + 2πk` nearest to `reference` inside `[lower, upper]`, if any.
 #[inline]
-fn nearest_equivalent(angle: f64, reference: f64, lower: f64, upper: f64) -> Option<f64> {
+pub(crate) fn nearest_equivalent(
+    angle: f64,
+    reference: f64,
+    lower: f64,
+    upper: f64,
+) -> Option<f64> {
     if !(lower.is_finite() && upper.is_finite()) {
         let k = ((reference - angle) / TAU).round();
         return Some(angle + TAU * k);

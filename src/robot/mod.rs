@@ -15,6 +15,7 @@ pub mod ik_dls;
 pub mod ik_error;
 pub mod ik_ur;
 pub mod ik_ur_near;
+pub mod ik_ur_nearest;
 pub mod model;
 pub mod pose;
 pub mod ur_kinematics_yaml;
@@ -32,6 +33,7 @@ pub use ik_ur::{UrGeometry, UrSolutions, solve_ur_within_limits};
 pub use ik_ur_near::{
     NEAR_UR_TILT_RAD, NEAR_UR_TRANSLATION_M, UrDeviation, solve_near_ur_within_limits,
 };
+pub use ik_ur_nearest::nearest_ur_within_limits;
 pub use model::{LinkCollider, LinkInertial, Primitive, RobotModel};
 pub use pose::Pose;
 pub use ur_kinematics_yaml::ur_kinematics_yaml;
@@ -272,8 +274,8 @@ impl Robot {
     }
 }
 
-/// Inverse kinematics of `chain`: with `ur` the nearest closed-form branch (all eight
-/// tried), else damped least squares warm-started at `seed`.
+/// Inverse kinematics of `chain`: with `ur` the nearest of the eight closed-form branches
+/// ([`nearest_ur_within_limits`]), else damped least squares warm-started at `seed`.
 ///
 /// # Errors
 /// [`IkError`] saying why the pose cannot be reached.
@@ -284,7 +286,7 @@ pub fn inverse_nearest(
     seed: &Joints,
 ) -> Result<Joints, IkError> {
     match ur {
-        Some(g) => solve_ur_within_limits(g, chain, target, seed).map(|s| s.joints[0]),
+        Some(g) => nearest_ur_within_limits(g, chain, target, seed),
         None => solve_dls(chain, target, seed, &DlsOptions::default()),
     }
 }
