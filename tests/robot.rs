@@ -7,8 +7,9 @@ use std::path::{Path, PathBuf};
 use tcpcal::math::Vec6;
 use tcpcal::math::{Mat3, Vec3, abc_to_matrix, deg, mm, rot_x, rot_z, rotation_angle_between};
 use tcpcal::robot::{
-    ChainEnds, DlsOptions, IkError, Joints, KinematicErrorModel, KinematicErrors, Pose, Robot,
-    RobotModel, UrGeometry, load_urdf_file, load_urdf_str, solve_dls, solve_ur_within_limits,
+    BranchFilter, ChainEnds, DlsOptions, IkError, Joints, KinematicErrorModel, KinematicErrors,
+    Pose, Robot, RobotModel, UrGeometry, load_urdf_file, load_urdf_str, solve_dls,
+    solve_ur_within_limits,
 };
 
 pub fn robot_path(file: &str) -> PathBuf {
@@ -690,6 +691,22 @@ fn the_nearest_closed_form_solution_is_the_full_solvers_first_bit_for_bit() {
                     let nearest = nearest.expect("the full solver has a solution");
                     assert_eq!(bits(&nearest), bits(&all.joints[0]), "{q:?} from {seed:?}");
                     compared[0] += 1;
+                    // The first on one configuration (shoulder side, elbow and wrist signs).
+                    let on = OneConfiguration {
+                        geometry,
+                        wanted: case % 8,
+                    };
+                    let first = all
+                        .as_slice()
+                        .iter()
+                        .find(|s| on.solution(s, &all.wrist_point));
+                    let found =
+                        tcpcal::robot::nearest_ur_taken(&geometry, &chain, &target, &seed, &on);
+                    assert_eq!(
+                        found.map(|f| bits(&f)),
+                        first.map(bits),
+                        "{q:?} from {seed:?}"
+                    );
                 }
                 Err(e) => {
                     assert_eq!(nearest.unwrap_err().to_string(), e.to_string());
@@ -704,4 +721,26 @@ fn the_nearest_closed_form_solution_is_the_full_solvers_first_bit_for_bit() {
     let geometry = UrGeometry::from_chain(&ur).expect("UR");
     let err = tcpcal::robot::nearest_ur_within_limits(&geometry, &ur, &far, &Joints::zeros());
     assert!(matches!(err, Err(IkError::Unreachable { .. })));
+}
+
+/// A configuration by its three signs (`wanted` = shoulder front + 2·elbow + 4·wrist).
+struct OneConfiguration {
+    geometry: UrGeometry,
+    wanted: usize,
+}
+
+impl tcpcal::robot::BranchFilter for OneConfiguration {
+    fn shoulder(&self, q1: f64, p5: &Vec3) -> bool {
+        let q = Joints::from([q1, 0.0, 0.0, 0.0, 0.0, 0.0]);
+        usize::from(self.geometry.shoulder_front(&q, p5)) == self.wanted % 2
+    }
+    fn wrist(&self, q5: f64) -> bool {
+        usize::from(q5.sin() >= 0.0) == self.wanted / 4
+    }
+    fn solution(&self, q: &Joints, p5: &Vec3) -> bool {
+        usize::from(self.geometry.shoulder_front(q, p5))
+            + 2 * usize::from(q[2].sin() >= 0.0)
+            + 4 * usize::from(q[4].sin() >= 0.0)
+            == self.wanted
+    }
 }

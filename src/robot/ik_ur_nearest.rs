@@ -10,10 +10,12 @@
 //! terms are computed with the same operations as the full solver's (wrapping, the whole
 //! turns nearest the seed, the difference squared), and ties go to the full solver's
 //! order, so the answer is bit for bit the full solver's first solution. Anything unusual
-//! (no solution within the limits, a NaN distance) falls back to the full solver, which
-//! also gives its errors.
+//! (no solution within the limits, a NaN distance, a joint without finite limits) falls
+//! back to the full solver, which also gives its errors. A [`BranchFilter`] restricts the
+//! search to some solutions (e.g. one arm configuration), checked joint by joint as the
+//! levels fix them.
 
-use super::chain::{Chain, Joints};
+use super::chain::{Chain, JOINT_COUNT, Joints};
 use super::ik_error::IkError;
 use super::ik_ur::{
     Shoulder, UrGeometry, WristBranch, nearest_equivalent, solve_ur_within_limits, wrap_angle,
@@ -34,17 +36,71 @@ pub fn nearest_ur_within_limits(
     target: &Pose,
     seed: &Joints,
 ) -> Result<Joints, IkError> {
+    match nearest_ur_taken(geometry, chain, target, seed, &EverySolution) {
+        Some(q) => Ok(q),
+        None => solve_ur_within_limits(geometry, chain, target, seed).map(|s| s.joints[0]),
+    }
+}
+
+/// Which closed-form solutions a search takes, asked joint by joint as the tree's levels
+/// fix them; every answer must agree with [`BranchFilter::solution`] on the solutions
+/// of that branch.
+pub trait BranchFilter {
+    /// Whether solutions whose joint 1 is `q1` (placed near the seed, as the full solver
+    /// does) may be taken; `p5` is the target's wrist point
+    /// ([`UrSolutions::wrist_point`](super::UrSolutions)).
+    fn shoulder(&self, q1: f64, p5: &Vec3) -> bool;
+    /// Whether solutions whose joint 5 is `q5` may be taken.
+    fn wrist(&self, q5: f64) -> bool;
+    /// Whether solution `q` is taken.
+    fn solution(&self, q: &Joints, p5: &Vec3) -> bool;
+}
+
+/// The filter that takes every solution.
+struct EverySolution;
+
+impl BranchFilter for EverySolution {
+    fn shoulder(&self, _: f64, _: &Vec3) -> bool {
+        true
+    }
+    fn wrist(&self, _: f64) -> bool {
+        true
+    }
+    fn solution(&self, _: &Joints, _: &Vec3) -> bool {
+        true
+    }
+}
+
+/// The first solution of [`solve_ur_within_limits`] (sorted nearest `seed` first) that
+/// `filter` takes, bit for bit; `None` when there is none or the search cannot vouch
+/// for its answer (then ask the full solver).
+pub fn nearest_ur_taken(
+    geometry: &UrGeometry,
+    chain: &Chain,
+    target: &Pose,
+    seed: &Joints,
+    filter: &dyn BranchFilter,
+) -> Option<Joints> {
+    // Without finite limits a NaN joint could reach the full solver's sorted list (whose
+    // order it upsets) from a branch the search skips.
+    let finite =
+        (0..JOINT_COUNT).all(|i| chain.lower_rad[i].is_finite() && chain.upper_rad[i].is_finite());
+    if !finite {
+        return None;
+    }
     let mut search = Search {
         geometry,
         chain,
         seed,
+        filter,
+        wrist_point: Vec3::zeros(),
         best: None,
         unusual: false,
     };
     search.run(target);
     match search.best {
-        Some(best) if !search.unusual => Ok(best.joints),
-        _ => solve_ur_within_limits(geometry, chain, target, seed).map(|s| s.joints[0]),
+        Some(best) if !search.unusual => Some(best.joints),
+        _ => None,
     }
 }
 
@@ -62,6 +118,10 @@ struct Search<'a> {
     geometry: &'a UrGeometry,
     chain: &'a Chain,
     seed: &'a Joints,
+    /// Which solutions count.
+    filter: &'a dyn BranchFilter,
+    /// The target's wrist point.
+    wrist_point: Vec3,
     best: Option<Best>,
     /// Set when the search cannot vouch for its answer (a NaN distance).
     unusual: bool,
@@ -94,16 +154,21 @@ impl Search<'_> {
     fn run(&mut self, target: &Pose) {
         let g = self.geometry;
         let (t06, z6, p5) = g.wrist(target);
+        self.wrist_point = p5;
         let Some(shoulders) = g.shoulders(&p5) else {
             return;
         };
-        let bounds = shoulders.map(|s| self.joint(0, s.theta1).map(|(_, t)| t));
+        let bounds = shoulders.map(|s| {
+            let (q1, t) = self.joint(0, s.theta1)?;
+            self.filter.shoulder(q1, &p5).then_some(t)
+        });
         let order = match bounds {
             [Some(a), Some(b)] if b < a => [1, 0],
             _ => [0, 1],
         };
         for k in order {
-            // No equivalent of θ1 within the limits: no solution of this shoulder is.
+            // No equivalent of θ1 within the limits (no solution of this shoulder is), or
+            // not taken.
             let Some(bound) = bounds[k] else { continue };
             if self.beaten(bound) {
                 continue;
@@ -129,7 +194,10 @@ impl Search<'_> {
         let signs = [1.0, -1.0];
         let bounds = signs.map(|sign5| {
             let (theta5, theta6) = UrGeometry::wrist_angles(&frame, sign5);
-            let (_, t5) = self.joint(4, theta5)?;
+            let (q5, t5) = self.joint(4, theta5)?;
+            if !self.filter.wrist(q5) {
+                return None;
+            }
             let (_, t6) = self.joint(5, theta6)?;
             Some(bound.max(t5).max(t6))
         });
@@ -185,6 +253,9 @@ impl Search<'_> {
             let distance = (joints - self.seed).norm_squared();
             if distance.is_nan() {
                 self.unusual = true;
+                continue;
+            }
+            if !self.filter.solution(&joints, &self.wrist_point) {
                 continue;
             }
             let order = [place[0], place[1], e as u8];

@@ -33,7 +33,7 @@ pub use ik_ur::{UrGeometry, UrSolutions, solve_ur_within_limits};
 pub use ik_ur_near::{
     NEAR_UR_TILT_RAD, NEAR_UR_TRANSLATION_M, UrDeviation, solve_near_ur_within_limits,
 };
-pub use ik_ur_nearest::nearest_ur_within_limits;
+pub use ik_ur_nearest::{BranchFilter, nearest_ur_taken, nearest_ur_within_limits};
 pub use model::{LinkCollider, LinkInertial, Primitive, RobotModel};
 pub use pose::Pose;
 pub use ur_kinematics_yaml::ur_kinematics_yaml;
@@ -41,6 +41,7 @@ pub use urdf::{ChainEnds, load_urdf_file, load_urdf_str};
 pub use urdf_write::{identified_urdf, rpy_of_rotation};
 
 use crate::error::Result;
+use crate::math::Vec3;
 use std::path::Path;
 
 /// A simulated robot: the nominal model the controller uses, and the true model the
@@ -238,6 +239,16 @@ impl Robot {
     ) -> Result<(Joints, ArmConfiguration), IkError> {
         match (self.ur.as_ref(), self.ur_nearest.as_ref()) {
             (Some(g), _) => {
+                // The nearest solution on `wanted` without solving every branch (what
+                // `pick_branch` finds first); all of them when there is none.
+                let on_wanted = OnConfiguration {
+                    geometry: g,
+                    reference: &self.configuration_reference,
+                    wanted,
+                };
+                if let Some(q) = nearest_ur_taken(g, &self.nominal, target, seed, &on_wanted) {
+                    return Ok((q, wanted));
+                }
                 let solutions = solve_ur_within_limits(g, &self.nominal, target, seed)?;
                 Ok(self.pick_branch(g, &solutions, wanted))
             }
@@ -271,6 +282,31 @@ impl Robot {
             Some(q) => (*q, wanted),
             None => (solutions.joints[0], of(&solutions.joints[0])),
         }
+    }
+}
+
+/// The closed-form solutions on one arm configuration ([`Robot::inverse_on_configuration`]).
+struct OnConfiguration<'a> {
+    geometry: &'a UrGeometry,
+    reference: &'a ConfigurationReference,
+    wanted: ArmConfiguration,
+}
+
+impl BranchFilter for OnConfiguration<'_> {
+    fn shoulder(&self, q1: f64, p5: &Vec3) -> bool {
+        let mut q = Joints::zeros();
+        q[0] = q1;
+        self.geometry.shoulder_front(&q, p5) == self.wanted.shoulder_front
+    }
+    fn wrist(&self, q5: f64) -> bool {
+        let mut q = Joints::zeros();
+        q[4] = q5;
+        self.reference.with_shoulder(&q, true).wrist_positive == self.wanted.wrist_positive
+    }
+    fn solution(&self, q: &Joints, p5: &Vec3) -> bool {
+        self.reference
+            .with_shoulder(q, self.geometry.shoulder_front(q, p5))
+            == self.wanted
     }
 }
 
