@@ -248,6 +248,18 @@ impl World {
             world_bounds(&m.geometry, &fs[b]).merged(&world_bounds(&m.geometry, &fe[b]))
         };
         let boxes = PartBoxes::new(&self.link_colliders, moved);
+        // Only pairs whose boxes overlap are cast (below): when none does (the links of a
+        // probing move are far from the cell's parts), the answer is known without the
+        // broad phase.
+        let any_pair = self.link_colliders.iter().enumerate().any(|(i, m)| {
+            let bounds = boxes.of(i, m, moved);
+            self.scene_colliders
+                .iter()
+                .any(|s| bounds.overlaps(&s.bounds))
+        });
+        if !any_pair {
+            return None;
+        }
         let mask = self.scene_candidates(&boxes.all);
         if mask == 0 {
             return None;
