@@ -15,6 +15,7 @@ pub mod ik_dls;
 pub mod ik_error;
 pub mod ik_ur;
 pub mod ik_ur_near;
+pub mod ik_ur_nearest;
 pub mod model;
 pub mod pose;
 pub mod ur_kinematics_yaml;
@@ -32,6 +33,7 @@ pub use ik_ur::{UrGeometry, UrSolutions, solve_ur_within_limits};
 pub use ik_ur_near::{
     NEAR_UR_TILT_RAD, NEAR_UR_TRANSLATION_M, UrDeviation, solve_near_ur_within_limits,
 };
+pub use ik_ur_nearest::{BranchFilter, nearest_ur_taken, nearest_ur_within_limits};
 pub use model::{LinkCollider, LinkInertial, Primitive, RobotModel};
 pub use pose::Pose;
 pub use ur_kinematics_yaml::ur_kinematics_yaml;
@@ -39,6 +41,7 @@ pub use urdf::{ChainEnds, load_urdf_file, load_urdf_str};
 pub use urdf_write::{identified_urdf, rpy_of_rotation};
 
 use crate::error::Result;
+use crate::math::Vec3;
 use std::path::Path;
 
 /// A simulated robot: the nominal model the controller uses, and the true model the
@@ -236,6 +239,16 @@ impl Robot {
     ) -> Result<(Joints, ArmConfiguration), IkError> {
         match (self.ur.as_ref(), self.ur_nearest.as_ref()) {
             (Some(g), _) => {
+                // The nearest solution on `wanted` without solving every branch (what
+                // `pick_branch` finds first); all of them when there is none.
+                let on_wanted = OnConfiguration {
+                    geometry: g,
+                    reference: &self.configuration_reference,
+                    wanted,
+                };
+                if let Some(q) = nearest_ur_taken(g, &self.nominal, target, seed, &on_wanted) {
+                    return Ok((q, wanted));
+                }
                 let solutions = solve_ur_within_limits(g, &self.nominal, target, seed)?;
                 Ok(self.pick_branch(g, &solutions, wanted))
             }
@@ -272,8 +285,33 @@ impl Robot {
     }
 }
 
-/// Inverse kinematics of `chain`: with `ur` the nearest closed-form branch (all eight
-/// tried), else damped least squares warm-started at `seed`.
+/// The closed-form solutions on one arm configuration ([`Robot::inverse_on_configuration`]).
+struct OnConfiguration<'a> {
+    geometry: &'a UrGeometry,
+    reference: &'a ConfigurationReference,
+    wanted: ArmConfiguration,
+}
+
+impl BranchFilter for OnConfiguration<'_> {
+    fn shoulder(&self, q1: f64, p5: &Vec3) -> bool {
+        let mut q = Joints::zeros();
+        q[0] = q1;
+        self.geometry.shoulder_front(&q, p5) == self.wanted.shoulder_front
+    }
+    fn wrist(&self, q5: f64) -> bool {
+        let mut q = Joints::zeros();
+        q[4] = q5;
+        self.reference.with_shoulder(&q, true).wrist_positive == self.wanted.wrist_positive
+    }
+    fn solution(&self, q: &Joints, p5: &Vec3) -> bool {
+        self.reference
+            .with_shoulder(q, self.geometry.shoulder_front(q, p5))
+            == self.wanted
+    }
+}
+
+/// Inverse kinematics of `chain`: with `ur` the nearest of the eight closed-form branches
+/// ([`nearest_ur_within_limits`]), else damped least squares warm-started at `seed`.
 ///
 /// # Errors
 /// [`IkError`] saying why the pose cannot be reached.
@@ -284,7 +322,7 @@ pub fn inverse_nearest(
     seed: &Joints,
 ) -> Result<Joints, IkError> {
     match ur {
-        Some(g) => solve_ur_within_limits(g, chain, target, seed).map(|s| s.joints[0]),
+        Some(g) => nearest_ur_within_limits(g, chain, target, seed),
         None => solve_dls(chain, target, seed, &DlsOptions::default()),
     }
 }
