@@ -4,7 +4,11 @@
 
 use super::calibrate::{CalibrateArgs, calibrate_noting};
 use crate::error::{Error, Result};
+use crate::math::mm;
+use crate::recorder::next_answer::PlanContext;
 use crate::recorder::{RecordOptions, record};
+use crate::scenario::Scenario;
+use std::sync::Arc;
 use crate::report::Failure;
 use clap::Parser;
 use std::io::Write;
@@ -36,6 +40,37 @@ pub struct RecordArgs {
     /// (`--calibrate --method joint --json`): every argument after it goes to calibrate.
     #[arg(long, num_args = 0.., allow_hyphen_values = true, value_name = "CALIBRATE FLAGS")]
     pub calibrate: Option<Vec<String>>,
+    /// Answer the `# next:` requests of a `program --plan` run with the adaptive planner
+    /// of this scenario (its tool, sphere, procedure and `[adaptive_probing]` settings).
+    #[arg(long, value_name = "SCENARIO")]
+    pub plan: Option<PathBuf>,
+    /// With --plan: the largest distance of a planned contact from the fixed pattern's
+    /// sphere the recorder sends (farther targets are refused), mm.
+    #[arg(long, value_name = "MM", default_value_t = crate::math::to_mm(crate::recorder::next_answer::DEFAULT_MAX_AIM))]
+    pub max_aim_mm: f64,
+}
+
+/// The planner's context of `--plan SCENARIO`.
+///
+/// # Errors
+/// [`Error::Usage`] for a non-positive `--max-aim-mm` or a scenario without
+/// `[adaptive_probing]`; the scenario's errors.
+fn plan_context(args: &RecordArgs) -> Result<Option<Arc<PlanContext>>> {
+    let Some(path) = &args.plan else {
+        return Ok(None);
+    };
+    if !(args.max_aim_mm.is_finite() && args.max_aim_mm > 0.0) {
+        return Err(Error::Usage {
+            flag: "--max-aim-mm".into(),
+            message: format!("{} is not a positive distance", args.max_aim_mm),
+        });
+    }
+    let text = crate::io::read_to_string(path, "cannot read scenario")?;
+    let scenario = Scenario::from_toml_str(&text, path)?;
+    Ok(Some(Arc::new(PlanContext::new(
+        &scenario,
+        mm(args.max_aim_mm),
+    )?)))
 }
 
 /// `calibrate`'s own argument parser, for the flags after `--calibrate`.
@@ -86,6 +121,7 @@ pub fn record_command(args: &RecordArgs) -> std::result::Result<String, Box<Fail
         Some(flags) => Some(calibrate_args(&args.out, flags)?),
         None => None,
     };
+    let plan = plan_context(args)?;
     let listener = TcpListener::bind(address).map_err(|source| Error::Io {
         path: PathBuf::from(&args.listen),
         action: "cannot listen on",
@@ -108,6 +144,7 @@ pub fn record_command(args: &RecordArgs) -> std::result::Result<String, Box<Fail
             force: args.force,
             quiet: args.quiet,
             progress_to_stderr: json,
+            plan,
         },
         // The first line, even with --quiet: the address a port 0 picked.
         || {

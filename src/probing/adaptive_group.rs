@@ -66,8 +66,9 @@ pub struct UnreachableTouch {
     pub message: String,
 }
 
-/// The planner's view of group `setup.group` of `procedure` for the stylus.
-fn geometry(world: &World, procedure: &Procedure, setup: &AdaptiveGroupSetup) -> GroupGeometry {
+/// The planner's view of group `setup.group` of `procedure` for the stylus (the live
+/// recorder's `--plan` uses the same).
+pub fn geometry(world: &World, procedure: &Procedure, setup: &AdaptiveGroupSetup) -> GroupGeometry {
     let tool = &world.tool.styli[setup.stylus];
     let rotation = procedure.orientations[setup.group];
     let axis = (tool.ball_center - tool.stem_from).normalize();

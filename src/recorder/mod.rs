@@ -5,23 +5,28 @@
 //! checks it ([`row_check`]) and every accepted line is appended to the log, flushed and
 //! synced before the next is read ([`recording`]), so that a crash or a dropped
 //! connection loses nothing received; `seq` makes a resent row be written once. The
-//! recorder answers `# locate:` requests ([`locate_answer`]) and shows progress
+//! recorder answers `# locate:` requests ([`locate_answer`]), with `--plan` the
+//! `# next:` requests of planned groups ([`next_answer`]), and shows progress
 //! ([`progress`]).
 
 pub mod header;
 pub mod locate_answer;
 mod locate_request;
+pub mod next_answer;
+mod next_request;
 pub mod progress;
 pub mod recording;
 mod resume;
 pub mod row_check;
 
 use crate::error::{Error, Result};
+use next_answer::PlanContext;
 use progress::Output;
-use recording::{Action, Connection, Recording};
+use recording::{Action, Connection, Recording, comment_body};
 use std::io::{BufRead, BufReader, ErrorKind, Read, Write};
 use std::net::{TcpListener, TcpStream};
 use std::path::PathBuf;
+use std::sync::Arc;
 use std::time::Duration;
 
 /// How to record.
@@ -35,6 +40,9 @@ pub struct RecordOptions {
     pub quiet: bool,
     /// Progress on stderr instead of stdout (when stdout is to hold a JSON report).
     pub progress_to_stderr: bool,
+    /// With `--plan SCENARIO`: what `# next:` requests are planned with (`None`: they
+    /// are refused).
+    pub plan: Option<Arc<PlanContext>>,
 }
 
 /// What a finished recording holds.
@@ -107,7 +115,7 @@ pub fn record(
             .peer_addr()
             .map_or("?".to_string(), |a| a.to_string());
         out.event(&format!("connection from {peer}"));
-        match serve(&mut rec, stream, listener, &out)? {
+        match serve(&mut rec, stream, listener, options.plan.as_deref(), &out)? {
             Ended::Run => break,
             Ended::Dropped => out.event(&format!(
                 "connection from {peer} closed: {} touches recorded; waiting for the program to reconnect",
@@ -136,6 +144,7 @@ fn serve(
     rec: &mut Recording,
     stream: TcpStream,
     listener: &TcpListener,
+    plan: Option<&PlanContext>,
     out: &Output,
 ) -> Result<Ended> {
     let _ = stream.set_nonblocking(false);
@@ -190,7 +199,17 @@ fn serve(
             ));
             continue;
         };
-        match rec.handle(&text, &mut conn, out)? {
+        let next = comment_body(&text)
+            .and_then(|b| b.strip_prefix("next:"))
+            .filter(|_| conn.header_seen);
+        let action = match next {
+            Some(request) => {
+                rec.line += 1;
+                rec.next(request, plan, out)
+            }
+            None => rec.handle(&text, &mut conn, out)?,
+        };
+        match action {
             Action::Continue => {}
             Action::Reply(r) => {
                 if writer

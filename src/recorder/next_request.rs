@@ -1,0 +1,85 @@
+//! The answer to a `# next: stylus=S group=G` request of the run being recorded
+//! (`tcpcal record --plan`): the group's rows received so far, planned by
+//! [`super::next_answer`]. Deterministic from the recorded rows, so a reconnect that
+//! resends them gets the same answers.
+
+use super::header::Header;
+use super::next_answer::{NextAnswer, PlanContext};
+use super::progress::Output;
+use super::recording::{Action, Recording, item, three};
+use super::row_check::check_row;
+use crate::math::{Mat3, Vec3};
+use crate::program::units::Target;
+
+impl Recording {
+    /// Answers `# next:{request}` with `plan` (`None`: not recording with `--plan`, refused).
+    pub(super) fn next(&self, request: &str, plan: Option<&PlanContext>, out: &Output) -> Action {
+        let answer = self.next_answer(request, plan);
+        let target = self.target();
+        let reply = answer.reply(target);
+        match &answer {
+            NextAnswer::Refused(why) => {
+                out.warn(&format!("next target refused, answered {reply}: {why}"));
+            }
+            NextAnswer::Done => out.event(&format!("`# next:{request}`: group done, answered (0)")),
+            NextAnswer::Move { .. } => {}
+        }
+        Action::Reply(reply)
+    }
+
+    fn next_answer(&self, request: &str, plan: Option<&PlanContext>) -> NextAnswer {
+        let Some(plan) = plan else {
+            return NextAnswer::Refused(
+                "a `# next:` request, but the recorder was not started with --plan SCENARIO".into(),
+            );
+        };
+        let (Some(stylus), Some(group)) = (item(request, "stylus"), item(request, "group")) else {
+            return NextAnswer::Refused(format!(
+                "`# next:{request}`: expected stylus=NAME group=LABEL"
+            ));
+        };
+        let Some(header) = self.header.as_ref() else {
+            return NextAnswer::Refused("a `# next:` request before the header".into());
+        };
+        let rows = self.group_rows(header, stylus, group);
+        let located = self.located.get(stylus).and_then(|reply| {
+            three(reply.trim().trim_start_matches('(').trim_end_matches(')'))
+                .map(|c| c * header.unit.metres())
+        });
+        plan.answer(stylus, group, &rows, located)
+    }
+
+    /// The flange poses of the recorded rows of `stylus`'s group `group`, in `seq` order.
+    fn group_rows(&self, header: &Header, stylus: &str, group: &str) -> Vec<(Vec3, Mat3)> {
+        let mut seqs: Vec<&u64> = self.rows.keys().collect();
+        seqs.sort();
+        seqs.into_iter()
+            .filter_map(|s| {
+                let text = &self.rows[s];
+                let f = header.split(text);
+                let field = |i: usize| f.get(i).map_or("", |x| x.trim());
+                if field(header.stylus) != stylus || field(header.group) != group {
+                    return None;
+                }
+                check_row(&self.comments, header, None, text)
+                    .ok()
+                    .map(|r| (r.position, r.rotation))
+            })
+            .collect()
+    }
+
+    /// The controller of the run (`target=` of its `# tcpcal-program:` line; UR when
+    /// it names none).
+    fn target(&self) -> Target {
+        self.comments
+            .iter()
+            .find_map(|c| {
+                c.trim()
+                    .strip_prefix('#')
+                    .and_then(|b| b.trim().strip_prefix("tcpcal-program:"))
+                    .and_then(|b| item(b, "target"))
+                    .and_then(Target::by_name)
+            })
+            .unwrap_or(Target::UrScript)
+    }
+}
