@@ -37,6 +37,7 @@ fn args(file: &Path, target: &str, transport: Option<&str>, locate: bool) -> Pro
         locate,
         max_shift_mm: None,
         transport: transport.map(Into::into),
+        plan: false,
     }
 }
 

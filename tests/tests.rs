@@ -25,6 +25,7 @@ mod probing;
 mod program;
 mod radius_auto;
 mod record;
+mod record_plan;
 mod reference_logs;
 mod robot;
 mod rotations;

@@ -47,6 +47,11 @@ pub struct ProgramArgs {
     /// datalist, rapid file.
     #[arg(long)]
     pub transport: Option<String>,
+    /// Plan the pattern's groups adaptively: after each touch the program asks
+    /// `tcpcal record --plan SCENARIO` for its next move (needs the scenario's
+    /// `[adaptive_probing]` and a socket; urscript only for now).
+    #[arg(long)]
+    pub plan: bool,
 }
 
 /// A usage error of flag `flag`.
@@ -118,6 +123,21 @@ pub fn program_spec(args: &ProgramArgs) -> Result<ProgramSpec> {
             ),
         ));
     }
+    if args.plan && target != Target::UrScript {
+        return Err(usage(
+            "--plan",
+            format!(
+                "planned (adaptive) programs are UR-only for now (--target urscript), not {}",
+                target.name()
+            ),
+        ));
+    }
+    if args.plan && transport != Transport::Socket {
+        return Err(usage(
+            "--plan",
+            "planned groups need the recorder's answers: use --transport socket".into(),
+        ));
+    }
     let max_shift = match args.max_shift_mm {
         None => DEFAULT_MAX_SHIFT,
         Some(v) if v.is_finite() && v > 0.0 => mm(v),
@@ -142,6 +162,19 @@ pub fn program_spec(args: &ProgramArgs) -> Result<ProgramSpec> {
         scenario.controller.approach_speed,
         args.locate,
     )?;
+    let planned_max = match (args.plan, scenario.procedure.adaptive) {
+        (false, _) => None,
+        (true, Some(a)) => Some(a.max_touches),
+        (true, None) => {
+            return Err(usage(
+                "--plan",
+                format!(
+                    "scenario {} has no [adaptive_probing] table (enabled): nothing to plan with",
+                    args.scenario.display()
+                ),
+            ));
+        }
+    };
     let styli = scenario
         .styli
         .iter()
@@ -158,10 +191,11 @@ pub fn program_spec(args: &ProgramArgs) -> Result<ProgramSpec> {
     let run_id = format!(
         "{:016x}",
         name_key(&format!(
-            "{text}\n{}\n{}\n{}\n{}:{}",
+            "{text}\n{}\n{}\n{}{}\n{}:{}",
             target.name(),
             transport.name(),
             args.locate,
+            if args.plan { " plan" } else { "" },
             args.host,
             args.port
         ))
@@ -179,6 +213,7 @@ pub fn program_spec(args: &ProgramArgs) -> Result<ProgramSpec> {
         styli,
         sphere_radius: scenario.scene.sphere_radius,
         max_shift,
+        planned_max,
     })
 }
 

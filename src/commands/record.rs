@@ -7,13 +7,13 @@ use crate::error::{Error, Result};
 use crate::math::mm;
 use crate::recorder::next_answer::PlanContext;
 use crate::recorder::{RecordOptions, record};
-use crate::scenario::Scenario;
-use std::sync::Arc;
 use crate::report::Failure;
+use crate::scenario::Scenario;
 use clap::Parser;
 use std::io::Write;
 use std::net::{SocketAddr, TcpListener};
 use std::path::PathBuf;
+use std::sync::Arc;
 
 /// The default address: loopback only.
 pub const DEFAULT_LISTEN: &str = "127.0.0.1:30002";

@@ -6,7 +6,8 @@
 //! - [`targets`]: the planned moves, from the simulator's own functions;
 //! - [`units`]: every controller's units and conventions;
 //! - [`locate`]: the locating fit the recorder answers with;
-//! - [`urscript`], [`krl`], [`rapid`]: the generators;
+//! - [`urscript`], [`krl`], [`rapid`]: the generators (`urscript_plan.rs`: URScript's
+//!   planned mode, `program --plan`);
 //! - [`krl_dat`]: the reader of a KUKA data list's captured poses.
 
 pub mod krl;
@@ -16,6 +17,7 @@ pub mod rapid;
 pub mod targets;
 pub mod units;
 pub mod urscript;
+mod urscript_plan;
 
 use crate::math::{Vec3, to_mm};
 use targets::ProgramPlan;
@@ -109,6 +111,9 @@ pub struct ProgramSpec {
     pub sphere_radius: f64,
     /// The bound on the located centre's distance from the planned one, metres.
     pub max_shift: f64,
+    /// `Some(max_touches)`: the pattern's groups are planned by the recorder
+    /// (`program --plan`), each at most this many touches; `None`: the fixed pattern.
+    pub planned_max: Option<usize>,
 }
 
 impl ProgramSpec {
@@ -141,7 +146,7 @@ impl ProgramSpec {
                 self.target.name(),
                 self.run_id
             ),
-            format!("# expected_touches={}", self.plan.touch_count()),
+            format!("# expected_touches={}", self.touch_capacity()),
             format!("# {radii}"),
         ]
     }
@@ -160,6 +165,25 @@ impl ProgramSpec {
             mm3(&self.plan.sphere_center),
             units::num(to_mm(self.max_shift))
         )
+    }
+
+    /// The touches the program announces: every planned touch, or with planned groups
+    /// the most they can take (locating touches plus `max_touches` per planned group).
+    pub fn touch_capacity(&self) -> usize {
+        match self.planned_max {
+            None => self.plan.touch_count(),
+            Some(max) => self
+                .plan
+                .groups
+                .iter()
+                .map(|g| if g.locate { g.moves.len() } else { max })
+                .sum(),
+        }
+    }
+
+    /// The `# next:` line of planned group `label` of stylus `name` (planned mode).
+    pub fn next_line(&self, name: &str, label: &str) -> String {
+        format!("# next: stylus={name} group={label}")
     }
 
     /// Whether the plan has a locating stage.

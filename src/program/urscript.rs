@@ -5,8 +5,8 @@
 //! (not `tool_contact()`, which is force-based). Touches go to the recorder over a
 //! socket; every captured row is kept and all are sent again after a reconnect.
 
-use super::ProgramSpec;
 use super::units::{join, num};
+use super::{ProgramSpec, urscript_plan};
 use std::fmt::Write as _;
 
 /// The operator's checklist of a UR program.
@@ -28,7 +28,7 @@ fn pose(p: &[f64; 3], r: &[f64]) -> String {
 pub fn generate(spec: &ProgramSpec) -> String {
     let target = spec.target;
     let plan = &spec.plan;
-    let n = plan.touch_count();
+    let n = spec.touch_capacity();
     let mut out = String::new();
     for line in spec.header_lines(CHECKLIST) {
         let _ = writeln!(out, "# {line}");
@@ -90,7 +90,13 @@ pub fn generate(spec: &ProgramSpec) -> String {
         "    halt\n",
         "  end\n",
     ));
+    if spec.planned_max.is_some() {
+        urscript_plan::globals(n, &mut out);
+    }
     out.push_str(FUNCTIONS);
+    if spec.planned_max.is_some() {
+        out.push_str(urscript_plan::FUNCTIONS);
+    }
     // The fixed lines of the protocol and the label of every row.
     out.push_str("  def send_preamble():\n");
     for line in spec.preamble() {
@@ -105,12 +111,30 @@ pub fn generate(spec: &ProgramSpec) -> String {
         target.header()
     );
     out.push_str("    return True\n  end\n");
-    row_labels(spec, &mut out);
+    if spec.planned_max.is_some() {
+        urscript_plan::labels(spec, |s| stylus_slot(spec, s), &mut out);
+    } else {
+        row_labels(spec, &mut out);
+    }
     locate_functions(spec, &mut out);
     out.push_str(CONNECT);
     out.push_str("  watcher = run probe_watch()\n  connect()\n");
+    if spec.planned_max.is_some() {
+        let ur_pose = |p: &crate::robot::Pose| {
+            pose(
+                &target.position(&p.translation),
+                &target.orientation(&p.rotation),
+            )
+        };
+        urscript_plan::body(spec, |s| stylus_slot(spec, s), ur_pose, &mut out);
+    }
+    let fixed = if spec.planned_max.is_some() {
+        &[][..]
+    } else {
+        &plan.groups[..]
+    };
     let mut seq = 0;
-    for group in &plan.groups {
+    for group in fixed {
         let _ = writeln!(
             out,
             "  # stylus `{}`, group {} ({}): configuration {}",

@@ -139,6 +139,18 @@ pub fn record(
     })
 }
 
+/// The `seq` of `text` when it is a row under the log's header (0 otherwise).
+fn row_seq(rec: &Recording, text: &str) -> u64 {
+    match (&rec.header, comment_body(text)) {
+        (Some(h), None) => h
+            .split(text)
+            .get(h.seq)
+            .and_then(|s| s.trim().parse().ok())
+            .unwrap_or(0),
+        _ => 0,
+    }
+}
+
 /// Serves one connection until it ends.
 fn serve(
     rec: &mut Recording,
@@ -154,6 +166,9 @@ fn serve(
     };
     let mut reader = BufReader::new(stream);
     let mut conn = Connection::default();
+    // The largest `seq` this connection sent: a `# next:` is planned from the rows up
+    // to it, so a request resent after a reconnect gets the answer it got before.
+    let mut last_seq = 0;
     rec.line = 0;
     let mut buf = Vec::new();
     loop {
@@ -205,9 +220,13 @@ fn serve(
         let action = match next {
             Some(request) => {
                 rec.line += 1;
-                rec.next(request, plan, out)
+                rec.next(request, plan, last_seq, out)
             }
-            None => rec.handle(&text, &mut conn, out)?,
+            None => {
+                let action = rec.handle(&text, &mut conn, out)?;
+                last_seq = last_seq.max(row_seq(rec, &text));
+                action
+            }
         };
         match action {
             Action::Continue => {}

@@ -86,7 +86,12 @@ impl NextAnswer {
             } => {
                 let mut v: Vec<f64> = target.position(&start.translation).to_vec();
                 v.extend(target.orientation(&start.rotation));
-                v.extend([direction.x, direction.y, direction.z, target.length(*search)]);
+                v.extend([
+                    direction.x,
+                    direction.y,
+                    direction.z,
+                    target.length(*search),
+                ]);
                 let items: Vec<String> = v.iter().map(|x| num(*x)).collect();
                 format!("({})", items.join(","))
             }
@@ -174,10 +179,13 @@ impl PlanContext {
             direction: planned.direction,
             search: standoff + SEARCH_BEYOND,
         };
-        let nominal_contact =
-            geometry.nominal_centre + planned.normal * geometry.nominal_radius;
+        let nominal_contact = geometry.nominal_centre + planned.normal * geometry.nominal_radius;
         let aim = (planned.contact - nominal_contact).norm();
-        let polar = planned.normal.dot(&geometry.pattern.pole).clamp(-1.0, 1.0).acos();
+        let polar = planned
+            .normal
+            .dot(&geometry.pattern.pole)
+            .clamp(-1.0, 1.0)
+            .acos();
         let problem = check_bounds(
             &answer,
             &rotation,

@@ -12,9 +12,17 @@ use crate::math::{Mat3, Vec3};
 use crate::program::units::Target;
 
 impl Recording {
-    /// Answers `# next:{request}` with `plan` (`None`: not recording with `--plan`, refused).
-    pub(super) fn next(&self, request: &str, plan: Option<&PlanContext>, out: &Output) -> Action {
-        let answer = self.next_answer(request, plan);
+    /// Answers `# next:{request}` with `plan` (`None`: not recording with `--plan`,
+    /// refused) from the group's recorded rows with `seq` up to `upto` (the last row the
+    /// connection sent).
+    pub(super) fn next(
+        &self,
+        request: &str,
+        plan: Option<&PlanContext>,
+        upto: u64,
+        out: &Output,
+    ) -> Action {
+        let answer = self.next_answer(request, plan, upto);
         let target = self.target();
         let reply = answer.reply(target);
         match &answer {
@@ -27,7 +35,7 @@ impl Recording {
         Action::Reply(reply)
     }
 
-    fn next_answer(&self, request: &str, plan: Option<&PlanContext>) -> NextAnswer {
+    fn next_answer(&self, request: &str, plan: Option<&PlanContext>, upto: u64) -> NextAnswer {
         let Some(plan) = plan else {
             return NextAnswer::Refused(
                 "a `# next:` request, but the recorder was not started with --plan SCENARIO".into(),
@@ -41,7 +49,7 @@ impl Recording {
         let Some(header) = self.header.as_ref() else {
             return NextAnswer::Refused("a `# next:` request before the header".into());
         };
-        let rows = self.group_rows(header, stylus, group);
+        let rows = self.group_rows(header, stylus, group, upto);
         let located = self.located.get(stylus).and_then(|reply| {
             three(reply.trim().trim_start_matches('(').trim_end_matches(')'))
                 .map(|c| c * header.unit.metres())
@@ -49,9 +57,16 @@ impl Recording {
         plan.answer(stylus, group, &rows, located)
     }
 
-    /// The flange poses of the recorded rows of `stylus`'s group `group`, in `seq` order.
-    fn group_rows(&self, header: &Header, stylus: &str, group: &str) -> Vec<(Vec3, Mat3)> {
-        let mut seqs: Vec<&u64> = self.rows.keys().collect();
+    /// The flange poses of the recorded rows of `stylus`'s group `group` with `seq` up
+    /// to `upto`, in `seq` order.
+    fn group_rows(
+        &self,
+        header: &Header,
+        stylus: &str,
+        group: &str,
+        upto: u64,
+    ) -> Vec<(Vec3, Mat3)> {
+        let mut seqs: Vec<&u64> = self.rows.keys().filter(|s| **s <= upto).collect();
         seqs.sort();
         seqs.into_iter()
             .filter_map(|s| {
