@@ -94,13 +94,13 @@ fn planned_program(log: &TouchLog) -> Vec<(String, bool)> {
     let joints = log.joints.as_ref().expect("the export has joints");
     for g in &log.groups {
         let stylus = &log.styli[g.stylus].name;
-        for i in g.start..g.end {
+        for (i, q) in joints.iter().enumerate().take(g.end).skip(g.start) {
             let row = ur_row(
                 i + 1,
                 (stylus, &g.label, g.kind.name()),
                 &log.positions[i],
                 &log.rotations[i],
-                &joints[i],
+                q,
             );
             msgs.push((row, false));
             if g.kind == TouchKind::Sphere {

@@ -241,7 +241,7 @@ fn check_bounds(
             to_mm(max_search)
         ));
     }
-    if !(aim <= max_aim) {
+    if aim.is_nan() || aim > max_aim {
         return Some(format!(
             "its contact is {:.6} mm from the planned sphere, more than the bound {:.6} mm (--max-aim-mm)",
             to_mm(aim),
