@@ -245,6 +245,16 @@ fn the_recorder_plans_the_adaptive_simulation_and_a_reconnect_gets_the_same_answ
             let rotation = tcpcal::math::rotvec_to_matrix(&Vec3::new(v[3], v[4], v[5]));
             let dr = (rotation - export.rotations[g.start]).abs().max();
             assert!(dr < 1e-3, "the group's orientation: {dr}");
+            // The simulated touch was made along the answered move: its flange position
+            // lies on the line from the answered start, within the search distance
+            // (off it by the probe's pretravel and noise only, microns).
+            let start = Vec3::new(v[0], v[1], v[2]);
+            let along = (export.positions[row] - start).dot(&d);
+            let off = to_mm((export.positions[row] - start - d * along).norm());
+            assert!(
+                (0.0..=v[9]).contains(&along) && off < 0.05,
+                "touch {row}: {along} m along the answered move, {off} mm off it"
+            );
         }
         answers.push(reply.clone());
         if i == drop_at {
