@@ -433,3 +433,50 @@ fn the_planned_urscript_asks_for_every_planned_groups_moves() {
             .contains("# next:")
     );
 }
+
+#[test]
+fn the_record_binary_with_plan_answers_a_whole_planned_run() {
+    let dir = temp_dir("record-plan-binary");
+    let (scenario, export) = setup(&dir);
+    let out = dir.join("recorded.csv");
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_tcpcal"))
+        .args(["record", "--listen", "127.0.0.1:0", "--quiet", "--out"])
+        .arg(&out)
+        .arg("--plan")
+        .arg(&scenario)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut stdout = BufReader::new(child.stdout.take().unwrap());
+    let mut first = String::new();
+    stdout.read_line(&mut first).unwrap();
+    let address = first
+        .strip_prefix("listening on ")
+        .and_then(|r| r.split_whitespace().next())
+        .unwrap_or_else(|| panic!("first line: {first}"))
+        .to_string();
+    let mut client = Client::connect(&address);
+    let mut done = 0;
+    for (line, wait) in planned_program(&export) {
+        if client.send(&line, wait).as_deref() == Some("(0)") {
+            done += 1;
+        }
+    }
+    drop(client);
+    let status = child.wait().unwrap();
+    let mut rest = String::new();
+    std::io::Read::read_to_string(&mut stdout, &mut rest).unwrap();
+    assert!(status.success(), "{rest}");
+    assert!(
+        rest.contains(&format!("{} touches recorded", export.len())),
+        "{rest}"
+    );
+    let spheres = export
+        .groups
+        .iter()
+        .filter(|g| g.kind == TouchKind::Sphere)
+        .count();
+    assert_eq!(done, spheres, "one (0) per planned group");
+    assert_same_as_export(&out, &export);
+}

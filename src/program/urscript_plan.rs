@@ -159,7 +159,11 @@ pub(super) fn body(
             }
             let _ = writeln!(out, "  ask_locate({}, True)", slot(&group.stylus));
         } else {
-            let _ = writeln!(out, "  # {}", spec.next_line(&group.stylus, &group.label));
+            let _ = writeln!(
+                out,
+                "  # the pole touch, then after each touch the recorder is asked `{}`",
+                spec.next_line(&group.stylus, &group.label)
+            );
             out.push_str(&call(first, "tcpcal_planned_group"));
         }
     }
