@@ -480,3 +480,32 @@ fn the_record_binary_with_plan_answers_a_whole_planned_run() {
     assert_eq!(done, spheres, "one (0) per planned group");
     assert_same_as_export(&out, &export);
 }
+
+#[test]
+fn a_run_of_another_scenario_is_refused_its_next_moves() {
+    let dir = temp_dir("record-plan-other");
+    let (scenario, export) = setup(&dir);
+    let out = dir.join("recorded.csv");
+    let (address, recorder) = start(&out, context(&scenario, mm(2.0)));
+    let mut client = Client::connect(&address);
+    let msgs = planned_program(&export);
+    let other = msgs[0].0.replace("scenario=plan", "scenario=other");
+    client.send(&other, false);
+    let mut replies = Vec::new();
+    for (line, wait) in &msgs[1..] {
+        if let Some(r) = client.send(line, *wait) {
+            replies.push(r);
+        }
+    }
+    drop(client);
+    let summary = recorder.join().unwrap().expect("the recording ends");
+    assert_eq!(
+        summary.recorded,
+        export.len(),
+        "the rows are still recorded"
+    );
+    assert!(
+        !replies.is_empty() && replies.iter().all(|r| r == "(-1)"),
+        "{replies:?}"
+    );
+}

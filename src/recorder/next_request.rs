@@ -46,6 +46,14 @@ impl Recording {
                 "`# next:{request}`: expected stylus=NAME group=LABEL"
             ));
         };
+        if let Some(named) = self.program_item("scenario") {
+            if named != plan.scenario_name {
+                return NextAnswer::Refused(format!(
+                    "the program was generated for scenario `{named}`, the recorder plans with `{}` (--plan)",
+                    plan.scenario_name
+                ));
+            }
+        }
         let Some(header) = self.header.as_ref() else {
             return NextAnswer::Refused("a `# next:` request before the header".into());
         };
@@ -86,15 +94,18 @@ impl Recording {
     /// The controller of the run (`target=` of its `# tcpcal-program:` line; UR when
     /// it names none).
     fn target(&self) -> Target {
-        self.comments
-            .iter()
-            .find_map(|c| {
-                c.trim()
-                    .strip_prefix('#')
-                    .and_then(|b| b.trim().strip_prefix("tcpcal-program:"))
-                    .and_then(|b| item(b, "target"))
-                    .and_then(Target::by_name)
-            })
+        self.program_item("target")
+            .and_then(Target::by_name)
             .unwrap_or(Target::UrScript)
+    }
+
+    /// Item `key=` of the run's `# tcpcal-program:` line.
+    fn program_item(&self, key: &str) -> Option<&str> {
+        self.comments.iter().find_map(|c| {
+            c.trim()
+                .strip_prefix('#')
+                .and_then(|b| b.trim().strip_prefix("tcpcal-program:"))
+                .and_then(|b| item(b, key))
+        })
     }
 }
