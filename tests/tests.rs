@@ -20,6 +20,7 @@ mod identification;
 mod identification_study;
 mod identified_robot;
 mod identify_cli;
+mod jacobian_lu;
 mod outliers;
 mod probing;
 mod program;

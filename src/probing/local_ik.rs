@@ -8,8 +8,8 @@
 //! substitution. Both fall back to the robot's general solver when the shortcut does not
 //! converge or leaves the joint limits, so the answer never depends on the shortcut.
 
-use crate::math::{Lu6, Vec3, Vec6};
-use crate::robot::{IkError, Joints, Pose, Robot};
+use crate::math::{Vec3, Vec6};
+use crate::robot::{IkError, JacobianLu, Joints, Pose, Robot};
 
 /// Newton iterations before falling back to the general solver.
 const MAX_STEPS: usize = 6;
@@ -59,7 +59,7 @@ pub fn inverse_near(robot: &Robot, target: &Pose, near: &Joints) -> Result<Joint
             }
             break;
         }
-        let Some(step) = jacobian.lu().solve(&e) else {
+        let Some(step) = JacobianLu::new(&jacobian).solve(&e) else {
             break;
         };
         if step.amax() > MAX_STEP {
@@ -80,14 +80,14 @@ pub fn inverse_near(robot: &Robot, target: &Pose, near: &Joints) -> Result<Joint
 #[derive(Clone)]
 pub struct LocalIk<'a> {
     robot: &'a Robot,
-    lu: Lu6,
+    lu: JacobianLu,
 }
 
 impl<'a> LocalIk<'a> {
     /// The factorised nominal Jacobian at joints `q`; `None` at a singularity.
     pub fn at(robot: &'a Robot, q: &Joints) -> Option<Self> {
         let (_, jacobian) = robot.nominal.forward_with_jacobian(q);
-        let lu = jacobian.lu();
+        let lu = JacobianLu::new(&jacobian);
         lu.is_invertible().then_some(LocalIk { robot, lu })
     }
 

@@ -16,6 +16,7 @@ pub mod ik_error;
 pub mod ik_ur;
 pub mod ik_ur_near;
 pub mod ik_ur_nearest;
+pub mod jacobian_lu;
 pub mod model;
 pub mod pose;
 pub mod ur_kinematics_yaml;
@@ -34,6 +35,7 @@ pub use ik_ur_near::{
     NEAR_UR_TILT_RAD, NEAR_UR_TRANSLATION_M, UrDeviation, solve_near_ur_within_limits,
 };
 pub use ik_ur_nearest::{BranchFilter, nearest_ur_taken, nearest_ur_within_limits};
+pub use jacobian_lu::JacobianLu;
 pub use model::{LinkCollider, LinkInertial, Primitive, RobotModel};
 pub use pose::Pose;
 pub use ur_kinematics_yaml::ur_kinematics_yaml;
