@@ -30,6 +30,9 @@ impl JacobianLu {
     /// Factorises `matrix` with partial pivoting. A column without a non-zero entry on or
     /// below the diagonal is skipped (as nalgebra does); the result is then not
     /// invertible.
+    // Index loops over the fixed size: LLVM unrolls them (the iterator forms cost 0.4 % of
+    // a study more).
+    #[allow(clippy::needless_range_loop)]
     pub fn new(matrix: &Mat6) -> Self {
         let mut a: [[f64; N]; N] = matrix.data.0;
         let mut swaps = [(0u8, 0u8); N];
@@ -37,8 +40,8 @@ impl JacobianLu {
         for i in 0..N {
             let mut pivot = i;
             let mut largest = a[i][i].abs();
-            for (r, value) in a[i].iter().enumerate().skip(i + 1) {
-                let magnitude = value.abs();
+            for r in i + 1..N {
+                let magnitude = a[i][r].abs();
                 if magnitude > largest {
                     largest = magnitude;
                     pivot = r;
@@ -56,8 +59,8 @@ impl JacobianLu {
                 }
             }
             let inverse = 1.0 / diagonal;
-            for value in a[i].iter_mut().skip(i + 1) {
-                *value *= inverse;
+            for r in i + 1..N {
+                a[i][r] *= inverse;
             }
             let multipliers = a[i];
             for column in a.iter_mut().skip(i + 1) {
