@@ -385,7 +385,8 @@ fn located_center_recovers_the_sphere_from_one_orientation() {
         .collect();
     let found = located_center(&flange, &rotation, &tcp, rho).expect("located");
     assert!((found.center - center).norm() < 1e-12, "{:?}", found.center);
-    assert!((found.free_radius - rho).abs() < 1e-9);
+    assert!((found.free.expect("free-radius fit").radius - rho).abs() < 1e-9);
+    assert!(found.rms < 1e-12, "{}", found.rms);
     let nominal = center - Vec3::new(0.002, 0.0, 0.0);
     assert!(check_shift(&found.center, &nominal, 0.005).is_ok());
     assert!(check_shift(&found.center, &nominal, 0.001).is_err());

@@ -10,7 +10,7 @@
 
 use crate::calibration::sphere_fit_geometric::{fit_geometric, fit_known_radius};
 use crate::error::{Error, Result};
-use crate::math::{Mat3, Vec3};
+use crate::math::{Mat3, Vec3, to_mm};
 
 /// The default bound on the located centre's distance from the nominal one, metres.
 ///
@@ -24,33 +24,51 @@ pub const DEFAULT_MAX_SHIFT: f64 = 5e-3;
 /// The fewest locating touches that determine a centre with a check.
 pub const MIN_LOCATE_TOUCHES: usize = 4;
 
+/// The free-radius fit of the locating touches: the check on the located centre.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FreeRadiusFit {
+    /// The fitted radius, metres (about the sphere plus ball radius; pretravel shrinks
+    /// it by micrometres).
+    pub radius: f64,
+    /// RMS distance of the flange positions from the free-radius sphere, metres.
+    pub rms: f64,
+}
+
 /// What the locating fit found.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LocatedCenter {
-    /// The sphere centre, base frame, metres.
+    /// The sphere centre, base frame, metres: `fitted + R·tcp`.
     pub center: Vec3,
-    /// The radius of the free-radius fit of the flange positions, metres (the check:
-    /// about the sphere plus ball radius).
-    pub free_radius: f64,
-    /// RMS residual of the known-radius fit, metres.
+    /// RMS distance of the flange positions from the known-radius sphere, metres.
     pub rms: f64,
+    /// The free-radius fit of the same positions (the check on the radius); `None`
+    /// when it does not converge although the known-radius fit did.
+    pub free: Option<FreeRadiusFit>,
 }
 
 /// The sphere centre from the locating touches: flange positions `flange` (base frame,
 /// metres) recorded at one flange orientation `rotation` by a stylus with nominal ball
 /// centre `tcp` (flange frame, metres), on a sphere of radius `radius` (sphere plus ball
-/// radius, metres).
+/// radius, metres). The one locating fit of the project: the recorder answers a
+/// `# locate:` request with it and the simulator locates with it.
 ///
 /// # Errors
-/// [`Error::Degenerate`] with fewer than [`MIN_LOCATE_TOUCHES`] positions, when a fit
-/// fails, or when the free radius differs from `radius` by more than half of it (the
-/// touches are not on one sphere).
+/// [`Error::Degenerate`] when `radius` is not a positive number, with fewer than
+/// [`MIN_LOCATE_TOUCHES`] positions, when the known-radius fit fails (coplanar
+/// touches), or when the free radius differs from `radius` by more than half of it (the
+/// touches are not on one sphere); [`Error::NotConverged`] when the known-radius fit
+/// does not settle.
 pub fn located_center(
     flange: &[Vec3],
     rotation: &Mat3,
     tcp: &Vec3,
     radius: f64,
 ) -> Result<LocatedCenter> {
+    if !(radius.is_finite() && radius > 0.0) {
+        return Err(Error::degenerate_data(format!(
+            "the locating fit needs a positive radius (sphere + ball), got {radius} m"
+        )));
+    }
     if flange.len() < MIN_LOCATE_TOUCHES {
         return Err(Error::degenerate_data(format!(
             "locating needs at least {MIN_LOCATE_TOUCHES} touches, got {}",
@@ -58,24 +76,23 @@ pub fn located_center(
         )));
     }
     let known = fit_known_radius(flange, radius)?;
-    let free = fit_geometric(flange)?;
-    if (free.sphere.radius - radius).abs() > 0.5 * radius {
-        return Err(Error::degenerate_data(format!(
-            "the locating touches are not on one sphere: free-radius fit {:.3} mm, expected {:.3} mm",
-            free.sphere.radius * 1e3,
-            radius * 1e3
-        )));
+    let free = fit_geometric(flange).ok().map(|f| FreeRadiusFit {
+        radius: f.sphere.radius,
+        rms: f.sphere.rms(flange),
+    });
+    if let Some(f) = free {
+        if (f.radius - radius).abs() > 0.5 * radius {
+            return Err(Error::degenerate_data(format!(
+                "the locating touches are not on one sphere: free-radius fit {:.3} mm, expected {:.3} mm",
+                to_mm(f.radius),
+                to_mm(radius)
+            )));
+        }
     }
-    let rms = (flange
-        .iter()
-        .map(|p| ((p - known.sphere.center).norm() - radius).powi(2))
-        .sum::<f64>()
-        / flange.len() as f64)
-        .sqrt();
     Ok(LocatedCenter {
         center: known.sphere.center + rotation * tcp,
-        free_radius: free.sphere.radius,
-        rms,
+        rms: known.sphere.rms(flange),
+        free,
     })
 }
 

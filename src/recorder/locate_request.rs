@@ -1,11 +1,12 @@
 //! The answer to a `# locate:` request of the run being recorded (protocol v1, step 4):
-//! the rows of `kind=locate` received so far, fitted by [`super::locate_answer`].
+//! the rows of `kind=locate` received so far, fitted by the project's one locating fit,
+//! [`crate::program::locate::located_center`] (the simulator's too).
 
-use super::locate_answer::located_center;
 use super::progress::Output;
 use super::recording::{Action, Recording, item, three};
 use crate::error::Result;
 use crate::math::{Mat3, Vec3, mm, nearest_rotation, to_mm};
+use crate::program::locate::located_center;
 
 impl Recording {
     /// Answers `# locate: stylus=NAME tcp_mm=X,Y,Z nominal_mm=X,Y,Z max_shift_mm=M`.
@@ -61,21 +62,19 @@ impl Recording {
         let unit = self.header.as_ref().map(|h| h.unit).unwrap_or_default();
         let c = located.center / unit.metres();
         let reply = format!("({},{},{})", c.x, c.y, c.z);
-        let free = located
-            .free
-            .map_or("no free-radius fit".into(), |(r, rms)| {
-                format!(
-                    "free-radius fit radius {:.4} mm (fixed {:.4} mm), rms {:.4} mm",
-                    to_mm(r),
-                    to_mm(radius),
-                    to_mm(rms)
-                )
-            });
+        let free = located.free.map_or("no free-radius fit".into(), |f| {
+            format!(
+                "free-radius fit radius {:.4} mm (fixed {:.4} mm), rms {:.4} mm",
+                to_mm(f.radius),
+                to_mm(radius),
+                to_mm(f.rms)
+            )
+        });
         out.event(&format!(
             "located the sphere with stylus `{stylus}` ({} touches): {reply}, {:.4} mm from the nominal; fixed-radius rms {:.4} mm; {free}",
             positions.len(),
             to_mm(shift),
-            to_mm(located.rms_fixed)
+            to_mm(located.rms)
         ));
         let note = format!(
             "# located: stylus={stylus} center_mm={},{},{} reply={reply}",

@@ -5,11 +5,11 @@
 //! checks it ([`row_check`]) and every accepted line is appended to the log, flushed and
 //! synced before the next is read ([`recording`]), so that a crash or a dropped
 //! connection loses nothing received; `seq` makes a resent row be written once. The
-//! recorder answers `# locate:` requests ([`locate_answer`]) and shows progress
+//! recorder answers `# locate:` requests with [`crate::program::locate::located_center`]
+//! (the simulator's locating fit too) and shows progress
 //! ([`progress`]).
 
 pub mod header;
-pub mod locate_answer;
 mod locate_request;
 pub mod progress;
 pub mod recording;
