@@ -705,3 +705,37 @@ fn a_last_line_cut_by_a_crash_is_removed_and_sent_again() {
         format!("{run}\n{header}\n{}\n{}\n# end\n", rows[0], rows[1])
     );
 }
+
+/// `tools/play_log.py` (the player a user tests a recorder setup with) plays the
+/// simulator's export through a dropped connection and a full resend; the recorded log
+/// equals the export and `--calibrate` runs on it. Skipped (with a note) when `python3`
+/// is not installed.
+#[test]
+fn the_python_player_records_the_export_through_a_drop() {
+    let python = Command::new("python3").arg("--version").output();
+    if !python.map(|o| o.status.success()).unwrap_or(false) {
+        eprintln!("python3 not found: tools/play_log.py not tested");
+        return;
+    }
+    let dir = temp_dir("record-play-log");
+    let (path, log) = export(&dir);
+    let out = dir.join("recorded.csv");
+    let mut recorder = Recorder::start(&out, &["--calibrate", "--tcp-format", "ur"]);
+    let player = Command::new("python3")
+        .arg(Path::new(env!("CARGO_MANIFEST_DIR")).join("tools/play_log.py"))
+        .arg(&path)
+        .args(["--to", &recorder.address, "--drop-after", "30"])
+        .output()
+        .expect("run tools/play_log.py");
+    let (_, player_err) = text(&player);
+    assert!(player.status.success(), "play_log.py failed: {player_err}");
+    assert!(player_err.contains("dropped the connection after 30 rows"));
+    recorder.wait_for("72 touches recorded of 72 expected, 30 resent rows");
+    let (status, stdout, stderr) = recorder.finish();
+    assert!(status.success(), "{stdout}\n{stderr}");
+    assert!(
+        stdout.contains("main   p[-0.00187, -0.000023, 0.389313, 0, 0, 0]"),
+        "{stdout}"
+    );
+    assert_same_as_export(&out, &log);
+}
