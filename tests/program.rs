@@ -697,3 +697,52 @@ fn what_each_program_sends_is_a_touch_log_the_reader_takes() {
         }
     }
 }
+
+/// `tcpcal simulate` places the true sphere as the study's trial 0 does
+/// (`sphere.placement_uncertainty_mm`), writes no pin rows when `pin.enabled = false`,
+/// and states the pattern error: with the locating stage of `cell_example.toml` it is
+/// micrometres although the sphere is about a millimetre from `center_mm`; without it,
+/// the whole placement error.
+#[test]
+fn simulate_places_the_sphere_and_reports_the_pattern_error_with_and_without_locating() {
+    let dir = temp_dir("program-simulate-placement");
+    let located = scenario("cell_example.toml");
+    let text_of = |s: &Path, name: &str| {
+        let out = dir.join(name);
+        let message = tcpcal::commands::simulate::simulate(s, &out, Some(7)).expect("simulate");
+        let log = tcpcal::touchlog::read_touch_log(&out).expect("reads");
+        (message, log)
+    };
+    let error_of = |message: &str| -> f64 {
+        let line = message
+            .lines()
+            .find(|l| l.starts_with("pattern of stylus `main`"))
+            .unwrap_or_else(|| panic!("{message}"));
+        line.rsplit(", ")
+            .next()
+            .and_then(|t| t.trim_end_matches(" mm").parse().ok())
+            .unwrap_or_else(|| panic!("{line}"))
+    };
+    let (message, log) = text_of(&located, "located.csv");
+    let planned = Vec3::new(0.245, 0.908, 0.284);
+    let truth = log.truth.sphere_center.expect("truth");
+    let placement = (truth - planned).norm() * 1e3;
+    assert!(placement > 0.3, "the sphere was not placed: {placement} mm");
+    assert!(
+        log.groups.iter().all(|g| g.label.parse::<u32>().is_ok()),
+        "pin rows"
+    );
+    assert!(error_of(&message) < 0.05, "{message}");
+    let unlocated = dir.join("unlocated.toml");
+    let body = std::fs::read_to_string(&located)
+        .unwrap()
+        .replace("locate = true", "locate = false");
+    std::fs::write(&unlocated, body).unwrap();
+    let (message, log) = text_of(&unlocated, "unlocated.csv");
+    assert_eq!(
+        log.truth.sphere_center,
+        Some(truth),
+        "same placement stream"
+    );
+    assert!((error_of(&message) - placement).abs() < 1e-3, "{message}");
+}

@@ -2,6 +2,7 @@
 //! calibration's raw touches, in the touch-log format, with the truth beside them.
 
 use crate::error::{Error, Result};
+use crate::math::{Vec3, to_mm};
 use crate::probing::simulate::{CalibrationKinds, simulate_calibration};
 use crate::probing::streams::TrialStreams;
 use crate::probing::touch::ProbingModels;
@@ -33,21 +34,25 @@ pub fn simulate(scenario_file: &Path, export: &Path, seed: Option<u64>) -> Resul
     let seed = scenario.seed;
     // The streams of trial 0 of a study with this seed: the same robot and touches.
     let streams = TrialStreams::new(seed, 0);
-    let world = scenario.trial_world(&mut streams.robot())?;
+    let nominal_world = scenario.trial_world(&mut streams.robot())?;
+    // The true sphere placed as the study's trial 0 places it (`placement_uncertainty_mm`).
+    let placed =
+        nominal_world.with_sphere_placed(scenario.placement_offset(&mut streams.placement()))?;
+    let world = placed.as_ref().unwrap_or(&nominal_world);
     // An exported log carries the recorded joint angles.
     let models = ProbingModels {
         record_joints: true,
         ..ProbingModels::from(&scenario)
     };
     let sim = simulate_calibration(
-        &world,
+        world,
         &scenario.procedure,
         &models,
         &scenario.operator,
         &scenario.styli,
         CalibrationKinds {
             sphere: true,
-            pin: true,
+            pin: scenario.pin_enabled,
         },
         &streams.calibration(0),
     )?;
@@ -65,6 +70,10 @@ pub fn simulate(scenario_file: &Path, export: &Path, seed: Option<u64>) -> Resul
         scenario.name,
         scenario_file.display()
     ));
+    let pattern = pattern_lines(&sim.pattern_centers, world.scene.sphere_center);
+    for line in &pattern {
+        log.comments.push(format!(" {line}"));
+    }
     for f in &sim.faults {
         log.comments.push(format!(" fault (not in the log): {f}"));
     }
@@ -79,8 +88,33 @@ pub fn simulate(scenario_file: &Path, export: &Path, seed: Option<u64>) -> Resul
         count(log.groups.len(), "group", "groups"),
         scenario.name
     );
+    for line in &pattern {
+        out.push_str(line);
+        out.push('\n');
+    }
     for f in &sim.faults {
         out.push_str(&format!("fault: {f}\n"));
     }
     Ok(out)
+}
+
+/// Per stylus, where its pattern was planned and its pattern error (planned minus true
+/// centre, mm): the sphere-placement error a locating stage removes.
+fn pattern_lines(centers: &[(String, Vec3)], truth: Vec3) -> Vec<String> {
+    centers
+        .iter()
+        .map(|(name, c)| {
+            let e = c - truth;
+            format!(
+                "pattern of stylus `{name}` planned about ({:.4}, {:.4}, {:.4}) mm: pattern error (planned - true centre) ({:.4}, {:.4}, {:.4}) mm, {:.4} mm",
+                to_mm(c.x),
+                to_mm(c.y),
+                to_mm(c.z),
+                to_mm(e.x),
+                to_mm(e.y),
+                to_mm(e.z),
+                to_mm(e.norm())
+            )
+        })
+        .collect()
 }

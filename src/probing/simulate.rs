@@ -33,6 +33,10 @@ pub struct SimulatedCalibration {
     /// Groups (and pin alignments) at which the arm had to change its configuration: no
     /// solution on the configuration it held was within the joint limits.
     pub configuration_changes: Vec<String>,
+    /// Per stylus of `styli` (its name), the sphere centre its pattern was planned
+    /// about, base frame, metres: the located centre after a locating stage, else the
+    /// planned one. Minus the true centre it is the pattern error.
+    pub pattern_centers: Vec<(String, Vec3)>,
 }
 
 /// Simulates one calibration of `styli` (indices into the world's tool), every touch
@@ -69,6 +73,7 @@ pub fn simulate_calibration(
         faults: Vec::new(),
         configuration_changes: Vec::new(),
     };
+    let mut pattern_centers = Vec::with_capacity(styli.len());
     for &k in styli {
         let mut sphere_arm = HeldPose::at(procedure.ik_seed);
         let mut pin_arm = HeldPose::at(procedure.ik_seed);
@@ -89,6 +94,10 @@ pub fn simulate_calibration(
             None => None,
         };
         let sphere_world = located_world.as_ref().unwrap_or(world);
+        pattern_centers.push((
+            world.tool.styli[k].name.clone(),
+            sphere_world.scene.planned_center(),
+        ));
         for group in 0..procedure.orientations.len() {
             if kinds.sphere {
                 recorder.sphere_group(sphere_world, k, group, &mut sphere_arm)?;
@@ -123,6 +132,7 @@ pub fn simulate_calibration(
     Ok(SimulatedCalibration {
         log,
         faults: recorder.faults,
+        pattern_centers,
         configuration_changes: recorder.configuration_changes,
     })
 }

@@ -250,18 +250,11 @@ impl<'a> TrialContext<'a> {
         };
         // The true sphere, placed away from the planned one (three draws whatever σ).
         let placement = s.placement_offset(&mut streams.placement());
-        let placed = if placement == crate::math::Vec3::zeros() {
-            None
-        } else {
-            let mut scene = worlds.main.scene;
-            scene.planned_sphere_center = Some(scene.planned_center());
-            scene.sphere_center += placement;
-            match World::new(worlds.main.robot.clone(), worlds.main.tool.clone(), scene) {
-                Ok(w) => Some(w),
-                Err(e) => {
-                    outcome.error = Some(e.to_string());
-                    return outcome;
-                }
+        let placed = match worlds.main.with_sphere_placed(placement) {
+            Ok(w) => w,
+            Err(e) => {
+                outcome.error = Some(e.to_string());
+                return outcome;
             }
         };
         let world = placed.as_ref().unwrap_or(&worlds.main);

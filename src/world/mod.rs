@@ -16,6 +16,7 @@ mod analytic_cast;
 mod bounds;
 mod contact;
 mod parts;
+mod placement;
 mod pose_check;
 mod scene;
 mod scene_file;
