@@ -1365,3 +1365,39 @@ fn a_shard_leaves_the_gates_to_merge() {
     assert_eq!(o.status.code(), Some(1), "{stdout}{err}");
     assert!(stdout.contains("FAIL regression gate"), "{stdout}");
 }
+
+/// `pattern_error_mm` is in `summary.json` when the sphere is placed and located
+/// (`scenarios/cell_example.toml`: σ = 1 mm, locating on; its kinematics are exact, so
+/// the located pattern is within tens of micrometres), and absent when every value is 0
+/// (`scenarios/exact.toml`: nothing placed or located).
+#[test]
+fn pattern_error_is_reported_when_the_sphere_is_placed_and_located() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
+    let dir = temp_dir("pattern-error");
+    let summary = |name: &str| -> serde_json::Value {
+        let out_dir = dir.join(name);
+        let out = tcpcal(&[
+            "run",
+            root.join(format!("{name}.toml")).to_str().unwrap(),
+            "--trials",
+            "10",
+            "--quiet",
+            "--out",
+            out_dir.to_str().unwrap(),
+        ]);
+        assert!(out.status.success(), "{:?}", text(&out));
+        serde_json::from_str(&std::fs::read_to_string(out_dir.join("summary.json")).unwrap())
+            .unwrap()
+    };
+    let located = summary("cell_example");
+    let e = &located["methods"]["joint"]["main"]["pattern_error_mm"];
+    assert_eq!(e["count"].as_u64(), Some(40), "{e}");
+    let mean = e["mean"].as_f64().unwrap();
+    assert!(mean > 0.0 && mean < 0.1, "{e}");
+    let exact = summary("exact");
+    assert!(
+        exact["methods"]["joint"]["main"]
+            .get("pattern_error_mm")
+            .is_none()
+    );
+}

@@ -71,6 +71,10 @@ pub fn summary_json(scenario: &str, run: &StudyRun, gates: &[GateResult], timing
                     o[metric.name()] = full(set.statistic(metric), trials);
                 }
             }
+            // Every calibration records it; all 0 unless the sphere is placed or located.
+            if set.pattern_error_mm.count() > 0 && set.pattern_error_mm.max() > 0.0 {
+                o[Metric::PatternError.name()] = full(&set.pattern_error_mm, trials);
+            }
             if set.adaptive_calibrations > 0 {
                 o[Metric::TouchesPerCalibration.name()] =
                     full(&set.touches_per_calibration, trials);

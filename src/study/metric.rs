@@ -60,11 +60,17 @@ pub enum Metric {
     /// `touches_per_calibration`: sphere touches a calibration of the stylus used (a
     /// count, not millimetres; adaptive probing varies it).
     TouchesPerCalibration,
+    /// `pattern_error_mm`: |the centre a stylus's pattern was planned about − the true
+    /// sphere centre| (the located centre with `procedure.locate`, else `center_mm`), one
+    /// value per calibration; 0 unless the sphere is placed
+    /// (`sphere.placement_uncertainty_mm` > 0) or located. In `summary.json` when not
+    /// all 0.
+    PatternError,
 }
 
 impl Metric {
     /// Every metric, in the order error messages and the documentation list them.
-    pub const ALL: [Metric; 19] = [
+    pub const ALL: [Metric; 20] = [
         Metric::TrueError,
         Metric::ToolFileError,
         Metric::ErrorX,
@@ -84,6 +90,7 @@ impl Metric {
         Metric::LengthErrorSigned,
         Metric::ToolPointError,
         Metric::TouchesPerCalibration,
+        Metric::PatternError,
     ];
 
     /// The name in files and reports (`true_error_mm`).
@@ -108,6 +115,7 @@ impl Metric {
             Metric::LengthErrorSigned => "length_error_signed_mm",
             Metric::ToolPointError => "tool_point_error_mm",
             Metric::TouchesPerCalibration => "touches_per_calibration",
+            Metric::PatternError => "pattern_error_mm",
         }
     }
 

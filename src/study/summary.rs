@@ -56,6 +56,10 @@ pub struct MetricSet {
     /// Sphere touches of every calibration that gave a result (a count).
     #[serde(default)]
     pub touches_per_calibration: Statistic,
+    /// |planned pattern centre − true sphere centre| of every calibration (0 unless the
+    /// sphere is placed or located).
+    #[serde(default)]
+    pub pattern_error_mm: Statistic,
     /// Calibrations whose touches adaptive probing planned.
     #[serde(default)]
     pub adaptive_calibrations: u64,
@@ -111,6 +115,7 @@ impl MetricSet {
             Metric::LengthErrorSigned => &self.length_error_signed_mm,
             Metric::ToolPointError => &self.tool_point_error_mm,
             Metric::TouchesPerCalibration => &self.touches_per_calibration,
+            Metric::PatternError => &self.pattern_error_mm,
         }
     }
 
@@ -135,6 +140,7 @@ impl MetricSet {
             Metric::LengthErrorSigned => &mut self.length_error_signed_mm,
             Metric::ToolPointError => &mut self.tool_point_error_mm,
             Metric::TouchesPerCalibration => &mut self.touches_per_calibration,
+            Metric::PatternError => &mut self.pattern_error_mm,
         }
     }
 
@@ -287,6 +293,9 @@ impl StudyStats {
                 }
                 for &e in &r.tool_point_errors {
                     set.tool_point_error_mm.add(to_mm(e));
+                }
+                for &e in &r.pattern_errors {
+                    set.pattern_error_mm.add(to_mm(e));
                 }
                 for &rejected in &r.consistency_rejected {
                     set.consistency_tests += 1;

@@ -73,6 +73,9 @@ pub struct MethodStylusTrial {
     /// Whether each consistency test made rejected the model (one per repeat that has
     /// one).
     pub consistency_rejected: Vec<bool>,
+    /// |The centre the stylus's pattern was planned about − the true centre| of every
+    /// repeat (metres; 0 unless the sphere is placed or located).
+    pub pattern_errors: Vec<f64>,
 }
 
 impl MethodStylusTrial {
@@ -307,6 +310,12 @@ impl<'a> TrialContext<'a> {
                         });
                     }
                     slot.repeats.push(result);
+                    if let Some((_, c)) =
+                        sim.pattern_centers.iter().find(|(n, _)| *n == stylus.name)
+                    {
+                        slot.pattern_errors
+                            .push((c - world.scene.sphere_center).norm());
+                    }
                     if repeat == 0 && s.study.verification_measurements > 0 {
                         if let Some(r) = result {
                             let verified = self.verify(
