@@ -73,6 +73,9 @@ pub struct MethodStylusTrial {
     /// Whether each consistency test made rejected the model (one per repeat that has
     /// one).
     pub consistency_rejected: Vec<bool>,
+    /// |The centre the stylus's pattern was planned about − the true centre| of every
+    /// repeat (metres; 0 unless the sphere is placed or located).
+    pub pattern_errors: Vec<f64>,
 }
 
 impl MethodStylusTrial {
@@ -250,18 +253,11 @@ impl<'a> TrialContext<'a> {
         };
         // The true sphere, placed away from the planned one (three draws whatever σ).
         let placement = s.placement_offset(&mut streams.placement());
-        let placed = if placement == crate::math::Vec3::zeros() {
-            None
-        } else {
-            let mut scene = worlds.main.scene;
-            scene.planned_sphere_center = Some(scene.planned_center());
-            scene.sphere_center += placement;
-            match World::new(worlds.main.robot.clone(), worlds.main.tool.clone(), scene) {
-                Ok(w) => Some(w),
-                Err(e) => {
-                    outcome.error = Some(e.to_string());
-                    return outcome;
-                }
+        let placed = match worlds.main.with_sphere_placed(placement) {
+            Ok(w) => w,
+            Err(e) => {
+                outcome.error = Some(e.to_string());
+                return outcome;
             }
         };
         let world = placed.as_ref().unwrap_or(&worlds.main);
@@ -314,6 +310,12 @@ impl<'a> TrialContext<'a> {
                         });
                     }
                     slot.repeats.push(result);
+                    if let Some((_, c)) =
+                        sim.pattern_centers.iter().find(|(n, _)| *n == stylus.name)
+                    {
+                        slot.pattern_errors
+                            .push((c - world.scene.sphere_center).norm());
+                    }
                     if repeat == 0 && s.study.verification_measurements > 0 {
                         if let Some(r) = result {
                             let verified = self.verify(
