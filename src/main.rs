@@ -58,7 +58,13 @@ fn run(cli: Cli) -> Result<(String, u8), Box<Failure>> {
             let report = commands::merge::merge(&args.dirs, &args.out)?;
             Ok(gated(report.text, report.gates_pass))
         }
-        Command::Calibrate(args) => commands::calibrate::calibrate_noting(&args).map(|t| (t, 0)),
+        Command::Calibrate(args) => {
+            // Written as it is made: a `--json` report of a million touches is large.
+            let mut out = std::io::BufWriter::with_capacity(1 << 16, std::io::stdout().lock());
+            commands::calibrate::calibrate_noting_to(&args, &mut out)?;
+            let _ = out.flush();
+            Ok((String::new(), 0))
+        }
         Command::Record(args) => commands::record::record_command(&args).map(|t| (t, 0)),
         Command::Identify(args) => text(commands::identify::identify(&args)),
         Command::Correct(args) => text(commands::correct::correct(&args)),

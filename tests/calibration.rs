@@ -416,3 +416,46 @@ fn the_default_joint_solver_is_the_documented_one() {
     let solver = tcpcal::calibration::tcp_joint::JointSolver::default();
     assert_eq!(solver.max_iterations, 100);
 }
+
+/// `calibrate --json` is written as it goes (the groups' and touches' objects made one
+/// at a time): the bytes equal the built value's pretty print, for every reference log,
+/// method, `--robust`, with and without a controller TCP.
+#[test]
+fn streamed_json_equals_the_built_values_pretty_print() {
+    use tcpcal::report::ControllerFormat;
+    use tcpcal::report::calibration_json::{calibration_json_with_tcp, write_calibration_json};
+    let mut compared = 0;
+    for entry in std::fs::read_dir(crate::util::data("")).expect("tests/data") {
+        let path = entry.expect("an entry").path();
+        if path.extension().and_then(|e| e.to_str()) != Some("csv") {
+            continue;
+        }
+        let log = tcpcal::touchlog::read_touch_log(&path).expect("a reference log");
+        for name in ["virtual-reference", "stacked", "joint", "four-point"] {
+            for robust in [false, true] {
+                let options = CalibrationOptions {
+                    method: method(name),
+                    robust,
+                    ..Default::default()
+                };
+                let Ok(result) = calibrate(&log, &options) else {
+                    continue;
+                };
+                for tcp in [None, ControllerFormat::by_name("ur")] {
+                    let value = calibration_json_with_tcp(&log, &result, tcp);
+                    let built = serde_json::to_string_pretty(&value).expect("a value") + "\n";
+                    let mut streamed = Vec::new();
+                    write_calibration_json(&log, &result, tcp, &mut streamed).expect("a Vec");
+                    assert_eq!(
+                        String::from_utf8(streamed).expect("UTF-8"),
+                        built,
+                        "{} {name} robust={robust}",
+                        path.display()
+                    );
+                    compared += 1;
+                }
+            }
+        }
+    }
+    assert!(compared >= 20, "only {compared} calibrations compared");
+}

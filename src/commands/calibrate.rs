@@ -6,7 +6,7 @@ use crate::calibration::{
 };
 use crate::error::{Error, Result};
 use crate::math::mm;
-use crate::report::calibration_json::calibration_json_with_tcp;
+use crate::report::calibration_json::write_calibration_json;
 use crate::report::calibration_text::controller_tcp_text;
 use crate::report::{ControllerFormat, ErrorNotes, Failure, OutputFormat};
 use crate::touchlog::{Controller, OrientationFormat, ReadOptions, TouchLog, read_touch_log_with};
@@ -351,6 +351,21 @@ pub fn calibrate(args: &CalibrateArgs) -> Result<String> {
 /// # Errors
 /// As [`calibrate`].
 pub fn calibrate_noting(args: &CalibrateArgs) -> std::result::Result<String, Box<Failure>> {
+    let mut out = Vec::new();
+    calibrate_noting_to(args, &mut out)?;
+    Ok(String::from_utf8(out).expect("the reports are UTF-8"))
+}
+
+/// [`calibrate_noting`], writing what to print to `out` as it is made (a `--json`
+/// report of a million touches is never held whole). Nothing is written on an error;
+/// an error of writing (a closed pipe) ends the output quietly.
+///
+/// # Errors
+/// As [`calibrate`].
+pub fn calibrate_noting_to(
+    args: &CalibrateArgs,
+    out: &mut dyn std::io::Write,
+) -> std::result::Result<(), Box<Failure>> {
     let mut read = ReadOptions::from_flags(args.controller, &args.columns, &args.ignore_columns)?;
     let load = |read: &ReadOptions| -> Result<(TouchLog, Vec<u64>)> {
         let mut log = read_touch_log_with(&args.touches, read)?;
@@ -431,22 +446,26 @@ pub fn calibrate_noting(args: &CalibrateArgs) -> std::result::Result<String, Box
         result
             .warnings
             .extend(super::calibrate_robot::group_rotation_note(&log, &result));
-        return Ok(super::calibrate_robot::render(
+        let text = super::calibrate_robot::render(
             &log,
             &result,
             model,
             args.wants_json(),
             args.tcp_format,
-        ));
+        );
+        let _ = out.write_all(text.as_bytes());
+        return Ok(());
     }
     let format = args.output_format();
-    let Some(tcp) = args.tcp_format else {
-        return Ok(format.get().render(&log, &result));
+    let written = match args.tcp_format {
+        None => format.get().write_to(&log, &result, out),
+        Some(tcp) if args.wants_json() => write_calibration_json(&log, &result, Some(tcp), out),
+        Some(tcp) => format
+            .get()
+            .write_to(&log, &result, out)
+            .and_then(|()| out.write_all(controller_tcp_text(&result, tcp).as_bytes())),
     };
-    if args.wants_json() {
-        let value = calibration_json_with_tcp(&log, &result, Some(tcp));
-        // Serialising a `Value` cannot fail.
-        return Ok(serde_json::to_string_pretty(&value).unwrap_or_default() + "\n");
-    }
-    Ok(format.get().render(&log, &result) + &controller_tcp_text(&result, tcp))
+    // A closed pipe ends the output quietly (as `main` does for every command).
+    let _ = written;
+    Ok(())
 }

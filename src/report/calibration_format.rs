@@ -1,7 +1,8 @@
 //! `calibrate`'s output formats: one type implementing [`CalibrationFormat`] each,
 //! listed in [`CALIBRATION_FORMATS`]; `--format NAME` finds them there.
 
-use super::{calibration_json::calibration_json, calibration_text::calibration_text};
+use super::calibration_json::{calibration_json, write_calibration_json};
+use super::calibration_text::calibration_text;
 use crate::calibration::Calibration;
 use crate::registry::{Registered, Registry};
 use crate::touchlog::TouchLog;
@@ -14,6 +15,19 @@ pub trait CalibrationFormat: Sync + Send + std::panic::RefUnwindSafe + 'static {
     fn summary(&self) -> &'static str;
     /// The whole output for a calibration of `log`, ending in a newline.
     fn render(&self, log: &TouchLog, calibration: &Calibration) -> String;
+    /// Writes [`CalibrationFormat::render`]'s bytes to `out` (a format with a large output
+    /// writes it as it goes).
+    ///
+    /// # Errors
+    /// Any error of writing to `out`.
+    fn write_to(
+        &self,
+        log: &TouchLog,
+        calibration: &Calibration,
+        out: &mut dyn std::io::Write,
+    ) -> std::io::Result<()> {
+        out.write_all(self.render(log, calibration).as_bytes())
+    }
 }
 
 /// Every output format of `calibrate`.
@@ -74,5 +88,13 @@ impl CalibrationFormat for Json {
             .unwrap_or_else(|e| format!("{{\"error\": \"{e}\"}}"));
         s.push('\n');
         s
+    }
+    fn write_to(
+        &self,
+        log: &TouchLog,
+        calibration: &Calibration,
+        out: &mut dyn std::io::Write,
+    ) -> std::io::Result<()> {
+        write_calibration_json(log, calibration, None, out)
     }
 }

@@ -30,13 +30,88 @@
 //! correctly when another orientation convention or position unit fits significantly
 //! better (`"roll_deg,pitch_deg,yaw_deg"`, `"qx,qy,qz,qw"`, `"x_m,y_m,z_m"`; a warning
 //! says how much better).
+//!
+//! The object is built as a [`JsonNode`] tree whose per-group and per-touch arrays are
+//! produced lazily while it is written ([`write_calibration_json`]): a million-touch
+//! report never holds a value tree of its touches. Keys are written in sorted order, as
+//! `serde_json::Map` keeps them, so the bytes equal `to_string_pretty` of the value.
 
 use super::tcp_format::{ControllerFormat, half_width_95};
 use crate::calibration::consistency::{Consistency, ConsistencyTest};
 use crate::calibration::{Calibration, Outlier, RadiusEstimate, StationPoint, StylusCalibration};
 use crate::math::{Mat3, Vec3, to_mm};
 use crate::touchlog::TouchLog;
+use serde::ser::{Serialize, Serializer};
 use serde_json::{Value, json};
+use std::collections::BTreeMap;
+use std::io::Write;
+
+/// A JSON value some of whose arrays are made only while it is serialised.
+enum JsonNode<'a> {
+    /// A small value, built.
+    Value(Value),
+    /// An object; its keys sorted, as `serde_json::Map` sorts them.
+    Object(BTreeMap<String, JsonNode<'a>>),
+    /// An array of nodes.
+    Array(Vec<JsonNode<'a>>),
+    /// A stylus's `groups` array, one small object at a time.
+    Groups(&'a TouchLog, &'a StylusCalibration),
+    /// A stylus's `touches` array (its per-touch residuals), one object at a time.
+    Touches(&'a StylusCalibration),
+}
+
+impl JsonNode<'_> {
+    /// The object's entry `key` (panics on a non-object: a programming error).
+    fn insert(&mut self, key: &str, value: Value) {
+        match self {
+            JsonNode::Object(map) => {
+                map.insert(key.to_string(), JsonNode::Value(value));
+            }
+            _ => unreachable!("only objects have keys"),
+        }
+    }
+
+    /// The whole value, built.
+    fn into_value(self) -> Value {
+        match self {
+            JsonNode::Value(v) => v,
+            JsonNode::Object(map) => {
+                Value::Object(map.into_iter().map(|(k, v)| (k, v.into_value())).collect())
+            }
+            JsonNode::Array(items) => items.into_iter().map(JsonNode::into_value).collect(),
+            JsonNode::Groups(log, s) => s.groups.iter().map(|g| group_json(log, g)).collect(),
+            JsonNode::Touches(s) => (0..s.residuals.len()).map(|i| touch_json(s, i)).collect(),
+        }
+    }
+}
+
+impl Serialize for JsonNode<'_> {
+    fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        match self {
+            JsonNode::Value(v) => v.serialize(serializer),
+            JsonNode::Object(map) => serializer.collect_map(map),
+            JsonNode::Array(items) => serializer.collect_seq(items),
+            JsonNode::Groups(log, s) => {
+                serializer.collect_seq(s.groups.iter().map(|g| group_json(log, g)))
+            }
+            JsonNode::Touches(s) => {
+                serializer.collect_seq((0..s.residuals.len()).map(|i| touch_json(s, i)))
+            }
+        }
+    }
+}
+
+/// An object node of the small values `v` (a `json!({...})` object).
+fn object<'a>(v: Value) -> JsonNode<'a> {
+    match v {
+        Value::Object(map) => JsonNode::Object(
+            map.into_iter()
+                .map(|(k, v)| (k, JsonNode::Value(v)))
+                .collect(),
+        ),
+        _ => unreachable!("object() takes a json! object"),
+    }
+}
 
 fn mm3(v: &Vec3) -> Value {
     json!([to_mm(v.x), to_mm(v.y), to_mm(v.z)])
@@ -66,18 +141,34 @@ fn consistency_json(c: &Consistency) -> Value {
     })
 }
 
-/// The per-touch residuals of a stylus: its line, its group's label, the residual.
-fn touches(s: &StylusCalibration) -> Value {
-    s.residuals
-        .iter()
-        .map(|r| {
-            json!({
-                "line": r.line,
-                "group": s.groups.get(r.group).map(|g| g.label.as_str()),
-                "residual_mm": to_mm(r.residual),
-            })
-        })
-        .collect()
+/// The stylus's `i`-th per-touch residual: its line, its group's label, the residual.
+fn touch_json(s: &StylusCalibration, i: usize) -> Value {
+    let r = &s.residuals[i];
+    json!({
+        "line": r.line,
+        "group": s.groups.get(r.group).map(|g| g.label.as_str()),
+        "residual_mm": to_mm(r.residual),
+    })
+}
+
+/// One group's object of a stylus's `groups` array.
+fn group_json(log: &TouchLog, g: &crate::calibration::GroupReport) -> Value {
+    let mut o = json!({
+        "label": g.label,
+        "line": g.line,
+        "touches": g.touches,
+        "center_mm": g.center.as_ref().map(mm3),
+        "radius_mm": g.radius.map(to_mm),
+        "rms_residual_mm": to_mm(g.rms_residual),
+        "condition": g.condition,
+        "cap_half_angle_deg": g.cap_half_angle.map(f64::to_degrees),
+        "closure_mm": g.closure.map(to_mm),
+        "iterations": g.iterations,
+    });
+    if log.is_multi_station() {
+        o["station"] = json!(log.stations.get(g.station).map(|s| s.name.as_str()));
+    }
+    o
 }
 
 /// One flagged outlier (see [`crate::calibration::outliers`]).
@@ -149,35 +240,39 @@ pub fn calibration_json_with_tcp(
     calibration: &Calibration,
     tcp_format: Option<ControllerFormat>,
 ) -> Value {
+    calibration_node(log, calibration, tcp_format).into_value()
+}
+
+/// Writes [`calibration_json_with_tcp`] pretty-printed, with a final newline, to `out`
+/// as it goes (the same bytes as `serde_json::to_string_pretty` of the value + `"\n"`),
+/// without building the value of the groups and touches.
+///
+/// # Errors
+/// Any error of writing to `out`.
+pub fn write_calibration_json(
+    log: &TouchLog,
+    calibration: &Calibration,
+    tcp_format: Option<ControllerFormat>,
+    out: &mut dyn Write,
+) -> std::io::Result<()> {
+    let node = calibration_node(log, calibration, tcp_format);
+    serde_json::to_writer_pretty(&mut *out, &node).map_err(std::io::Error::from)?;
+    out.write_all(b"\n")
+}
+
+/// The calibration's JSON as a node tree (see the module's doc).
+fn calibration_node<'a>(
+    log: &'a TouchLog,
+    calibration: &'a Calibration,
+    tcp_format: Option<ControllerFormat>,
+) -> JsonNode<'a> {
     let sphere = calibration.method.uses_sphere();
     let multi_station = log.is_multi_station();
-    let styli: Vec<Value> = calibration
+    let styli: Vec<JsonNode<'a>> = calibration
         .styli
         .iter()
         .map(|s| {
             let known = s.uncertainty_known();
-            let groups: Vec<Value> = s
-                .groups
-                .iter()
-                .map(|g| {
-                    let mut o = json!({
-                        "label": g.label,
-                        "line": g.line,
-                        "touches": g.touches,
-                        "center_mm": g.center.as_ref().map(mm3),
-                        "radius_mm": g.radius.map(to_mm),
-                        "rms_residual_mm": to_mm(g.rms_residual),
-                        "condition": g.condition,
-                        "cap_half_angle_deg": g.cap_half_angle.map(f64::to_degrees),
-                        "closure_mm": g.closure.map(to_mm),
-                        "iterations": g.iterations,
-                    });
-                    if multi_station {
-                        o["station"] = json!(log.stations.get(g.station).map(|s| s.name.as_str()));
-                    }
-                    o
-                })
-                .collect();
             let mut o = json!({
                 "name": s.name,
                 "tcp_mm": mm3(&s.tcp),
@@ -197,8 +292,6 @@ pub fn calibration_json_with_tcp(
                     "distinct_orientations": s.design.distinct_orientations,
                     "weakest_direction": [s.design.weakest_direction.x, s.design.weakest_direction.y, s.design.weakest_direction.z],
                 },
-                "groups": groups,
-                "touches": touches(s),
             });
             if let Some(r) = &s.radius {
                 add_radius(&mut o, r);
@@ -216,41 +309,57 @@ pub fn calibration_json_with_tcp(
                 o["truth_tcp_mm"] = mm3(truth);
                 o["true_error_mm"] = json!(to_mm((s.tcp - truth).norm()));
             }
-            o
+            let mut node = object(o);
+            if let JsonNode::Object(map) = &mut node {
+                map.insert("groups".to_string(), JsonNode::Groups(log, s));
+                map.insert("touches".to_string(), JsonNode::Touches(s));
+            }
+            node
         })
         .collect();
-    let mut out = json!({
+    let mut out = object(json!({
         "method": calibration.method.name(),
         "source": log.source.display().to_string(),
         "warnings": calibration.warnings,
         "suspected_convention": calibration.suspected_convention,
-        "styli": styli,
-    });
+    }));
+    if let JsonNode::Object(map) = &mut out {
+        map.insert("styli".to_string(), JsonNode::Array(styli));
+    }
     if !calibration.outliers.is_empty() {
-        out["outliers"] = calibration.outliers.iter().map(outlier_json).collect();
+        out.insert(
+            "outliers",
+            calibration.outliers.iter().map(outlier_json).collect(),
+        );
     }
     if !calibration.excluded_lines.is_empty() {
-        out["excluded_lines"] = json!(calibration.excluded_lines);
+        out.insert("excluded_lines", json!(calibration.excluded_lines));
     }
     if let Some(r) = &calibration.robust {
-        out["robust"] = json!({
-            "refit": "iteratively trimmed",
-            "removed_lines": r.removed_lines(),
-            "stopped": r.stopped,
-        });
+        out.insert(
+            "robust",
+            json!({
+                "refit": "iteratively trimmed",
+                "removed_lines": r.removed_lines(),
+                "stopped": r.stopped,
+            }),
+        );
     }
     if let Some(fit) = calibration.sphere_fit {
-        out["sphere_fit"] = json!(fit.name());
+        out.insert("sphere_fit", json!(fit.name()));
     }
     if let Some(c) = &calibration.sphere_center {
-        out["sphere_center_mm"] = mm3(c);
+        out.insert("sphere_center_mm", mm3(c));
     }
     if multi_station && !calibration.station_centers.is_empty() {
-        out["stations"] = calibration
-            .station_centers
-            .iter()
-            .map(|p| station_json(log, p))
-            .collect();
+        out.insert(
+            "stations",
+            calibration
+                .station_centers
+                .iter()
+                .map(|p| station_json(log, p))
+                .collect(),
+        );
     }
     out
 }
