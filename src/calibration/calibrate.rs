@@ -318,38 +318,22 @@ fn fit_groups<'a>(
             "the known-radius sphere fit needs the sphere and ball radii (a `# sphere_radius_mm=…, ball_radius_mm=…` line or --sphere-radius-mm and --ball-radius-mm)",
         ));
     }
-    let groups: Vec<&Group> = log
-        .groups_of(stylus)
+    log.groups_of(stylus)
         .filter(|g| g.kind == TouchKind::Sphere)
-        .collect();
-    let fit_one = |group: &&'a Group| -> Result<FittedGroup<'a>> {
-        let group: &'a Group = group;
-        let points = log.group_positions(group);
-        let fit = fit_group(points, fit, rho_at(group.station), &options.jacobi)
-            .map_err(|e| e.in_group(name, &group.label, log.group_line(group)))?;
-        let ssr = fit.sphere.residuals(points).map(|r| r * r).sum();
-        let info_inv = center_information_inverse(points, &fit.sphere, fit.free_radius);
-        let cap_half_angle = cap_half_angle(points, &fit.sphere.center);
-        Ok(FittedGroup {
-            group,
-            fit,
-            info_inv,
-            ssr,
-            cap_half_angle,
+        .map(|group| {
+            let points = log.group_positions(group);
+            let fit = fit_group(points, fit, rho_at(group.station), &options.jacobi)
+                .map_err(|e| e.in_group(name, &group.label, log.group_line(group)))?;
+            let ssr = fit.sphere.residuals(points).map(|r| r * r).sum();
+            let info_inv = center_information_inverse(points, &fit.sphere, fit.free_radius);
+            let cap_half_angle = cap_half_angle(points, &fit.sphere.center);
+            Ok(FittedGroup {
+                group,
+                fit,
+                info_inv,
+                ssr,
+                cap_half_angle,
+            })
         })
-    };
-    // Each group's fit is its own (no sum across groups): on many threads the fits are
-    // the same bits, collected in group order, and the first failing group's error is
-    // the one returned, as on one thread. A few groups (a study's trial) stay on this
-    // thread.
-    let fits: Vec<Result<FittedGroup<'a>>> = if groups.len() < PARALLEL_GROUPS {
-        groups.iter().map(fit_one).collect()
-    } else {
-        use rayon::prelude::*;
-        groups.par_iter().with_min_len(64).map(fit_one).collect()
-    };
-    fits.into_iter().collect()
+        .collect()
 }
-
-/// From this many groups on, a stylus's sphere groups are fitted in parallel.
-const PARALLEL_GROUPS: usize = 256;
