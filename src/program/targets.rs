@@ -2,7 +2,7 @@
 //!
 //! [`plan_program`] turns a scenario's procedure into the ordered list of planned moves
 //! per stylus, group and touch with the simulator's own functions: the touch pattern of
-//! [`Procedure::group_targets`], the move of [`TouchPath::plan`] (flange start pose,
+//! [`Procedure::group_targets`], the move of `TouchPath::plan` (flange start pose,
 //! direction, stand-off plus [`crate::probing::touch::SEARCH_BEYOND`]), and the arm's
 //! configuration of [`start_sphere_group`] (the joints the simulator's inverse kinematics
 //! chooses at the group start on the held configuration) and of the simulator's next

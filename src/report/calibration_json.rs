@@ -31,7 +31,7 @@
 //! better (`"roll_deg,pitch_deg,yaw_deg"`, `"qx,qy,qz,qw"`, `"x_m,y_m,z_m"`; a warning
 //! says how much better).
 //!
-//! The object is built as a [`JsonNode`] tree whose per-group and per-touch arrays are
+//! The object is built as a `JsonNode` tree whose per-group and per-touch arrays are
 //! produced lazily while it is written ([`write_calibration_json`]): a million-touch
 //! report never holds a value tree of its touches. Keys are written in sorted order, as
 //! `serde_json::Map` keeps them, so the bytes equal `to_string_pretty` of the value.
