@@ -6,7 +6,7 @@
 use crate::calibration::{
     Calibration, CalibrationOptions, Method, RadiusMode, SphereFit, calibrate as run_calibration,
 };
-use crate::commands::calibrate::apply_radius_flags;
+use crate::commands::calibrate::{apply_radius_flags, check_point_sigma, exclude_lines};
 use crate::error::{Error, Result};
 use crate::identification::from_log::{largest_pose_gap, problem_from_log};
 use crate::identification::{
@@ -59,35 +59,14 @@ pub fn calibrate_log(
     log: &TouchLog,
     settings: &CalibrateSettings,
 ) -> Result<(TouchLog, Calibration)> {
-    let mut log = if settings.exclude.is_empty() {
-        log.clone()
-    } else {
-        log.without_lines(&settings.exclude).map_err(|unknown| {
-            let list: Vec<String> = unknown.iter().map(u64::to_string).collect();
-            Error::Usage {
-                flag: "--exclude".into(),
-                message: format!(
-                    "{} {} of {} holds no touch (comments, the header and blank lines hold none)",
-                    if unknown.len() == 1 { "line" } else { "lines" },
-                    list.join(", "),
-                    log.source.display()
-                ),
-            }
-        })?
-    };
+    let mut log = log.clone();
+    exclude_lines(&mut log, &settings.exclude)?;
     apply_radius_flags(
         &mut log,
         settings.sphere_radius_mm,
         settings.ball_radius_mm.as_deref(),
     )?;
-    if let Some(sigma) = settings.point_sigma_mm {
-        if !(sigma.is_finite() && sigma > 0.0) {
-            return Err(Error::Usage {
-                flag: "--point-sigma-mm".into(),
-                message: format!("{sigma} must be a positive length"),
-            });
-        }
-    }
+    check_point_sigma(settings.point_sigma_mm)?;
     let options = CalibrationOptions {
         method: settings.method,
         sphere_fit: settings.sphere_fit,

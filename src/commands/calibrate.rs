@@ -207,11 +207,25 @@ pub fn apply_radius_flags(
     Ok(())
 }
 
+/// `--point-sigma-mm`, when given, must be a positive length.
+///
+/// # Errors
+/// [`Error::Usage`] naming the flag.
+pub(crate) fn check_point_sigma(sigma: Option<f64>) -> Result<()> {
+    match sigma {
+        Some(s) if !(s.is_finite() && s > 0.0) => Err(Error::Usage {
+            flag: "--point-sigma-mm".into(),
+            message: format!("{s} must be a positive length"),
+        }),
+        _ => Ok(()),
+    }
+}
+
 /// Applies `--exclude`: drops the touches on `lines` from the log; returns them ascending.
 ///
 /// # Errors
 /// [`Error::Usage`] naming the lines that are no touch of the log.
-fn exclude_lines(log: &mut TouchLog, lines: &[u64]) -> Result<Vec<u64>> {
+pub(crate) fn exclude_lines(log: &mut TouchLog, lines: &[u64]) -> Result<Vec<u64>> {
     if lines.is_empty() {
         return Ok(Vec::new());
     }
@@ -392,15 +406,7 @@ pub fn calibrate_noting_to(
         radius: args.radius_mode(),
         ..CalibrationOptions::default()
     };
-    if let Some(sigma) = args.point_sigma_mm {
-        if !(sigma.is_finite() && sigma > 0.0) {
-            return Err(Error::Usage {
-                flag: "--point-sigma-mm".into(),
-                message: format!("{sigma} must be a positive length"),
-            }
-            .into());
-        }
-    }
+    check_point_sigma(args.point_sigma_mm)?;
     let options = CalibrationOptions {
         point_sigma: args.point_sigma_mm.map(mm),
         robust: args.robust,

@@ -6,10 +6,8 @@ use crate::error::{Error, Result};
 use crate::math::{abc_to_matrix, deg};
 use crate::probing::streams::name_key;
 use crate::program::krl_dat::parse_krl_dat;
-use crate::program::targets::plan_program;
-use crate::scenario::Scenario;
+use crate::program::targets::{PlannedScenario, plan_scenario_file};
 use crate::touchlog::{TouchKind, TouchLogBuilder, TouchRow, write_touch_log};
-use crate::world::World;
 use std::path::PathBuf;
 
 /// The arguments of `import-krl-dat`.
@@ -34,20 +32,12 @@ pub struct ImportKrlArgs {
 pub fn import_krl_dat(args: &ImportKrlArgs) -> Result<String> {
     let text = crate::io::read_to_string(&args.dat, "cannot read data list")?;
     let data = parse_krl_dat(&text, &args.dat)?;
-    let scenario_text = crate::io::read_to_string(&args.scenario, "cannot read scenario")?;
-    let scenario = Scenario::from_toml_str(&scenario_text, &args.scenario)?;
-    let world = World::new(
-        scenario.robot.clone(),
-        scenario.tool.clone(),
-        scenario.scene,
-    )?;
-    let plan = plan_program(
-        &world,
-        &scenario.procedure,
-        &scenario.styli,
-        scenario.controller.approach_speed,
-        data.locate,
-    )?;
+    let PlannedScenario {
+        text: scenario_text,
+        scenario,
+        world: _,
+        plan,
+    } = plan_scenario_file(&args.scenario, data.locate)?;
     let mismatch = |message: String| Error::Table {
         file: args.dat.clone(),
         line: 1,

@@ -7,11 +7,9 @@ use crate::io::write_atomic;
 use crate::math::mm;
 use crate::probing::streams::name_key;
 use crate::program::locate::DEFAULT_MAX_SHIFT;
-use crate::program::targets::plan_program;
+use crate::program::targets::{PlannedScenario, plan_scenario_file};
 use crate::program::units::Target;
 use crate::program::{ProgramSpec, ProgramStylus, Transport, krl, rapid, urscript};
-use crate::scenario::Scenario;
-use crate::world::World;
 use std::path::{Path, PathBuf};
 
 /// The recorder's default port (`tcpcal record`'s default listen address).
@@ -148,20 +146,12 @@ pub fn program_spec(args: &ProgramArgs) -> Result<ProgramSpec> {
             ));
         }
     };
-    let text = crate::io::read_to_string(&args.scenario, "cannot read scenario")?;
-    let scenario = Scenario::from_toml_str(&text, &args.scenario)?;
-    let world = World::new(
-        scenario.robot.clone(),
-        scenario.tool.clone(),
-        scenario.scene,
-    )?;
-    let plan = plan_program(
-        &world,
-        &scenario.procedure,
-        &scenario.styli,
-        scenario.controller.approach_speed,
-        args.locate,
-    )?;
+    let PlannedScenario {
+        text,
+        scenario,
+        world: _,
+        plan,
+    } = plan_scenario_file(&args.scenario, args.locate)?;
     let planned_max = match (args.plan, scenario.procedure.adaptive) {
         (false, _) => None,
         (true, Some(a)) => Some(a.max_touches),

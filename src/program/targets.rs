@@ -160,6 +160,47 @@ fn plan_move(
 /// sphere centre is where the pattern is planned), with a locating stage first for each
 /// stylus when `locate` is set. `approach_speed` (m/s) is the controller's.
 ///
+/// A scenario file as `program` and `import-krl-dat` use it: its text (what the program's
+/// hash is of), the scenario, its nominal cell and the planned moves.
+pub struct PlannedScenario {
+    /// The file's text.
+    pub text: String,
+    /// The validated scenario.
+    pub scenario: crate::scenario::Scenario,
+    /// The cell the moves are planned in.
+    pub world: World,
+    /// The moves, as [`plan_program`] gives them.
+    pub plan: ProgramPlan,
+}
+
+/// Reads the scenario at `path`, builds its cell and plans its moves (with a locating
+/// stage when `locate`).
+///
+/// # Errors
+/// The file cannot be read, the scenario's own errors, and [`plan_program`]'s.
+pub fn plan_scenario_file(path: &std::path::Path, locate: bool) -> Result<PlannedScenario> {
+    let text = crate::io::read_to_string(path, "cannot read scenario")?;
+    let scenario = crate::scenario::Scenario::from_toml_str(&text, path)?;
+    let world = World::new(
+        scenario.robot.clone(),
+        scenario.tool.clone(),
+        scenario.scene,
+    )?;
+    let plan = plan_program(
+        &world,
+        &scenario.procedure,
+        &scenario.styli,
+        scenario.controller.approach_speed,
+        locate,
+    )?;
+    Ok(PlannedScenario {
+        text,
+        scenario,
+        world,
+        plan,
+    })
+}
+
 /// # Errors
 /// [`Error::Pose`] when a pose cannot be reached; [`Error::Degenerate`] for a plan
 /// without touches.
