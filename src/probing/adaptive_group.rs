@@ -21,7 +21,6 @@ use crate::adaptive::{
 };
 use crate::error::{Error, Result};
 use crate::math::Vec3;
-use crate::touchlog::{TouchKind, TouchRow};
 use crate::world::World;
 
 /// Which group to probe, and the sphere the planner believes in.
@@ -225,16 +224,7 @@ impl Recorder<'_> {
         let label = (group + 1).to_string();
         for touch in &run.touches {
             match &touch.result {
-                Ok(touch) => {
-                    let mut row =
-                        TouchRow::pose(touch.recorded.translation, touch.recorded.rotation);
-                    row.approach = Some(touch.direction);
-                    row.stop = Some(touch.stop_position);
-                    row.joints = touch.joints.map(Into::into);
-                    self.builder
-                        .push(&stylus.name, &label, TouchKind::Sphere, row)
-                        .map_err(|_| Error::degenerate(stylus.name.clone(), "inconsistent rows"))?;
-                }
+                Ok(touch) => self.record_sphere_touch(&stylus.name, &label, touch)?,
                 Err(fault) => self.faults.push(format!(
                     "{}, touch {}: {fault}",
                     where_(),

@@ -7,7 +7,7 @@ use super::operator::OperatorModel;
 use super::procedure::Procedure;
 use super::streams::CalibrationStreams;
 use super::streams::GroupStreams;
-use super::touch::{ProbingModels, TouchFault};
+use super::touch::{ProbingModels, SimulatedTouch, TouchFault};
 use crate::error::{Error, Result};
 use crate::math::Vec3;
 use crate::program::locate::{DEFAULT_MAX_SHIFT, check_shift, located_center};
@@ -149,6 +149,26 @@ pub(super) struct Recorder<'a> {
 }
 
 impl Recorder<'_> {
+    /// Records a simulated sphere touch as a row of group `label` of stylus `stylus`: the
+    /// recorded pose, its approach, the position after the stop and the joints.
+    ///
+    /// # Errors
+    /// [`Error::Degenerate`] when the row does not fit the log's rows so far.
+    pub(super) fn record_sphere_touch(
+        &mut self,
+        stylus: &str,
+        label: &str,
+        touch: &SimulatedTouch,
+    ) -> Result<()> {
+        let mut row = TouchRow::pose(touch.recorded.translation, touch.recorded.rotation);
+        row.approach = Some(touch.direction);
+        row.stop = Some(touch.stop_position);
+        row.joints = touch.joints.map(Into::into);
+        self.builder
+            .push(stylus, label, TouchKind::Sphere, row)
+            .map_err(|_| Error::degenerate(stylus.to_string(), "inconsistent rows"))
+    }
+
     /// Simulates the sphere touches of stylus `k` in group `group` (0-based) and records
     /// them; a collision or a miss is added to the faults.
     ///
@@ -197,16 +217,7 @@ impl Recorder<'_> {
                 &mut streams.touch(target.index),
             );
             match touch {
-                Ok(touch) => {
-                    let mut row =
-                        TouchRow::pose(touch.recorded.translation, touch.recorded.rotation);
-                    row.approach = Some(touch.direction);
-                    row.stop = Some(touch.stop_position);
-                    row.joints = touch.joints.map(Into::into);
-                    self.builder
-                        .push(&stylus.name, &label, TouchKind::Sphere, row)
-                        .map_err(|_| Error::degenerate(stylus.name.clone(), "inconsistent rows"))?;
-                }
+                Ok(touch) => self.record_sphere_touch(&stylus.name, &label, &touch)?,
                 Err(TouchFault::Unreachable(m)) => {
                     return Err(Error::Pose {
                         pose: format!(
