@@ -612,3 +612,72 @@ fn bad_backlash_values_name_the_key() {
         "{err}"
     );
 }
+
+/// Every error source on at once: kinematic errors, compliance, backlash, a form error,
+/// pretravel with lobing, repeatability and encoder noise, three styli and the pin.
+const EVERY_SOURCE: &str = r#"
+[tool]
+styli = ["main", "upper", "lower"]
+[robot.kinematic_errors]
+origin_translation_mm = { normal = { mean = 0.0, std = 0.3 } }
+[robot_compliance]
+joint_stiffness_nm_per_rad = [3e5, 3e5, 1.5e5, 5e4, 5e4, 5e4]
+payload_kg = 2.0
+payload_com_mm = [0.0, 0.0, 120.0]
+[robot_noise]
+repeatability_rp_mm = 0.03
+joint_encoder_sigma_deg = 0.0005
+backlash_arcsec = 20
+[sphere]
+form_error_um = 1.0
+[probe]
+pretravel_lateral_um = 2.0
+lobe_amplitude_um = 0.5
+repeatability_2sigma_um = 0.5
+"#;
+
+#[test]
+fn replaying_the_noise_free_part_of_the_touches_changes_no_bit() {
+    use tcpcal::probing::simulate::simulate_calibration_replaying;
+    use tcpcal::probing::touch_replay::TouchReplay;
+    // A study's repeats take the touches' noise-free part (start IK, Jacobian, cast,
+    // joints at the contact estimate) from the first repeat: every repeat's log must be
+    // the one computed from scratch, with every error source on.
+    let s = scenario(EVERY_SOURCE);
+    let streams = TrialStreams::new(5, 2);
+    let world = s.trial_world(&mut streams.robot()).unwrap();
+    let models = ProbingModels {
+        record_joints: true,
+        ..ProbingModels::from(&s)
+    };
+    let kinds = CalibrationKinds {
+        sphere: true,
+        pin: true,
+    };
+    let run = |repeat: usize, replay: Option<&mut TouchReplay>| {
+        let sim = simulate_calibration_replaying(
+            &world,
+            &s.procedure,
+            &models,
+            &s.operator,
+            &s.styli,
+            kinds,
+            &streams.calibration(repeat),
+            replay,
+        )
+        .unwrap_or_else(|e| panic!("{e}"));
+        (format_touch_log(&sim.log), sim.faults)
+    };
+    let mut replay = TouchReplay::new();
+    for repeat in 0..3 {
+        let replayed = run(repeat, Some(&mut replay));
+        let fresh = run(repeat, None);
+        assert!(replayed == fresh, "repeat {repeat} differs when replayed");
+        // The replay holds every touch and group start of a calibration, and no more.
+        let steps = 3 * s.procedure.orientations.len() * 6;
+        assert_eq!(replay.len(), steps);
+        assert_eq!(replay.replayed(), (repeat * steps) as u64);
+    }
+    // Different repeats draw different noise (so the comparison above means something).
+    assert_ne!(run(0, None).0, run(1, None).0);
+}

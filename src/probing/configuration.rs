@@ -9,8 +9,10 @@
 
 use super::procedure::{Procedure, TouchTarget};
 use super::touch::{
-    ProbingModels, SimulatedTouch, TouchFault, simulate_touch, simulate_touch_from, start_pose,
+    ProbingModels, SimulatedTouch, TouchFault, simulate_touch, simulate_touch_from,
+    simulate_touch_replayed, start_pose,
 };
+use super::touch_replay::{GroupStartKey, TouchReplay};
 use crate::math::Mat3;
 use crate::robot::{ArmConfiguration, Joints, Pose};
 use crate::world::World;
@@ -72,6 +74,65 @@ pub fn touch_in_group<R: Rng + ?Sized>(
             rng,
         )
     }
+}
+
+/// [`touch_in_group`] with the touch's noise-free part from `replay` when an earlier
+/// calibration of the trial made the same move ([`super::touch_replay`]); the same
+/// result, bit for bit.
+///
+/// # Errors
+/// A [`TouchFault`] when the touch gives no usable pose.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn touch_in_group_replayed<R: Rng + ?Sized>(
+    world: &World,
+    models: &ProbingModels,
+    stylus: usize,
+    target: &TouchTarget,
+    standoff: f64,
+    arm: &mut HeldPose,
+    replay: &mut TouchReplay,
+    rng: &mut R,
+) -> Result<SimulatedTouch, TouchFault> {
+    let solve_start = target.index != 0;
+    let mut seed = arm.joints;
+    let touch = simulate_touch_replayed(
+        world,
+        models,
+        stylus,
+        target,
+        standoff,
+        &mut seed,
+        solve_start,
+        replay,
+        rng,
+    );
+    arm.joints = seed;
+    touch
+}
+
+/// [`start_sphere_group`] taken from `replay` when an earlier calibration of the trial
+/// started the group from the same pose.
+///
+/// # Errors
+/// [`TouchFault::Unreachable`] when the start pose cannot be reached.
+pub(crate) fn start_sphere_group_replayed(
+    world: &World,
+    procedure: &Procedure,
+    stylus: usize,
+    group: usize,
+    held: &mut HeldPose,
+    replay: &mut TouchReplay,
+) -> Result<bool, TouchFault> {
+    let key = GroupStartKey {
+        stylus,
+        group,
+        held: *held,
+    };
+    let (after, outcome) = replay.group_start(key, |h| {
+        start_sphere_group(world, procedure, stylus, group, h)
+    });
+    *held = after;
+    outcome
 }
 
 /// Moves `held` (the pose the arm holds) to the start pose of group `group`'s first

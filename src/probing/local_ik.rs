@@ -91,6 +91,17 @@ impl<'a> LocalIk<'a> {
         lu.is_invertible().then_some(LocalIk { robot, lu })
     }
 
+    /// The local inverse kinematics of an earlier factorisation `lu` (of
+    /// [`LocalIk::lu`]) on `robot`.
+    pub fn with_lu(robot: &'a Robot, lu: JacobianLu) -> Self {
+        LocalIk { robot, lu }
+    }
+
+    /// The factorised Jacobian.
+    pub fn lu(&self) -> &JacobianLu {
+        &self.lu
+    }
+
     /// The first-order joint motion for a flange translation `translation` (base frame,
     /// metres) at constant orientation, at the factorised configuration; for a unit
     /// direction, the joint motion per metre of travel.

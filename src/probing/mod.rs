@@ -8,7 +8,8 @@
 //! - [`operator`]: the manual pin alignment;
 //! - [`simulate`]: one whole calibration as a touch log;
 //! - [`adaptive_group`]: one group planned touch by touch ([`crate::adaptive`]);
-//! - [`streams`]: one random stream per purpose.
+//! - [`streams`]: one random stream per purpose;
+//! - [`touch_replay`]: the noise-free part of the touches, once per trial.
 
 pub mod adaptive_group;
 pub mod configuration;
@@ -22,3 +23,4 @@ pub mod robot_noise;
 pub mod simulate;
 pub mod streams;
 pub mod touch;
+pub mod touch_replay;

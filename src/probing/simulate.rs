@@ -2,12 +2,16 @@
 //! touch (and, for the manual method, one pin alignment per orientation), as the touch
 //! log a real cell would record, with the truth written beside it.
 
-use super::configuration::{HeldPose, start_sphere_group, touch_in_group};
+use super::configuration::{
+    HeldPose, start_sphere_group, start_sphere_group_replayed, touch_in_group,
+    touch_in_group_replayed,
+};
 use super::operator::OperatorModel;
 use super::procedure::Procedure;
 use super::streams::CalibrationStreams;
 use super::streams::GroupStreams;
 use super::touch::{ProbingModels, SimulatedTouch, TouchFault};
+use super::touch_replay::TouchReplay;
 use crate::error::{Error, Result};
 use crate::math::Vec3;
 use crate::program::locate::{DEFAULT_MAX_SHIFT, check_shift, located_center};
@@ -60,6 +64,33 @@ pub fn simulate_calibration(
     kinds: CalibrationKinds,
     streams: &CalibrationStreams,
 ) -> Result<SimulatedCalibration> {
+    simulate_calibration_replaying(
+        world, procedure, models, operator, styli, kinds, streams, None,
+    )
+}
+
+/// [`simulate_calibration`], taking the touches' noise-free part from `replay` where an
+/// earlier calibration in the same world with the same models made the same move
+/// ([`super::touch_replay`]; the result is the same, bit for bit). The replay is not
+/// used with a locating stage or adaptive probing, whose moves follow the noise.
+///
+/// # Errors
+/// As [`simulate_calibration`].
+#[allow(clippy::too_many_arguments)]
+pub fn simulate_calibration_replaying(
+    world: &World,
+    procedure: &Procedure,
+    models: &ProbingModels,
+    operator: &OperatorModel,
+    styli: &[usize],
+    kinds: CalibrationKinds,
+    streams: &CalibrationStreams,
+    replay: Option<&mut TouchReplay>,
+) -> Result<SimulatedCalibration> {
+    let mut replay = replay.filter(|_| !procedure.locate && procedure.adaptive.is_none());
+    if let Some(r) = replay.as_deref_mut() {
+        r.rewind();
+    }
     let per_group =
         usize::from(kinds.sphere) * procedure.touches_per_group + usize::from(kinds.pin);
     let mut recorder = Recorder {
@@ -72,6 +103,7 @@ pub fn simulate_calibration(
         ),
         faults: Vec::new(),
         configuration_changes: Vec::new(),
+        replay,
     };
     let mut pattern_centers = Vec::with_capacity(styli.len());
     for &k in styli {
@@ -146,6 +178,8 @@ pub(super) struct Recorder<'a> {
     pub(super) builder: TouchLogBuilder,
     pub(super) faults: Vec<String>,
     pub(super) configuration_changes: Vec<String>,
+    /// The noise-free part of the touches of earlier calibrations of the trial.
+    pub(super) replay: Option<&'a mut TouchReplay>,
 }
 
 impl Recorder<'_> {
@@ -195,7 +229,11 @@ impl Recorder<'_> {
                 procedure.describe_orientation(group)
             )
         };
-        match start_sphere_group(world, procedure, k, group, arm) {
+        let started = match self.replay.as_deref_mut() {
+            Some(replay) => start_sphere_group_replayed(world, procedure, k, group, arm, replay),
+            None => start_sphere_group(world, procedure, k, group, arm),
+        };
+        match started {
             Ok(false) => {}
             Ok(true) => self.configuration_changes.push(where_()),
             Err(fault) => {
@@ -207,15 +245,22 @@ impl Recorder<'_> {
         }
         let streams = self.streams.group(k, group);
         for target in procedure.group_targets(group, &axis) {
-            let touch = touch_in_group(
-                world,
-                self.models,
-                k,
-                &target,
-                procedure.standoff,
-                arm,
-                &mut streams.touch(target.index),
-            );
+            let rng = &mut streams.touch(target.index);
+            let touch = match self.replay.as_deref_mut() {
+                Some(replay) => touch_in_group_replayed(
+                    world,
+                    self.models,
+                    k,
+                    &target,
+                    procedure.standoff,
+                    arm,
+                    replay,
+                    rng,
+                ),
+                None => {
+                    touch_in_group(world, self.models, k, &target, procedure.standoff, arm, rng)
+                }
+            };
             match touch {
                 Ok(touch) => self.record_sphere_touch(&stylus.name, &label, &touch)?,
                 Err(TouchFault::Unreachable(m)) => {

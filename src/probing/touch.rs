@@ -19,8 +19,9 @@ use super::lost_motion::{LostMotion, MoveLostMotion};
 use super::pretravel::{PretravelModel, StylusFrame};
 use super::procedure::TouchTarget;
 use super::robot_noise::RobotNoise;
+use super::touch_replay::{TouchKey, TouchReplay};
 use crate::math::{Mat3, Vec3};
-use crate::robot::{IkError, Joints, Pose};
+use crate::robot::{Deflection, IkError, JacobianLu, Joints, Pose};
 use crate::tool::Stylus;
 use crate::world::World;
 use rand::Rng;
@@ -163,6 +164,53 @@ pub fn simulate_touch_from<R: Rng + ?Sized>(
     touch_along(world, models, &path, stylus, q_start, rng)
 }
 
+/// [`simulate_touch`] (`solve_start`: the start solved nearest `seed`, which is updated
+/// to it) or [`simulate_touch_from`] (`seed` holds the start joints), with the part no
+/// random draw enters ([`PreparedMove`]) taken from `replay` when an earlier
+/// calibration of the same trial made the same move: the same result, bit for bit.
+///
+/// # Errors
+/// A [`TouchFault`] when the touch gives no usable pose.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn simulate_touch_replayed<R: Rng + ?Sized>(
+    world: &World,
+    models: &ProbingModels,
+    stylus: usize,
+    target: &TouchTarget,
+    standoff: f64,
+    seed: &mut Joints,
+    solve_start: bool,
+    replay: &mut TouchReplay,
+    rng: &mut R,
+) -> Result<SimulatedTouch, TouchFault> {
+    let path = TouchPath::plan(world, stylus, target, standoff);
+    let key = TouchKey {
+        stylus,
+        rotation: path.rotation,
+        direction: path.direction,
+        start: path.start,
+        standoff,
+        seed: *seed,
+        solve_start,
+    };
+    let prepared = replay.touch(key, || {
+        let q_start = if solve_start {
+            world
+                .robot
+                .inverse_nominal(&Pose::new(path.rotation, path.start), seed)
+                .map_err(unreachable)?
+        } else {
+            *seed
+        };
+        Ok(prepare_move(world, models, &path, stylus, &q_start))
+    });
+    let prepared = prepared.as_ref().map_err(Clone::clone)?;
+    if solve_start {
+        *seed = prepared.q_start;
+    }
+    finish_move(world, models, &path, stylus, prepared, rng)
+}
+
 /// The touch of `path` from the start joints `q_start`.
 #[inline]
 fn touch_along<R: Rng + ?Sized>(
@@ -173,24 +221,91 @@ fn touch_along<R: Rng + ?Sized>(
     q_start: &Joints,
     rng: &mut R,
 ) -> Result<SimulatedTouch, TouchFault> {
+    let prepared = prepare_move(world, models, path, stylus, q_start);
+    finish_move(world, models, path, stylus, &prepared, rng)
+}
+
+/// The part of a touch's move that no random draw enters: the start's Jacobian, the
+/// first contact along the move and the exact joints at its estimate. Repeated
+/// calibrations of one trial move the same way, so a study computes it once
+/// ([`super::touch_replay`]); [`finish_move`] then draws the noise and refines.
+#[derive(Debug, Clone)]
+pub(crate) struct PreparedMove {
+    /// The start joints.
+    q_start: Joints,
+    /// The factorised Jacobian at the start and what follows from it; `None` at a
+    /// singularity.
+    moving: Option<MoveFromStart>,
+}
+
+/// [`PreparedMove`] past a regular start.
+#[derive(Debug, Clone)]
+struct MoveFromStart {
+    /// The move's gear backlash.
+    lost: MoveLostMotion,
+    /// The contact estimate, or why there is none (before any noise).
+    contact: Result<ContactEstimate, TouchFault>,
+}
+
+/// The cast's contact estimate and the exact nominal joints there.
+#[derive(Debug, Clone)]
+struct ContactEstimate {
+    /// The cast's path distance to the first contact, metres.
+    distance: f64,
+    /// The factorised Jacobian at the first-order joints there.
+    lu: JacobianLu,
+    /// The joint motion per metre along the move there.
+    motion: Joints,
+    /// The exact nominal joints there, or why they cannot be reached.
+    joints: Result<Joints, TouchFault>,
+    /// The joint compliance's deflection at those joints.
+    deflection: Deflection,
+}
+
+/// The noise-free part of the touch of `path` from `q_start` ([`PreparedMove`]).
+pub(crate) fn prepare_move(
+    world: &World,
+    models: &ProbingModels,
+    path: &TouchPath,
+    stylus: usize,
+    q_start: &Joints,
+) -> PreparedMove {
     let robot = &world.robot;
     let (d, q_start) = (path.direction, *q_start);
     // The Jacobian at the start: the joint motion along the move, on the start's branch.
-    let Some(local) = LocalIk::at(robot, &q_start) else {
+    let moving = LocalIk::at(robot, &q_start).map(|local| {
+        // The joint motion per metre along the move; the end of the move to first order
+        // (it only bounds the contact search, which the refinement makes exact).
+        let dq = local.joint_motion(&d);
+        let q_end = q_start + dq * path.travel;
+        // Gear backlash (deterministic given the move): the true joints lag the commanded.
+        let lost = models.lost_motion.for_move(&dq, path.standoff);
+        let (q_start_true, q_end_true) = (lost.true_joints(&q_start), lost.true_joints(&q_end));
+        let contact = first_ball_contact(world, stylus, &q_start_true, &q_end_true)
+            .map(|distance| estimate_contact(world, path, &local, &q_start, &dq, distance, &lost));
+        MoveFromStart { lost, contact }
+    });
+    PreparedMove { q_start, moving }
+}
+
+/// Draws the touch's noise and finishes it from its [`PreparedMove`]: the repeatability
+/// offset, the contact refinement, the trigger and the recording.
+fn finish_move<R: Rng + ?Sized>(
+    world: &World,
+    models: &ProbingModels,
+    path: &TouchPath,
+    stylus: usize,
+    prepared: &PreparedMove,
+    rng: &mut R,
+) -> Result<SimulatedTouch, TouchFault> {
+    let Some(moving) = &prepared.moving else {
         return Err(TouchFault::Unreachable(
             "the start of the move is at a singularity".into(),
         ));
     };
-    // The joint motion per metre along the move; the end of the move to first order
-    // (it only bounds the contact search, which the refinement below makes exact).
-    let dq = local.joint_motion(&d);
-    let q_end = q_start + dq * path.travel;
-    // Gear backlash (deterministic given the move): the true joints lag the commanded.
-    let lost = models.lost_motion.for_move(&dq, path.standoff);
     let offset = models.noise.sample_offset(rng);
-    let (q_start_true, q_end_true) = (lost.true_joints(&q_start), lost.true_joints(&q_end));
-    let distance = first_ball_contact(world, stylus, &q_start_true, &q_end_true)?;
-    let contact = refine_contact(world, path, &local, &q_start, &dq, distance, &offset, &lost)?;
+    let estimate = moving.contact.as_ref().map_err(Clone::clone)?;
+    let contact = refine_contact(world, path, estimate, &offset, &moving.lost)?;
     record(world, models, stylus, path, &contact, rng)
 }
 
@@ -379,9 +494,52 @@ fn first_ball_contact(
     Ok(first.distance_m)
 }
 
-/// Refines the contact found by the cast at path distance `cast_distance` through the
-/// exact kinematics: the true ball (forward kinematics of the truth at the true joints,
-/// the commanded ones with the move's lost motion `lost` and the joint compliance's
+/// The contact estimate of the cast at path distance `cast_distance`: the Jacobian at
+/// the first-order joints there (`q_start + dq·s`), the exact nominal joints there and
+/// the joint compliance's deflection at them.
+fn estimate_contact(
+    world: &World,
+    path: &TouchPath,
+    local: &LocalIk,
+    q_start: &Joints,
+    dq: &Joints,
+    cast_distance: f64,
+    lost: &MoveLostMotion,
+) -> ContactEstimate {
+    let robot = &world.robot;
+    let (r, d, p_start) = (path.rotation, path.direction, path.start);
+    // The Jacobian at the cast's contact estimate (to first order) and the exact nominal
+    // joints there. The refinement then moves by micrometres, where the first-order
+    // joint motion `dq_contact` predicts the joints to ~1e-11 rad; it solves exactly only
+    // once its steps are small, and converges on exact solutions only.
+    let s = cast_distance;
+    let guess = q_start + dq * s;
+    let contact_ik = LocalIk::at(robot, &guess).unwrap_or_else(|| local.clone());
+    let motion = contact_ik.joint_motion(&d);
+    let joints = contact_ik
+        .solve(&Pose::new(r, p_start + d * s), &guess)
+        .map_err(unreachable);
+    // The joint compliance's deflection (none without compliance): computed at the
+    // exact solves only, the first and the last one or two of a contact. Frozen at the
+    // first for the whole refinement it would be off by ~1e-9 rad at the contact (the
+    // cast's estimate is micrometres away; `∂δq/∂q` is 1e-4 to 1e-3), ~1e-6 mm at the
+    // ball (test `with_compliance_the_true_ball_of_a_simulated_touch_lies_on_the_sphere`).
+    let deflection = match &joints {
+        Ok(q) => robot.deflection_at(&lost.true_joints(q)),
+        Err(_) => Deflection::default(),
+    };
+    ContactEstimate {
+        distance: s,
+        lu: *contact_ik.lu(),
+        motion,
+        joints,
+        deflection,
+    }
+}
+
+/// Refines the contact from its noise-free estimate `estimate` through the exact
+/// kinematics: the true ball (forward kinematics of the truth at the true joints, the
+/// commanded ones with the move's lost motion `lost` and the joint compliance's
 /// deflection there, plus the move's repeatability `offset`) enters the true sphere
 /// (with its form error).
 ///
@@ -389,14 +547,10 @@ fn first_ball_contact(
 /// [`TouchFault::Miss`] when the true ball passes the sphere or the refinement does not
 /// converge, [`TouchFault::Unreachable`] when a pose of the refinement cannot be reached.
 #[inline]
-#[allow(clippy::too_many_arguments)]
 fn refine_contact<'a>(
     world: &'a World,
     path: &TouchPath,
-    local: &LocalIk<'a>,
-    q_start: &Joints,
-    dq: &Joints,
-    cast_distance: f64,
+    estimate: &ContactEstimate,
     offset: &Vec3,
     lost: &MoveLostMotion,
 ) -> Result<RefinedContact<'a>, TouchFault> {
@@ -408,23 +562,11 @@ fn refine_contact<'a>(
         Some(form) => rho_nominal + form.deviation(&(b - c).normalize()),
         None => rho_nominal,
     };
-    // The Jacobian at the cast's contact estimate (to first order) and the exact nominal
-    // joints there. The refinement then moves by micrometres, where the first-order
-    // joint motion `dq_contact` predicts the joints to ~1e-11 rad; it solves exactly only
-    // once its steps are small, and converges on exact solutions only.
-    let mut s = cast_distance;
-    let guess = q_start + dq * s;
-    let contact_ik = LocalIk::at(robot, &guess).unwrap_or_else(|| local.clone());
-    let dq_contact = contact_ik.joint_motion(&d);
-    let mut q = contact_ik
-        .solve(&Pose::new(r, p_start + d * s), &guess)
-        .map_err(unreachable)?;
-    // The joint compliance's deflection (none without compliance): computed at the
-    // exact solves only, the first and the last one or two of a contact. Frozen at the
-    // first for the whole refinement it would be off by ~1e-9 rad at the contact (the
-    // cast's estimate is micrometres away; `∂δq/∂q` is 1e-4 to 1e-3), ~1e-6 mm at the
-    // ball (test `with_compliance_the_true_ball_of_a_simulated_touch_lies_on_the_sphere`).
-    let mut deflection = robot.deflection_at(&lost.true_joints(&q));
+    let contact_ik = LocalIk::with_lu(robot, estimate.lu);
+    let dq_contact = estimate.motion;
+    let mut s = estimate.distance;
+    let mut q = estimate.joints.clone()?;
+    let mut deflection = estimate.deflection;
     let mut exact = true;
     for _ in 0..30 {
         let b = robot

@@ -6,9 +6,10 @@ use crate::calibration::{calibrate, sphere_fit_algebraic::fit_algebraic};
 use crate::math::Vec3;
 use crate::probing::configuration::{HeldPose, start_sphere_group, touch_in_group};
 use crate::probing::procedure::Procedure;
-use crate::probing::simulate::{CalibrationKinds, simulate_calibration};
+use crate::probing::simulate::{CalibrationKinds, simulate_calibration_replaying};
 use crate::probing::streams::{CalibrationStreams, TrialStreams};
 use crate::probing::touch::ProbingModels;
+use crate::probing::touch_replay::TouchReplay;
 use crate::scenario::Scenario;
 use crate::world::World;
 
@@ -262,8 +263,10 @@ impl<'a> TrialContext<'a> {
         };
         let world = placed.as_ref().unwrap_or(&worlds.main);
         let verify_world = worlds.station.as_ref().unwrap_or(world);
+        // The repeats move alike: their touches' noise-free part is computed once.
+        let mut replay = TouchReplay::new();
         for repeat in 0..s.study.repeats {
-            let sim = match simulate_calibration(
+            let sim = match simulate_calibration_replaying(
                 world,
                 &s.procedure,
                 &self.models,
@@ -271,6 +274,7 @@ impl<'a> TrialContext<'a> {
                 &s.styli,
                 self.kinds,
                 &streams.calibration(repeat),
+                Some(&mut replay),
             ) {
                 Ok(sim) => sim,
                 Err(e) => {

@@ -4,6 +4,7 @@
 # sweep point's) apart from the timing fields (elapsed_s, trials_per_s).
 #
 #   tools/perf/same-results.sh BEFORE_BINARY AFTER_BINARY [WORK_DIR]
+#   ALL=1 tools/perf/same-results.sh BEFORE AFTER   # also every scenario, 40 trials a point
 #
 # The studies: paper_table2 (kinematic errors, the operator's four-point, all its
 # methods, its 10,000 trials), paper_table4 (two star styli and a verification, 2,000
@@ -21,6 +22,12 @@ studies=(
     "scenarios/studies/configuration.toml --trials 300"
     "scenarios/studies/lost_motion.toml --trials 200"
 )
+if [ "${ALL:-0}" = 1 ]; then
+    for f in scenarios/*.toml scenarios/studies/*.toml; do
+        case $f in scenarios/paper_table2.toml|scenarios/paper_table4.toml) continue ;; esac
+        grep -q '^\[study\]' "$f" && studies+=("$f --trials 40")
+    done
+fi
 status=0
 for study in "${studies[@]}"; do
     read -r -a args <<<"$study"
