@@ -640,12 +640,11 @@ repeatability_2sigma_um = 0.5
 fn replaying_the_noise_free_part_of_the_touches_changes_no_bit() {
     use tcpcal::probing::simulate::simulate_calibration_replaying;
     use tcpcal::probing::touch_replay::TouchReplay;
-    // A study's repeats take the touches' noise-free part (start IK, Jacobian, cast,
-    // joints at the contact estimate) from the first repeat: every repeat's log must be
-    // the one computed from scratch, with every error source on.
+    // A study's repeats take the touches' noise-free part from the first repeat (the
+    // contact estimates) and from earlier trials (the nominal start IK and Jacobian, the
+    // group starts): every log must be the one computed from scratch, with every error
+    // source on, in every repeat of two trials on different robots.
     let s = scenario(EVERY_SOURCE);
-    let streams = TrialStreams::new(5, 2);
-    let world = s.trial_world(&mut streams.robot()).unwrap();
     let models = ProbingModels {
         record_joints: true,
         ..ProbingModels::from(&s)
@@ -654,30 +653,49 @@ fn replaying_the_noise_free_part_of_the_touches_changes_no_bit() {
         sphere: true,
         pin: true,
     };
-    let run = |repeat: usize, replay: Option<&mut TouchReplay>| {
-        let sim = simulate_calibration_replaying(
-            &world,
-            &s.procedure,
-            &models,
-            &s.operator,
-            &s.styli,
-            kinds,
-            &streams.calibration(repeat),
-            replay,
-        )
-        .unwrap_or_else(|e| panic!("{e}"));
-        (format_touch_log(&sim.log), sim.faults)
-    };
+    let groups = s.procedure.orientations.len();
+    let (steps, touches) = (3 * groups * 6, 3 * groups * 5);
     let mut replay = TouchReplay::new();
-    for repeat in 0..3 {
-        let replayed = run(repeat, Some(&mut replay));
-        let fresh = run(repeat, None);
-        assert!(replayed == fresh, "repeat {repeat} differs when replayed");
-        // The replay holds every touch and group start of a calibration, and no more.
-        let steps = 3 * s.procedure.orientations.len() * 6;
-        assert_eq!(replay.len(), steps);
-        assert_eq!(replay.replayed(), (repeat * steps) as u64);
+    let mut first_trial_log = String::new();
+    for trial in [2, 7] {
+        let streams = TrialStreams::new(5, trial);
+        let world = s.trial_world(&mut streams.robot()).unwrap();
+        let run = |repeat: usize, replay: Option<&mut TouchReplay>| {
+            let sim = simulate_calibration_replaying(
+                &world,
+                &s.procedure,
+                &models,
+                &s.operator,
+                &s.styli,
+                kinds,
+                &streams.calibration(repeat),
+                replay,
+            )
+            .unwrap_or_else(|e| panic!("{e}"));
+            (format_touch_log(&sim.log), sim.faults)
+        };
+        replay.begin_trial();
+        let before = replay.replayed();
+        for repeat in 0..3 {
+            let replayed = run(repeat, Some(&mut replay));
+            let fresh = run(repeat, None);
+            assert!(
+                replayed == fresh,
+                "trial {trial} repeat {repeat} differs when replayed"
+            );
+            assert_eq!(replay.len(), steps);
+            // The first repeat of the second trial reuses the nominal parts only.
+            let nominal = if trial == 7 { steps } else { 0 };
+            assert_eq!(
+                replay.replayed() - before,
+                (nominal + repeat * (steps + touches)) as u64,
+                "trial {trial} repeat {repeat}"
+            );
+        }
+        // Different repeats draw different noise and different trials have different
+        // robots (so the comparisons above mean something).
+        assert_ne!(run(0, None).0, run(1, None).0);
+        assert_ne!(run(0, None).0, first_trial_log);
+        first_trial_log = run(0, None).0;
     }
-    // Different repeats draw different noise (so the comparison above means something).
-    assert_ne!(run(0, None).0, run(1, None).0);
 }

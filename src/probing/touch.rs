@@ -165,9 +165,11 @@ pub fn simulate_touch_from<R: Rng + ?Sized>(
 }
 
 /// [`simulate_touch`] (`solve_start`: the start solved nearest `seed`, which is updated
-/// to it) or [`simulate_touch_from`] (`seed` holds the start joints), with the part no
-/// random draw enters ([`PreparedMove`]) taken from `replay` when an earlier
-/// calibration of the same trial made the same move: the same result, bit for bit.
+/// to it) or [`simulate_touch_from`] (`seed` holds the start joints), with the parts no
+/// random draw enters taken from `replay` where an earlier calibration made the same
+/// move: the nominal part ([`NominalMove`]) from any earlier trial of the study, the
+/// contact estimate ([`ContactEstimate`]) from an earlier repeat of this trial. The same
+/// result, bit for bit.
 ///
 /// # Errors
 /// A [`TouchFault`] when the touch gives no usable pose.
@@ -193,22 +195,26 @@ pub(crate) fn simulate_touch_replayed<R: Rng + ?Sized>(
         seed: *seed,
         solve_start,
     };
-    let prepared = replay.touch(key, || {
-        let q_start = if solve_start {
-            world
-                .robot
-                .inverse_nominal(&Pose::new(path.rotation, path.start), seed)
-                .map_err(unreachable)?
-        } else {
-            *seed
-        };
-        Ok(prepare_move(world, models, &path, stylus, &q_start))
-    });
-    let prepared = prepared.as_ref().map_err(Clone::clone)?;
+    let (nominal, contact) = replay.touch(
+        key,
+        || {
+            let q_start = if solve_start {
+                world
+                    .robot
+                    .inverse_nominal(&Pose::new(path.rotation, path.start), seed)
+                    .map_err(unreachable)?
+            } else {
+                *seed
+            };
+            Ok(prepare_nominal(world, models, &path, &q_start))
+        },
+        |nominal, start| estimate_true_contact(world, &path, stylus, &nominal.q_start, start),
+    );
+    let nominal = nominal.as_ref().map_err(Clone::clone)?;
     if solve_start {
-        *seed = prepared.q_start;
+        *seed = nominal.q_start;
     }
-    finish_move(world, models, &path, stylus, prepared, rng)
+    finish_move(world, models, &path, stylus, nominal, contact, rng)
 }
 
 /// The touch of `path` from the start joints `q_start`.
@@ -221,35 +227,40 @@ fn touch_along<R: Rng + ?Sized>(
     q_start: &Joints,
     rng: &mut R,
 ) -> Result<SimulatedTouch, TouchFault> {
-    let prepared = prepare_move(world, models, path, stylus, q_start);
-    finish_move(world, models, path, stylus, &prepared, rng)
+    let nominal = prepare_nominal(world, models, path, q_start);
+    let contact = nominal
+        .start
+        .as_ref()
+        .map(|start| estimate_true_contact(world, path, stylus, q_start, start));
+    finish_move(world, models, path, stylus, &nominal, contact.as_ref(), rng)
 }
 
-/// The part of a touch's move that no random draw enters: the start's Jacobian, the
-/// first contact along the move and the exact joints at its estimate. Repeated
-/// calibrations of one trial move the same way, so a study computes it once
-/// ([`super::touch_replay`]); [`finish_move`] then draws the noise and refines.
+/// The part of a touch's move that depends on the nominal robot only: the start joints
+/// and the Jacobian there. The same in every trial of a study ([`super::touch_replay`]).
 #[derive(Debug, Clone)]
-pub(crate) struct PreparedMove {
+pub(crate) struct NominalMove {
     /// The start joints.
-    q_start: Joints,
-    /// The factorised Jacobian at the start and what follows from it; `None` at a
-    /// singularity.
-    moving: Option<MoveFromStart>,
+    pub(crate) q_start: Joints,
+    /// The motion from a regular start; `None` at a singularity.
+    pub(crate) start: Option<StartMotion>,
 }
 
-/// [`PreparedMove`] past a regular start.
+/// The motion along the move at a regular start.
 #[derive(Debug, Clone)]
-struct MoveFromStart {
-    /// The move's gear backlash.
+pub(crate) struct StartMotion {
+    /// The factorised nominal Jacobian at the start.
+    lu: JacobianLu,
+    /// The joint motion per metre along the move there.
+    dq: Joints,
+    /// The move's gear backlash (deterministic given the move).
     lost: MoveLostMotion,
-    /// The contact estimate, or why there is none (before any noise).
-    contact: Result<ContactEstimate, TouchFault>,
 }
 
-/// The cast's contact estimate and the exact nominal joints there.
+/// The cast's first contact along the true move and the exact nominal joints at its
+/// estimate: the part of a touch that depends on the true robot but on no random draw,
+/// the same in every repeat of a trial ([`super::touch_replay`]).
 #[derive(Debug, Clone)]
-struct ContactEstimate {
+pub(crate) struct ContactEstimate {
     /// The cast's path distance to the first contact, metres.
     distance: f64,
     /// The factorised Jacobian at the first-order joints there.
@@ -262,50 +273,73 @@ struct ContactEstimate {
     deflection: Deflection,
 }
 
-/// The noise-free part of the touch of `path` from `q_start` ([`PreparedMove`]).
-pub(crate) fn prepare_move(
+/// The nominal part of the touch of `path` from `q_start` ([`NominalMove`]).
+pub(crate) fn prepare_nominal(
     world: &World,
     models: &ProbingModels,
     path: &TouchPath,
-    stylus: usize,
     q_start: &Joints,
-) -> PreparedMove {
-    let robot = &world.robot;
-    let (d, q_start) = (path.direction, *q_start);
+) -> NominalMove {
     // The Jacobian at the start: the joint motion along the move, on the start's branch.
-    let moving = LocalIk::at(robot, &q_start).map(|local| {
-        // The joint motion per metre along the move; the end of the move to first order
-        // (it only bounds the contact search, which the refinement makes exact).
-        let dq = local.joint_motion(&d);
-        let q_end = q_start + dq * path.travel;
-        // Gear backlash (deterministic given the move): the true joints lag the commanded.
-        let lost = models.lost_motion.for_move(&dq, path.standoff);
-        let (q_start_true, q_end_true) = (lost.true_joints(&q_start), lost.true_joints(&q_end));
-        let contact = first_ball_contact(world, stylus, &q_start_true, &q_end_true)
-            .map(|distance| estimate_contact(world, path, &local, &q_start, &dq, distance, &lost));
-        MoveFromStart { lost, contact }
+    let start = LocalIk::at(&world.robot, q_start).map(|local| {
+        // The joint motion per metre along the move.
+        let dq = local.joint_motion(&path.direction);
+        StartMotion {
+            lu: *local.lu(),
+            dq,
+            // Gear backlash (deterministic given the move): the true joints lag the commanded.
+            lost: models.lost_motion.for_move(&dq, path.standoff),
+        }
     });
-    PreparedMove { q_start, moving }
+    NominalMove {
+        q_start: *q_start,
+        start,
+    }
 }
 
-/// Draws the touch's noise and finishes it from its [`PreparedMove`]: the repeatability
-/// offset, the contact refinement, the trigger and the recording.
+/// The first contact along the true move of `path` from `q_start` (the end of the move
+/// to first order: it only bounds the contact search, which the refinement makes exact)
+/// and the contact estimate there.
+///
+/// # Errors
+/// [`TouchFault::Miss`] or [`TouchFault::Collision`] from the cast.
+pub(crate) fn estimate_true_contact(
+    world: &World,
+    path: &TouchPath,
+    stylus: usize,
+    q_start: &Joints,
+    start: &StartMotion,
+) -> Result<ContactEstimate, TouchFault> {
+    let q_end = q_start + start.dq * path.travel;
+    let lost = &start.lost;
+    let (q_start_true, q_end_true) = (lost.true_joints(q_start), lost.true_joints(&q_end));
+    let distance = first_ball_contact(world, stylus, &q_start_true, &q_end_true)?;
+    let local = LocalIk::with_lu(&world.robot, start.lu);
+    Ok(estimate_contact(
+        world, path, &local, q_start, &start.dq, distance, lost,
+    ))
+}
+
+/// Draws the touch's noise and finishes it from its nominal part and its contact
+/// estimate (`None` exactly when the start is singular): the repeatability offset, the
+/// contact refinement, the trigger and the recording.
 fn finish_move<R: Rng + ?Sized>(
     world: &World,
     models: &ProbingModels,
     path: &TouchPath,
     stylus: usize,
-    prepared: &PreparedMove,
+    nominal: &NominalMove,
+    contact: Option<&Result<ContactEstimate, TouchFault>>,
     rng: &mut R,
 ) -> Result<SimulatedTouch, TouchFault> {
-    let Some(moving) = &prepared.moving else {
+    let (Some(start), Some(estimate)) = (&nominal.start, contact) else {
         return Err(TouchFault::Unreachable(
             "the start of the move is at a singularity".into(),
         ));
     };
     let offset = models.noise.sample_offset(rng);
-    let estimate = moving.contact.as_ref().map_err(Clone::clone)?;
-    let contact = refine_contact(world, path, estimate, &offset, &moving.lost)?;
+    let estimate = estimate.as_ref().map_err(Clone::clone)?;
+    let contact = refine_contact(world, path, estimate, &offset, &start.lost)?;
     record(world, models, stylus, path, &contact, rng)
 }
 

@@ -1,18 +1,24 @@
-//! The noise-free part of the touches, computed once per trial.
+//! The noise-free part of the touches, computed once.
 //!
-//! A study repeats a calibration several times on one simulated robot: each repeat
-//! plans the same moves from the same joints, so the part of a touch that no random
-//! draw enters (the start's inverse kinematics and Jacobian, the first contact along the
-//! move, the exact joints at the cast's estimate: [`super::touch::PreparedMove`]) and
-//! each group's start on the arm's configuration are the same in every repeat. A
-//! [`TouchReplay`] records them in the first repeat and hands them to the next ones,
-//! checked against everything they depend on (the stylus, the planned move, the joints
-//! it starts from): a step that differs is computed again, so the results are those of
-//! computing every step, bit for bit. It is only valid within one world and one set of
-//! probing models (one trial); the caller makes a new one per trial.
+//! A study repeats a calibration several times on one simulated robot per trial, and
+//! every trial plans the same moves from the same joints. Two parts of a touch enter no
+//! random draw: its nominal part (the start's inverse kinematics and Jacobian:
+//! [`NominalMove`]), which depends on the nominal robot only and is the same in every
+//! trial, and its contact estimate (the first contact along the true move and the exact
+//! joints there: [`ContactEstimate`]), which depends on the trial's true robot and is
+//! the same in every repeat. Each group's start on the arm's configuration is nominal
+//! too. A [`TouchReplay`] records them as a calibration takes them and hands them to the
+//! calibrations after it, checked against everything they depend on besides the
+//! scenario (the stylus, the planned move, the joints it starts from): a step that
+//! differs is computed again, so the results are those of computing every step, bit for
+//! bit.
+//!
+//! It is valid for one scenario's world, tool and probing models (one per worker
+//! thread of a study); [`TouchReplay::begin_trial`] forgets the contact estimates when
+//! the true robot changes.
 
 use super::configuration::HeldPose;
-use super::touch::{PreparedMove, TouchFault};
+use super::touch::{ContactEstimate, NominalMove, StartMotion, TouchFault};
 use crate::math::{Mat3, Vec3};
 use crate::robot::Joints;
 
@@ -46,31 +52,50 @@ pub(crate) struct GroupStartKey {
     pub(crate) held: HeldPose,
 }
 
-/// One recorded step.
-// Stored by value: a trial records a few dozen steps in one vector, where
-// boxing the large variant would allocate once per touch.
+/// One recorded nominal step.
+// Stored by value: a calibration records a few dozen steps in one vector, where boxing
+// the large variant would allocate once per touch.
 #[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone)]
-enum Step {
-    /// A touch: its key and its noise-free part (or why its start cannot be reached).
-    Touch(TouchKey, Result<PreparedMove, TouchFault>),
+enum NominalStep {
+    /// A touch: its key and its nominal part (or why its start cannot be reached).
+    Touch(TouchKey, Result<NominalMove, TouchFault>),
     /// A group's start: its key, the pose the arm holds after it and the outcome.
     GroupStart(GroupStartKey, HeldPose, Result<bool, TouchFault>),
 }
 
-/// The noise-free steps of one calibration, in the order it takes them, for the
-/// repeats after it (module documentation).
+/// A step's contact estimate in this trial.
+#[allow(clippy::large_enum_variant)] // by value, as `NominalStep`
+#[derive(Debug, Clone)]
+enum TrialPart {
+    /// Not known yet (a new trial, or a group start).
+    Unknown,
+    /// Computed: `None` when the start is singular or unreachable.
+    Known(Option<Result<ContactEstimate, TouchFault>>),
+}
+
+/// The noise-free steps of a calibration, in the order it takes them, for the
+/// calibrations after it (module documentation).
 #[derive(Debug, Clone, Default)]
 pub struct TouchReplay {
-    steps: Vec<Step>,
+    /// The nominal part of every step, kept across trials.
+    nominal: Vec<NominalStep>,
+    /// The contact estimates of this trial's touches, by step.
+    contacts: Vec<TrialPart>,
     cursor: usize,
     replayed: u64,
 }
 
 impl TouchReplay {
-    /// An empty replay (for one trial).
+    /// An empty replay (for one scenario and worker thread).
     pub fn new() -> Self {
         Self::default()
+    }
+
+    /// A new trial (a new true robot): forgets the contact estimates and rewinds.
+    pub fn begin_trial(&mut self) {
+        self.contacts.clear();
+        self.cursor = 0;
     }
 
     /// Back to the first step: at the start of each calibration.
@@ -80,47 +105,75 @@ impl TouchReplay {
 
     /// How many steps are recorded.
     pub fn len(&self) -> usize {
-        self.steps.len()
-    }
-
-    /// How many steps were taken from the record instead of computed.
-    pub fn replayed(&self) -> u64 {
-        self.replayed
+        self.nominal.len()
     }
 
     /// Whether no step is recorded.
     pub fn is_empty(&self) -> bool {
-        self.steps.is_empty()
+        self.nominal.is_empty()
     }
 
-    /// The step at the cursor when `matches` it, else the one `compute` makes (recorded
-    /// there, replacing the steps after it); the cursor moves on.
-    fn step(&mut self, matches: impl Fn(&Step) -> bool, compute: impl FnOnce() -> Step) -> &Step {
+    /// How many nominal parts and contact estimates were taken from the record instead
+    /// of computed.
+    pub fn replayed(&self) -> u64 {
+        self.replayed
+    }
+
+    /// The nominal step at the cursor when `matches` it, else the one `compute` makes
+    /// (recorded there, replacing the steps after it); the cursor moves on. Returns the
+    /// step's index.
+    fn nominal_step(
+        &mut self,
+        matches: impl Fn(&NominalStep) -> bool,
+        compute: impl FnOnce() -> NominalStep,
+    ) -> usize {
         let i = self.cursor;
         self.cursor += 1;
-        if i < self.steps.len() && matches(&self.steps[i]) {
+        if i < self.nominal.len() && matches(&self.nominal[i]) {
             self.replayed += 1;
-            return &self.steps[i];
+            return i;
         }
-        self.steps.truncate(i);
-        self.steps.push(compute());
-        &self.steps[i]
+        self.nominal.truncate(i);
+        self.contacts.truncate(i);
+        self.nominal.push(compute());
+        i
     }
 
-    /// The noise-free part of the touch with `key`, recorded or computed.
+    /// The nominal part and the contact estimate of the touch with `key`, recorded or
+    /// computed (`nominal`, then `contact` from a regular start); the estimate is `None`
+    /// exactly when the start is singular or unreachable.
     pub(crate) fn touch(
         &mut self,
         key: TouchKey,
-        compute: impl FnOnce() -> Result<PreparedMove, TouchFault>,
-    ) -> &Result<PreparedMove, TouchFault> {
-        let step = self.step(
-            |s| matches!(s, Step::Touch(k, _) if *k == key),
-            || Step::Touch(key, compute()),
+        nominal: impl FnOnce() -> Result<NominalMove, TouchFault>,
+        contact: impl FnOnce(&NominalMove, &StartMotion) -> Result<ContactEstimate, TouchFault>,
+    ) -> (
+        &Result<NominalMove, TouchFault>,
+        Option<&Result<ContactEstimate, TouchFault>>,
+    ) {
+        let i = self.nominal_step(
+            |s| matches!(s, NominalStep::Touch(k, _) if *k == key),
+            || NominalStep::Touch(key, nominal()),
         );
-        match step {
-            Step::Touch(_, prepared) => prepared,
-            Step::GroupStart(..) => unreachable!("a touch step is recorded as a touch"),
+        if i >= self.contacts.len() {
+            self.contacts.resize(i + 1, TrialPart::Unknown);
         }
+        let NominalStep::Touch(_, recorded) = &self.nominal[i] else {
+            unreachable!("a touch step is recorded as a touch")
+        };
+        match &mut self.contacts[i] {
+            TrialPart::Known(_) => self.replayed += 1,
+            unknown => {
+                *unknown = TrialPart::Known(match recorded {
+                    Ok(n) => n.start.as_ref().map(|start| contact(n, start)),
+                    Err(_) => None,
+                });
+            }
+        }
+        let TrialPart::Known(estimate) = &self.contacts[i] else {
+            unreachable!("the contact estimate was just recorded")
+        };
+        (recorded, estimate.as_ref())
     }
 
     /// The pose after the group start with `key` and its outcome, recorded or computed
@@ -130,17 +183,17 @@ impl TouchReplay {
         key: GroupStartKey,
         compute: impl FnOnce(&mut HeldPose) -> Result<bool, TouchFault>,
     ) -> (HeldPose, Result<bool, TouchFault>) {
-        let step = self.step(
-            |s| matches!(s, Step::GroupStart(k, ..) if *k == key),
+        let i = self.nominal_step(
+            |s| matches!(s, NominalStep::GroupStart(k, ..) if *k == key),
             || {
                 let mut held = key.held;
                 let outcome = compute(&mut held);
-                Step::GroupStart(key, held, outcome)
+                NominalStep::GroupStart(key, held, outcome)
             },
         );
-        match step {
-            Step::GroupStart(_, held, outcome) => (*held, outcome.clone()),
-            Step::Touch(..) => unreachable!("a group start is recorded as a group start"),
+        match &self.nominal[i] {
+            NominalStep::GroupStart(_, held, outcome) => (*held, outcome.clone()),
+            NominalStep::Touch(..) => unreachable!("a group start is recorded as a group start"),
         }
     }
 }

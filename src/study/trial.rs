@@ -134,6 +134,9 @@ pub struct TrialWorlds {
     /// An identification study's cells: the sphere at each station of the plan (the same
     /// robot, tool and true kinematics); empty otherwise.
     pub identification: Vec<World>,
+    /// The touches' noise-free part (nominal across trials, the contact estimates
+    /// within one).
+    pub replay: TouchReplay,
 }
 
 impl TrialWorlds {
@@ -175,6 +178,7 @@ impl TrialWorlds {
             main,
             station,
             identification,
+            replay: TouchReplay::new(),
         })
     }
 }
@@ -264,7 +268,8 @@ impl<'a> TrialContext<'a> {
         let world = placed.as_ref().unwrap_or(&worlds.main);
         let verify_world = worlds.station.as_ref().unwrap_or(world);
         // The repeats move alike: their touches' noise-free part is computed once.
-        let mut replay = TouchReplay::new();
+        let replay = &mut worlds.replay;
+        replay.begin_trial();
         for repeat in 0..s.study.repeats {
             let sim = match simulate_calibration_replaying(
                 world,
@@ -274,7 +279,7 @@ impl<'a> TrialContext<'a> {
                 &s.styli,
                 self.kinds,
                 &streams.calibration(repeat),
-                Some(&mut replay),
+                Some(&mut *replay),
             ) {
                 Ok(sim) => sim,
                 Err(e) => {
