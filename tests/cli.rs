@@ -263,6 +263,12 @@ fn bad_scenarios_exit_2_naming_the_key() {
         ),
         ("type", "[sphere]\nradius_mm = \"big\"\n", vec!["radius_mm"]),
         (
+            // A touch log given where a scenario belongs: refused before the TOML parser.
+            "touch log",
+            "# sphere_radius_mm=12.5\nstylus,group,x_mm,y_mm,z_mm,a_deg,b_deg,c_deg\nmain,1,1,2,3,0,0,0\n",
+            vec!["line 2 is a CSV header", "touch log", "tcpcal calibrate"],
+        ),
+        (
             "negative",
             "[sphere]\nradius_mm = -3.0\n",
             vec!["sphere.radius_mm", "line 2", "positive"],

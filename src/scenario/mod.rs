@@ -250,6 +250,18 @@ pub fn line_of_key(text: &str, dotted: &str) -> Option<usize> {
     None
 }
 
+/// The line (1-based) of a touch log's CSV header when `text` starts like one: its first
+/// line that is neither blank nor a `#` comment has commas and neither `=` nor `[`. A
+/// scenario never does, and checking first spares the TOML parser a large log.
+fn touch_log_header_line(text: &str) -> Option<usize> {
+    let (i, line) = text
+        .lines()
+        .take(1000)
+        .enumerate()
+        .find(|(_, l)| !l.trim().is_empty() && !l.trim_start().starts_with('#'))?;
+    (line.contains(',') && !line.contains('=') && !line.contains('[')).then_some(i + 1)
+}
+
 impl Scenario {
     /// Reads and validates a scenario file.
     ///
@@ -281,6 +293,16 @@ impl Scenario {
 
     /// What scenario text says; `path` names it in messages.
     fn parse(text: &str, path: &Path) -> Result<RawScenario> {
+        if let Some(line) = touch_log_header_line(text) {
+            return Err(Error::Config {
+                file: path.to_path_buf(),
+                key: None,
+                message: format!(
+                    "line {line} is a CSV header (comma-separated names, no `=`): this looks like a touch log, not a scenario (TOML); calibrate it with `tcpcal calibrate {}`",
+                    path.display()
+                ),
+            });
+        }
         toml::from_str(text).map_err(|e| Error::Config {
             file: path.to_path_buf(),
             key: e.span().and_then(|span| key_at(text, span.start)),
