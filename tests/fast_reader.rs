@@ -80,6 +80,58 @@ fn the_fast_path_reads_what_the_csv_path_reads() {
     assert_same(&format!("{HEADER}{long}"));
 }
 
+/// A log of a megabyte or more: read by the fast path in many pieces (one piece is a
+/// quarter megabyte), in parallel; groups that run on across pieces, groups revisited
+/// much later, two styli and two stations, angles that wrap at ±180°, comment, blank and
+/// locating lines; and the same log with a bad row far into it.
+#[test]
+fn a_log_read_in_many_pieces_is_the_csv_paths_log() {
+    let header = "# sphere_radius_mm=12.5, ball_radius_mm=1\n\
+        station,stylus,group,kind,x_mm,y_mm,z_mm,a_deg,b_deg,c_deg\n";
+    let mut rows = String::new();
+    for i in 0..30_000u32 {
+        let (stylus, station) = if i % 3 == 0 {
+            ("upper", "B")
+        } else {
+            ("main", "A")
+        };
+        // Runs of 37 rows of one group, every eleventh row in a group of long ago.
+        let group = if i % 11 == 0 { (i / 900) % 5 } else { i / 37 };
+        let a = if i % 2 == 0 { 179.999999 } else { -179.999999 };
+        rows.push_str(&format!(
+            "{station},{stylus},{group},sphere,{}.{:03},{},{}.5,{a},{}.25,0\n",
+            i % 400,
+            i % 1000,
+            (i * 7) % 300,
+            i % 90,
+            group % 60,
+        ));
+        if i % 1000 == 17 {
+            rows.push_str("# a note\n\n");
+        }
+        if i % 2500 == 3 {
+            rows.push_str("B,upper,locate,locate,1,2,3,0,0,0\n");
+        }
+    }
+    let doc = format!("{header}{rows}");
+    assert!(doc.len() > 1 << 20);
+    assert!(read(&doc).starts_with("TouchLog"));
+    assert_same(&doc);
+    assert_same(&doc.replace('\n', "\r\n"));
+    // Errors far into the log: the general path's message, line and column.
+    let at = doc.len() * 3 / 4;
+    let line_start = at + doc[at..].find('\n').unwrap() + 1;
+    for bad in [
+        "A,main,1,sphere,1,x,3,0,0,0\n",
+        "B,main,1,sphere,1,2,3,0,0,0\n",
+        "A,main,1,point,1,2,3,0,0,0\n",
+    ] {
+        let with_bad = format!("{}{bad}{}", &doc[..line_start], &doc[line_start..]);
+        assert_same(&with_bad);
+        assert!(read(&with_bad).starts_with("error"), "{bad}");
+    }
+}
+
 #[test]
 fn errors_are_the_general_paths_own() {
     let bad_rows = [

@@ -7,8 +7,10 @@
 //! before a line feed, and every problem of a row, so that each error message (file,
 //! line, column) is the general path's own.
 
-use super::TouchLogBuilder;
 use super::read::{Fields, LOCATE_KIND, Layout, RotationCache, parse_row};
+use super::{ChunkRows, LabelHash, RowPlace, TouchLogBuilder};
+use rayon::prelude::*;
+use std::collections::HashMap;
 
 /// One data line split at the delimiter: each field as written.
 struct SplitLine<'t>(Vec<&'t str>);
@@ -154,17 +156,28 @@ fn skip_line(bytes: &[u8], start: usize) -> LineEnd {
     }
 }
 
+/// Bytes of text one task reads: a piece ends at the first line end after this many.
+pub(super) const PIECE_BYTES: usize = 1 << 18;
+
+/// Pieces read at once (in parallel) before their rows go into the builder, in file
+/// order: bounds the memory of rows read but not yet added.
+const PIECES_AT_ONCE: usize = 16;
+
 /// Reads the data rows of `text` from byte `start` (the beginning of line `line`) into a
 /// builder: `Some(None)` when there are none, `None` when the general path must read the
-/// text (a quirk or a problem).
+/// text (a quirk or a problem). The text is read in pieces of about `piece_bytes`
+/// ([`PIECE_BYTES`]), several at once on the rayon pool, and their rows are added in file
+/// order: the log is the same whatever the pieces and the number of threads.
 pub(super) fn read_rows_fast(
     text: &str,
     start: usize,
     mut line: u64,
     layout: &Layout,
+    piece_bytes: usize,
 ) -> Option<Option<TouchLogBuilder>> {
     let bytes = text.as_bytes();
-    let data = &bytes[start.min(bytes.len())..];
+    let start = start.min(bytes.len());
+    let data = &bytes[start..];
     // A quote anywhere (a comment line too): the general path. Without a carriage
     // return, lines are split a word at a time ([`split_plain_line`]).
     let plain = match memchr::memchr2(b'"', b'\r', data) {
@@ -175,10 +188,52 @@ pub(super) fn read_rows_fast(
     // Room for every line, so that the arrays never grow by copying.
     let lines = memchr::memchr_iter(b'\n', data).count() + 1;
     let mut builder = TouchLogBuilder::with_capacity(lines);
+    let pieces = piece_bounds(bytes, start, piece_bytes.max(1));
+    let mut rows = 0usize;
+    for batch in pieces.chunks(PIECES_AT_ONCE) {
+        let read: Vec<Option<(ChunkRows<'_>, u64)>> = batch
+            .par_iter()
+            .map(|&(a, b)| read_piece(&text[a..b], plain, layout))
+            .collect();
+        for piece in read {
+            let (chunk, piece_lines) = piece?;
+            builder.push_chunk(&chunk, line, layout.format).ok()?;
+            rows += chunk.len();
+            line += piece_lines;
+        }
+    }
+    Some((rows > 0).then_some(builder))
+}
+
+/// The pieces `[a, b)` of `bytes[start..]`: each ends after a line feed (or at the end)
+/// once it holds `piece_bytes`.
+fn piece_bounds(bytes: &[u8], start: usize, piece_bytes: usize) -> Vec<(usize, usize)> {
+    let mut pieces = Vec::with_capacity((bytes.len() - start) / piece_bytes + 1);
+    let mut a = start;
+    while a < bytes.len() {
+        let b = match (a + piece_bytes).min(bytes.len()) {
+            end if end == bytes.len() => end,
+            end => memchr::memchr(b'\n', &bytes[end - 1..]).map_or(bytes.len(), |n| end + n),
+        };
+        pieces.push((a, b));
+        a = b;
+    }
+    pieces
+}
+
+/// Reads the lines of one piece (whole lines): its rows, and the number of lines it
+/// holds. `None` for a quirk or a problem (the general path then reads the text).
+fn read_piece<'t>(text: &'t str, plain: bool, layout: &Layout) -> Option<(ChunkRows<'t>, u64)> {
+    let bytes = text.as_bytes();
+    // About 90 bytes a row in a typical log.
+    let estimate = bytes.len() / 64 + 1;
+    let mut chunk = ChunkRows::with_capacity(estimate);
+    let mut index: HashMap<(&'t str, &'t str), u32, LabelHash> = HashMap::default();
+    let mut last: Option<u32> = None;
     let mut fields = SplitLine(Vec::with_capacity(layout.width));
     let mut rotations = RotationCache::default();
-    let mut rows = 0usize;
-    let mut pos = start;
+    let mut line = 0u64;
+    let mut pos = 0;
     while pos < bytes.len() {
         let this_line = line;
         line += 1;
@@ -210,10 +265,35 @@ pub(super) fn read_rows_fast(
         if fields.raw(layout.kind).trim_ascii() == LOCATE_KIND {
             continue;
         }
-        builder
-            .push_with_orientation(place, row, raw, layout.format)
-            .ok()?;
-        rows += 1;
+        // The place again, borrowed from the text rather than the line's fields.
+        let in_text = |i: usize| -> &'t str {
+            let f: &'t str = fields.0[i];
+            f.trim_ascii()
+        };
+        let place = RowPlace {
+            stylus: in_text(layout.stylus),
+            group: in_text(layout.group),
+            station: layout.station.map_or(super::DEFAULT_STATION, in_text),
+            kind: place.kind,
+        };
+        let same = |g: u32| {
+            let p = &chunk.groups[g as usize];
+            p.stylus == place.stylus && p.group == place.group
+        };
+        let g = match last.filter(|&g| same(g)) {
+            Some(g) => g,
+            None => *index.entry((place.stylus, place.group)).or_insert_with(|| {
+                chunk.groups.push(place);
+                (chunk.groups.len() - 1) as u32
+            }),
+        };
+        let first = &chunk.groups[g as usize];
+        // A group that mixes kinds or stations: the general path's error.
+        if first.kind != place.kind || first.station != place.station {
+            return None;
+        }
+        last = Some(g);
+        chunk.push(g, u32::try_from(this_line).ok()?, row, raw);
     }
-    Some((rows > 0).then_some(builder))
+    Some((chunk, line))
 }

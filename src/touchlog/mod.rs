@@ -31,6 +31,7 @@ use crate::math::{
     rotvec_to_matrix, rpy_to_matrix, wpr_to_matrix,
 };
 use std::collections::HashMap;
+use std::hash::BuildHasherDefault;
 use std::path::PathBuf;
 
 /// What a recorded pose is.
@@ -594,6 +595,109 @@ impl TouchRow {
     }
 }
 
+/// The rows of one piece of a file read on its own (in parallel with the other pieces),
+/// to be added to a [`TouchLogBuilder`] in file order ([`TouchLogBuilder::push_chunk`]).
+#[derive(Debug, Default)]
+pub(crate) struct ChunkRows<'t> {
+    /// The groups of the piece in order of first appearance, each with the place of its
+    /// first row.
+    pub(crate) groups: Vec<RowPlace<'t>>,
+    /// Per row: its group (index into `groups`).
+    pub(crate) row_group: Vec<u32>,
+    /// Per row: its line, counted from the piece's first line (0).
+    pub(crate) lines: Vec<u32>,
+    /// Per row: its flange position (metres).
+    pub(crate) positions: Vec<Vec3>,
+    /// Per row: its flange orientation.
+    pub(crate) rotations: Vec<Mat3>,
+    /// Per row: its orientation numbers as written.
+    pub(crate) raw: Vec<[f64; 4]>,
+    /// The optional columns, as in the builder.
+    approach: Extra<Vec3>,
+    stop: Extra<Vec3>,
+    joints: Extra<[f64; 6]>,
+}
+
+impl<'t> ChunkRows<'t> {
+    /// An empty piece with room for `rows` rows.
+    pub(crate) fn with_capacity(rows: usize) -> Self {
+        ChunkRows {
+            row_group: Vec::with_capacity(rows),
+            lines: Vec::with_capacity(rows),
+            positions: Vec::with_capacity(rows),
+            rotations: Vec::with_capacity(rows),
+            raw: Vec::with_capacity(rows),
+            ..ChunkRows::default()
+        }
+    }
+
+    /// Adds a row of group `g` (index into `groups`) on `line` (counted from the piece's
+    /// first line).
+    #[inline]
+    pub(crate) fn push(&mut self, g: u32, line: u32, row: TouchRow, raw: [f64; 4]) {
+        self.row_group.push(g);
+        self.lines.push(line);
+        self.positions.push(row.position);
+        self.rotations.push(row.rotation);
+        self.raw.push(raw);
+        self.approach.push(row.approach);
+        self.stop.push(row.stop);
+        self.joints.push(row.joints);
+    }
+
+    /// The number of rows.
+    pub(crate) fn len(&self) -> usize {
+        self.row_group.len()
+    }
+}
+
+/// The hasher of the builder's name maps: FxHash's multiply and rotate, much faster than
+/// the default SipHash on short labels (the labels are the file's own: no defence
+/// against chosen collisions is needed).
+pub(crate) type LabelHash = BuildHasherDefault<LabelHasher>;
+
+/// See [`LabelHash`].
+#[derive(Debug, Default, Clone, Copy)]
+pub(crate) struct LabelHasher(u64);
+
+impl LabelHasher {
+    #[inline]
+    fn add(&mut self, word: u64) {
+        self.0 = (self.0.rotate_left(5) ^ word).wrapping_mul(0x51_7c_c1_b7_27_22_0a_95);
+    }
+}
+
+impl std::hash::Hasher for LabelHasher {
+    #[inline]
+    fn write(&mut self, bytes: &[u8]) {
+        let mut chunks = bytes.chunks_exact(8);
+        for c in &mut chunks {
+            self.add(u64::from_le_bytes(c.try_into().expect("eight bytes")));
+        }
+        let rest = chunks.remainder();
+        if !rest.is_empty() {
+            let mut word = [0u8; 8];
+            word[..rest.len()].copy_from_slice(rest);
+            self.add(u64::from_le_bytes(word));
+        }
+    }
+
+    #[inline]
+    fn write_u8(&mut self, i: u8) {
+        self.add(u64::from(i));
+    }
+
+    #[inline]
+    fn write_usize(&mut self, i: usize) {
+        self.add(i as u64);
+    }
+
+    #[inline]
+    fn finish(&self) -> u64 {
+        self.0
+    }
+}
+
 /// Why a row cannot be added to a log.
 #[derive(Debug, Clone, PartialEq)]
 pub enum BuildError {
@@ -640,10 +744,10 @@ struct PendingGroup {
 #[derive(Debug, Default)]
 pub struct TouchLogBuilder {
     styli: Vec<Stylus>,
-    stylus_index: HashMap<String, usize>,
+    stylus_index: HashMap<String, usize, LabelHash>,
     stations: Vec<Station>,
     /// Per stylus: group label → group index.
-    group_index: Vec<HashMap<String, usize>>,
+    group_index: Vec<HashMap<String, usize, LabelHash>>,
     groups: Vec<PendingGroup>,
     last_group: Option<usize>,
     row_group: Vec<u32>,
@@ -678,7 +782,16 @@ impl<T> Default for Extra<T> {
     }
 }
 
-impl<T> Extra<T> {
+impl<T: Copy> Extra<T> {
+    /// Appends the values of `other` (rows after this one's).
+    fn extend(&mut self, other: &Extra<T>) {
+        if !other.values.is_empty() && self.values.capacity() == 0 {
+            self.values.reserve(self.capacity);
+        }
+        self.values.extend_from_slice(&other.values);
+        self.missing += other.missing;
+    }
+
     fn push(&mut self, value: Option<T>) {
         match value {
             Some(v) => {
@@ -739,7 +852,7 @@ impl TouchLogBuilder {
             ball_radius: None,
         });
         self.stylus_index.insert(name.to_string(), i);
-        self.group_index.push(HashMap::new());
+        self.group_index.push(HashMap::default());
         i
     }
 
@@ -808,6 +921,28 @@ impl TouchLogBuilder {
         kind: TouchKind,
         row: TouchRow,
     ) -> Result<(), BuildError> {
+        let g = self.place(RowPlace {
+            stylus,
+            group,
+            station,
+            kind,
+        })?;
+        self.push_to(g, row);
+        Ok(())
+    }
+
+    /// The index of the group a row at `place` belongs to (made when new), as
+    /// [`TouchLogBuilder::push_at`] finds it.
+    ///
+    /// # Errors
+    /// As [`TouchLogBuilder::push_at`].
+    fn place(&mut self, place: RowPlace<'_>) -> Result<usize, BuildError> {
+        let RowPlace {
+            stylus,
+            group,
+            station,
+            kind,
+        } = place;
         let s = self.stylus(stylus);
         // Rows usually arrive station after station: the last group's station first.
         let st = match self.last_group.map(|g| self.groups[g].station) {
@@ -829,7 +964,14 @@ impl TouchLogBuilder {
                 row: station.to_string(),
             });
         }
-        pending.rows += 1;
+        self.last_group = Some(g);
+        Ok(g)
+    }
+
+    /// Adds one touch to group `g` (a [`TouchLogBuilder::place`]).
+    #[inline]
+    fn push_to(&mut self, g: usize, row: TouchRow) {
+        self.groups[g].rows += 1;
         self.last_group = Some(g);
         self.row_group.push(g as u32);
         self.positions.push(row.position);
@@ -838,7 +980,6 @@ impl TouchLogBuilder {
         self.approach.push(row.approach);
         self.stop.push(row.stop);
         self.joints.push(row.joints);
-        Ok(())
     }
 
     /// [`TouchLogBuilder::push_at`] that also keeps the row's orientation numbers as written
@@ -854,8 +995,52 @@ impl TouchLogBuilder {
         raw: [f64; 4],
         format: OrientationFormat,
     ) -> Result<(), BuildError> {
-        self.push_at(place.stylus, place.group, place.station, place.kind, row)?;
-        let g = self.last_group.expect("a row was just pushed");
+        let g = self.place(place)?;
+        self.push_to(g, row);
+        self.add_orientation(g, raw, format);
+        Ok(())
+    }
+
+    /// Adds the rows of a chunk read on its own ([`ChunkRows`]) after the rows already
+    /// pushed, as [`TouchLogBuilder::push_with_orientation`] would add them one by one;
+    /// `first_line` is the line of the chunk's first line (its rows' lines are counted
+    /// from 0).
+    ///
+    /// # Errors
+    /// As [`TouchLogBuilder::push`] (the error of the chunk's first group that fails).
+    pub(crate) fn push_chunk(
+        &mut self,
+        chunk: &ChunkRows<'_>,
+        first_line: u64,
+        format: OrientationFormat,
+    ) -> Result<(), BuildError> {
+        let groups = chunk
+            .groups
+            .iter()
+            .map(|&place| self.place(place))
+            .collect::<Result<Vec<usize>, _>>()?;
+        for (&local, &raw) in chunk.row_group.iter().zip(&chunk.raw) {
+            let g = groups[local as usize];
+            self.groups[g].rows += 1;
+            self.row_group.push(g as u32);
+            self.add_orientation(g, raw, format);
+        }
+        if let Some(&last) = chunk.row_group.last() {
+            self.last_group = Some(groups[last as usize]);
+        }
+        self.positions.extend_from_slice(&chunk.positions);
+        self.rotations.extend_from_slice(&chunk.rotations);
+        self.lines
+            .extend(chunk.lines.iter().map(|&l| first_line + u64::from(l)));
+        self.approach.extend(&chunk.approach);
+        self.stop.extend(&chunk.stop);
+        self.joints.extend(&chunk.joints);
+        Ok(())
+    }
+
+    /// Adds a row's orientation numbers as written to group `g`'s mean.
+    #[inline]
+    fn add_orientation(&mut self, g: usize, raw: [f64; 4], format: OrientationFormat) {
         let pending = &mut self.groups[g];
         if pending.raw_rows == 0 {
             pending.raw_first = raw;
@@ -865,7 +1050,6 @@ impl TouchLogBuilder {
             *s += x;
         }
         pending.raw_rows += 1;
-        Ok(())
     }
 
     /// Finishes the log: lays the touches out group after group and computes each group's

@@ -189,11 +189,14 @@ pub fn read_touch_log_with(path: &Path, options: &ReadOptions) -> Result<TouchLo
 pub(super) struct Layout {
     /// The number of fields of a row.
     pub(super) width: usize,
-    stylus: usize,
-    group: usize,
+    /// The `stylus` column.
+    pub(super) stylus: usize,
+    /// The `group` column.
+    pub(super) group: usize,
     /// The `kind` column.
     pub(super) kind: usize,
-    station: Option<usize>,
+    /// The `station` column, when there is one.
+    pub(super) station: Option<usize>,
     seq: Option<usize>,
     position: [usize; 3],
     /// The unit of the position columns.
@@ -270,7 +273,15 @@ pub fn parse_touch_log_with(bytes: &[u8], file: &Path, options: &ReadOptions) ->
                 && !raw.contains('"')
                 && !raw.strip_suffix('\r').unwrap_or(raw).contains('\r')
         })
-        .and_then(|end| super::fast_rows::read_rows_fast(text, end + 1, header_line + 1, &layout));
+        .and_then(|end| {
+            super::fast_rows::read_rows_fast(
+                text,
+                end + 1,
+                header_line + 1,
+                &layout,
+                super::fast_rows::PIECE_BYTES,
+            )
+        });
     let builder = match fast {
         Some(builder) => builder,
         None => read_rows(&mut reader, &layout, text.as_bytes(), file)?,
