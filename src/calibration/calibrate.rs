@@ -14,6 +14,7 @@ use super::{
 use crate::error::{Error, Result};
 use crate::math::{Mat3, Vec3};
 use crate::touchlog::{Group, TouchKind, TouchLog};
+use rayon::prelude::*;
 
 /// Calibrates every stylus of the log that has rows of the kind the method uses; with
 /// [`CalibrationOptions::robust`], refits without the outliers the test locates
@@ -257,7 +258,7 @@ fn prepare_stylus<'a>(
     let groups: Vec<&Group> = log.groups_of(s).filter(|g| g.kind == kind).collect();
     check_groups(log, &groups, kind, warnings)?;
     let fits = if kind == TouchKind::Sphere {
-        let fits = fit_groups(log, s, group_fit, options)?;
+        let fits = fit_groups(log, s, &groups, group_fit, options)?;
         for f in &fits {
             small_cap_warning(log, f.group, f.cap_half_angle, warnings);
         }
@@ -295,14 +296,20 @@ fn prepare_stylus<'a>(
     })
 }
 
-/// Fits every sphere group of a stylus with `fit`.
+/// Sphere groups fitted by one task of [`fit_groups`].
+const FIT_PIECE: usize = 2048;
+
+/// Fits every sphere group of a stylus (`groups`, in the log's order) with `fit`: in
+/// pieces of [`FIT_PIECE`] groups on the rayon pool, collected in group order (each fit
+/// on its own: the same fits on any number of threads).
 ///
 /// # Errors
-/// The fit's errors, placed in the group; [`Error::Degenerate`] for a known-radius fit
-/// without known radii.
+/// The fit's errors, placed in the group (the first group's in the log's order);
+/// [`Error::Degenerate`] for a known-radius fit without known radii.
 fn fit_groups<'a>(
     log: &'a TouchLog,
     stylus: usize,
+    groups: &[&'a Group],
     fit: SphereFit,
     options: &CalibrationOptions,
 ) -> Result<Vec<FittedGroup<'a>>> {
@@ -318,22 +325,29 @@ fn fit_groups<'a>(
             "the known-radius sphere fit needs the sphere and ball radii (a `# sphere_radius_mm=…, ball_radius_mm=…` line or --sphere-radius-mm and --ball-radius-mm)",
         ));
     }
-    log.groups_of(stylus)
-        .filter(|g| g.kind == TouchKind::Sphere)
-        .map(|group| {
-            let points = log.group_positions(group);
-            let fit = fit_group(points, fit, rho_at(group.station), &options.jacobi)
-                .map_err(|e| e.in_group(name, &group.label, log.group_line(group)))?;
-            let ssr = fit.sphere.residuals(points).map(|r| r * r).sum();
-            let info_inv = center_information_inverse(points, &fit.sphere, fit.free_radius);
-            let cap_half_angle = cap_half_angle(points, &fit.sphere.center);
-            Ok(FittedGroup {
-                group,
-                fit,
-                info_inv,
-                ssr,
-                cap_half_angle,
-            })
+    let fit_one = |group: &&'a Group| -> Result<FittedGroup<'a>> {
+        let group: &'a Group = group;
+        let points = log.group_positions(group);
+        let fit = fit_group(points, fit, rho_at(group.station), &options.jacobi)
+            .map_err(|e| e.in_group(name, &group.label, log.group_line(group)))?;
+        let ssr = fit.sphere.residuals(points).map(|r| r * r).sum();
+        let info_inv = center_information_inverse(points, &fit.sphere, fit.free_radius);
+        let cap_half_angle = cap_half_angle(points, &fit.sphere.center);
+        Ok(FittedGroup {
+            group,
+            fit,
+            info_inv,
+            ssr,
+            cap_half_angle,
         })
-        .collect()
+    };
+    let pieces: Vec<Result<Vec<FittedGroup<'a>>>> = groups
+        .par_chunks(FIT_PIECE)
+        .map(|piece| piece.iter().map(fit_one).collect())
+        .collect();
+    let mut fits = Vec::with_capacity(groups.len());
+    for piece in pieces {
+        fits.extend(piece?);
+    }
+    Ok(fits)
 }

@@ -9,6 +9,7 @@ use super::warnings::Warnings;
 use crate::error::{Error, Result};
 use crate::math::Mat3;
 use crate::touchlog::{Group, TouchKind, TouchLog};
+use rayon::prelude::*;
 
 /// A group whose touches cover a cap of a smaller half-angle gets a warning (degrees).
 pub const SMALL_CAP_DEG: f64 = 25.0;
@@ -28,7 +29,17 @@ pub fn check_groups(
     kind: TouchKind,
     warnings: &mut Warnings,
 ) -> Result<()> {
-    for g in groups {
+    // Every sphere group's flatness, computed on the rayon pool (each on its own); the
+    // checks and warnings then go in group order.
+    let ratios: Vec<f64> = if kind == TouchKind::Sphere {
+        groups
+            .par_iter()
+            .map(|g| out_of_plane_ratio(log.group_positions(g)))
+            .collect()
+    } else {
+        Vec::new()
+    };
+    for (gi, g) in groups.iter().enumerate() {
         let name = &log.styli[g.stylus].name;
         let line = log.group_line(g);
         if kind == TouchKind::Sphere && g.len() < 4 {
@@ -53,8 +64,7 @@ format!(
             ));
         }
         if kind == TouchKind::Sphere {
-            let points = log.group_positions(g);
-            let ratio = out_of_plane_ratio(points);
+            let ratio = ratios[gi];
             if ratio < COPLANAR_RATIO {
                 warnings.push(
 &format!("coplanar {name}"),

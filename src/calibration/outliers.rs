@@ -47,7 +47,11 @@ use crate::error::Result;
 use crate::math::Mat3;
 use crate::touchlog::{TouchKind, TouchLog};
 use nalgebra::{DMatrix, DMatrixView, DVector, DVectorView, DVectorViewMut, SMatrix};
+use rayon::prelude::*;
 use std::collections::BTreeMap;
+
+/// Blocks scattered or tested by one task of [`Model::tests`].
+const TEST_PIECE: usize = 1024;
 
 /// The family-wise false-alarm rate of the outlier test: the probability that a clean log
 /// raises any outlier warning (Bonferroni over every test of the log).
@@ -375,9 +379,10 @@ impl Model<'_> {
         }
     }
 
-    /// Adds the squared residuals of block `bi`'s alive touches to `ssr` (in touch
-    /// order) and returns its residual degrees of freedom.
-    fn add_scatter(&self, bi: usize, ssr: &mut f64) -> usize {
+    /// Appends the squared residuals of block `bi`'s alive touches to `terms` (in touch
+    /// order: the model's scatter is their sum in block order) and returns its residual
+    /// degrees of freedom.
+    fn scatter_terms(&self, bi: usize, terms: &mut Vec<f64>) -> usize {
         if let Blocks::Groups {
             log, fits, changed, ..
         } = &self.blocks
@@ -387,14 +392,14 @@ impl Model<'_> {
                 let f = &fits[bi];
                 for p in log.group_positions(f.group) {
                     let e = f.fit.sphere.residual(p);
-                    *ssr += e * e;
+                    terms.push(e * e);
                 }
                 return f.group.len().saturating_sub(f.fit.parameters());
             }
         }
         self.with_block(bi, |b| {
             for i in b.alive() {
-                *ssr += b.e(i).norm_squared();
+                terms.push(b.e(i).norm_squared());
             }
             b.components().saturating_sub(b.params)
         })
@@ -416,41 +421,57 @@ impl Model<'_> {
         }
     }
 
-    /// Every test of the model as its touches stand (see the module documentation).
-    /// Every test of the model. Only a statistic beyond the critical value at `level` gets
-    /// its exact p-value (the incomplete beta function is the costly part on a big log);
-    /// the others get 1.
-    fn tests(&self, level: f64, sink: &mut dyn FnMut(Test)) {
-        let mut critical: Vec<((usize, usize), f64)> = Vec::new();
-        let mut p_value = |f: f64, d1: usize, d2: usize| {
-            let crit = match critical.iter().find(|(d, _)| *d == (d1, d2)) {
-                Some((_, c)) => *c,
-                None => {
-                    let c = if level > 0.0 {
-                        crate::stats::f_quantile(1.0 - level, d1 as f64, d2 as f64)
-                    } else {
-                        f64::INFINITY
-                    };
-                    critical.push(((d1, d2), c));
-                    c
-                }
-            };
-            // Slightly inside the critical value, so that the bisection's tolerance never
-            // hides a p-value just below the level.
-            if f >= crit * (1.0 - 1e-9) {
-                f_upper_tail(f, d1, d2)
-            } else {
-                1.0
-            }
-        };
+    /// Every test of the model as its touches stand (see the module documentation): how
+    /// many there are, and those `keep` accepts, in block and touch order. Only a
+    /// statistic beyond the critical value at `level` gets its exact p-value (the
+    /// incomplete beta function is the costly part on a big log); the others get 1.
+    ///
+    /// The blocks are scattered and tested in pieces on the rayon pool; the scatter is
+    /// summed in block order and the tests kept in order, so that the result is the same
+    /// on any number of threads.
+    fn tests(&self, level: f64, keep: &(dyn Fn(&Test) -> bool + Sync)) -> (usize, Vec<Test>) {
+        let pieces: Vec<usize> = (0..self.len()).step_by(TEST_PIECE).collect();
+        let piece = |a: usize| a..(a + TEST_PIECE).min(self.len());
+        let scatter: Vec<(Vec<f64>, usize)> = pieces
+            .par_iter()
+            .map(|&a| {
+                let mut terms = Vec::new();
+                let nu = piece(a).map(|bi| self.scatter_terms(bi, &mut terms)).sum();
+                (terms, nu)
+            })
+            .collect();
         let mut ssr = 0.0;
         let mut nu = 0usize;
-        for bi in 0..self.len() {
-            nu += self.add_scatter(bi, &mut ssr);
+        for (terms, n) in scatter {
+            for t in terms {
+                ssr += t;
+            }
+            nu += n;
         }
-        for bi in 0..self.len() {
-            self.with_block(bi, |b| block_tests(b, bi, ssr, nu, &mut p_value, sink));
-        }
+        let tested: Vec<(usize, Vec<Test>)> = pieces
+            .par_iter()
+            .map(|&a| {
+                let mut p_values = PValues::new(level);
+                let mut p_value = |f: f64, d1: usize, d2: usize| p_values.get(f, d1, d2);
+                let mut count = 0usize;
+                let mut kept = Vec::new();
+                let mut sink = |t: Test| {
+                    count += 1;
+                    if keep(&t) {
+                        kept.push(t);
+                    }
+                };
+                for bi in piece(a) {
+                    self.with_block(bi, |b| block_tests(b, bi, ssr, nu, &mut p_value, &mut sink));
+                }
+                (count, kept)
+            })
+            .collect();
+        let count = tested.iter().map(|(c, _)| c).sum();
+        (
+            count,
+            tested.into_iter().flat_map(|(_, kept)| kept).collect(),
+        )
     }
 
     /// The alive touches.
@@ -466,6 +487,44 @@ impl Model<'_> {
                         .map_or(f.group.len(), |b| b.alive().count())
                 })
                 .sum(),
+        }
+    }
+}
+
+/// The p-values of [`Model::tests`] at a level, with the critical values found so far.
+struct PValues {
+    level: f64,
+    critical: Vec<((usize, usize), f64)>,
+}
+
+impl PValues {
+    fn new(level: f64) -> Self {
+        PValues {
+            level,
+            critical: Vec::new(),
+        }
+    }
+
+    /// `P(F > f)` for `F(d1, d2)` when `f` is beyond the critical value at the level, else 1.
+    fn get(&mut self, f: f64, d1: usize, d2: usize) -> f64 {
+        let crit = match self.critical.iter().find(|(d, _)| *d == (d1, d2)) {
+            Some((_, c)) => *c,
+            None => {
+                let c = if self.level > 0.0 {
+                    crate::stats::f_quantile(1.0 - self.level, d1 as f64, d2 as f64)
+                } else {
+                    f64::INFINITY
+                };
+                self.critical.push(((d1, d2), c));
+                c
+            }
+        };
+        // Slightly inside the critical value, so that the bisection's tolerance never
+        // hides a p-value just below the level.
+        if f >= crit * (1.0 - 1e-9) {
+            f_upper_tail(f, d1, d2)
+        } else {
+            1.0
         }
     }
 }
@@ -570,10 +629,10 @@ pub fn detect(input: &MethodInput<'_>, output: &MethodOutput) -> Vec<Outlier> {
         }
     }
     // Counted, not collected: a big log has a test per touch.
-    let mut m = 0usize;
-    for model in &models {
-        model.tests(0.0, &mut |_| m += 1);
-    }
+    let m: usize = models
+        .iter()
+        .map(|model| model.tests(0.0, &|_| false).0)
+        .sum();
     let level = OUTLIER_FALSE_ALARM_RATE / m.max(1) as f64;
     let flags = |t: &Test| t.p_value < level && t.residual > OUTLIER_FLOOR_M;
     let mut found = Vec::new();
@@ -581,12 +640,7 @@ pub fn detect(input: &MethodInput<'_>, output: &MethodOutput) -> Vec<Outlier> {
         let cap = model.touches() / 10;
         let mut removed = 0;
         loop {
-            let mut flagged: Vec<Test> = Vec::new();
-            model.tests(level, &mut |t| {
-                if flags(&t) {
-                    flagged.push(t);
-                }
-            });
+            let (_, mut flagged) = model.tests(level, &flags);
             let worst = flagged
                 .iter()
                 .enumerate()
