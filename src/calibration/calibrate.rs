@@ -29,7 +29,11 @@ pub fn calibrate(log: &TouchLog, options: &CalibrationOptions) -> Result<Calibra
         return robust_refit(log, options);
     }
     let method = options.method;
-    let mut warnings = Warnings::default();
+    let mut warnings = if options.warning_texts {
+        Warnings::default()
+    } else {
+        Warnings::silent()
+    };
     let styli = select_styli(log, options, &mut warnings)?;
     check_stations(log, &styli, options)?;
     let group_fit = method.get().group_fit(options);
@@ -108,7 +112,7 @@ fn include_misfit(r: &mut StylusCalibration, warnings: &mut Warnings) {
         }
     }
     r.misfit_included = true;
-    if !test.rejects() {
+    if !test.rejects() || !warnings.wanted() {
         return;
     }
     let mut worst: Vec<(&str, f64)> = r
@@ -126,9 +130,9 @@ fn include_misfit(r: &mut StylusCalibration, warnings: &mut Warnings) {
         format!(" (between-group σ {:.4} mm per axis)", m.sigma * 1e3)
     });
     let mm = |v: Vec3| format!("({:.4}, {:.4}, {:.4})", v.x * 1e3, v.y * 1e3, v.z * 1e3);
-    warnings.push(
+    warnings.push_with(
         "inconsistent",
-        format!(
+        || format!(
             "stylus `{}`: the groups disagree more than the touches' scatter allows ({}, p {}, Birge ratio {:.1}): the uncertainty now includes the misfit{tau}, std {} mm, from the scatter alone {} mm. Likely causes, most likely first: a kinematic error of the robot or a sphere that moved; a wrong orientation convention or position unit; a wrong sphere or ball radius. Groups that disagree most (closure): {}",
             r.name,
             describe_test(&test),
@@ -167,15 +171,14 @@ fn select_styli(
         if log.groups_of(s).any(|g| g.kind == kind) {
             styli.push(s);
         } else {
-            warnings.push(
-                "unused stylus",
+            warnings.push_with("unused stylus", || {
                 format!(
                     "stylus `{}` has no `{}` rows: not calibrated by `{}`",
                     stylus.name,
                     kind.name(),
                     options.method
-                ),
-            );
+                )
+            });
         }
     }
     if styli.is_empty() {

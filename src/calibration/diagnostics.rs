@@ -55,9 +55,9 @@ pub fn check_groups(
             });
         }
         if kind == TouchKind::Sphere && g.rotation_spread.to_degrees() > GROUP_ROTATION_SPREAD_DEG {
-            warnings.push(
+            warnings.push_with(
 &format!("orientation spread {name}"),
-format!(
+|| format!(
                 "stylus `{name}`, group `{}` (line {line}): the recorded orientations differ by up to {:.3}° within the group; the mean orientation is used by the two-step methods",
                 g.label,
                 g.rotation_spread.to_degrees()
@@ -66,9 +66,9 @@ format!(
         if kind == TouchKind::Sphere {
             let ratio = ratios[gi];
             if ratio < COPLANAR_RATIO {
-                warnings.push(
+                warnings.push_with(
 &format!("coplanar {name}"),
-format!(
+|| format!(
                     "stylus `{name}`, group `{}` (line {line}): the touches are nearly coplanar (out-of-plane spread {ratio:.3} of the in-plane spread): the sphere is poorly determined",
                     g.label
                 ));
@@ -87,12 +87,12 @@ pub fn small_cap_warning(
     warnings: &mut Warnings,
 ) {
     let cap = cap_half_angle.to_degrees();
-    if cap < SMALL_CAP_DEG {
+    if cap < SMALL_CAP_DEG && warnings.wanted() {
         let name = &log.styli[group.stylus].name;
         let line = log.group_line(group);
-        warnings.push(
+        warnings.push_with(
             &format!("small cap {name}"),
-            format!(
+            || format!(
                 "stylus `{name}`, group `{}` (line {line}): the touches cover a cap of half-angle {cap:.1}° (< {SMALL_CAP_DEG}°): the radius and the centre along the cap's axis are poorly determined and an algebraic fit is biased",
                 group.label
             ),
@@ -135,6 +135,9 @@ pub fn check_design(
             ),
         ));
     }
+    if !warnings.wanted() {
+        return Ok(design);
+    }
     for set in &design.duplicates {
         let names: Vec<String> = set.iter().take(5).map(|&i| label(i)).collect();
         let more = if set.len() > 5 {
@@ -142,9 +145,9 @@ pub fn check_design(
         } else {
             String::new()
         };
-        warnings.push(
+        warnings.push_with(
             &format!("duplicate {stylus}"),
-            format!(
+            || format!(
                 "stylus `{stylus}`: {}{more} have the same orientation (within {:.2}°): they add no information about the TCP; {} distinct orientations remain",
                 names.join(" and "),
                 super::pose_design::DUPLICATE_ANGLE.to_degrees(),
@@ -153,20 +156,19 @@ pub fn check_design(
         );
     }
     for &(i, j, angle) in &design.near_duplicates {
-        warnings.push(
-            &format!("near duplicate {stylus}"),
+        warnings.push_with(&format!("near duplicate {stylus}"), || {
             format!(
                 "stylus `{stylus}`: {} and {} have nearly the same orientation ({:.2}° apart)",
                 label(i),
                 label(j),
                 angle.to_degrees()
-            ),
-        );
+            )
+        });
     }
     if design.singular_values[2] < WEAK_SINGULAR_VALUE {
-        warnings.push(
+        warnings.push_with(
 "weak design",
-format!(
+|| format!(
             "stylus `{stylus}`: the TCP is weakly determined along flange direction [{:.3}, {:.3}, {:.3}]: smallest singular value {:.3} of the pose design (noise amplified about {:.0}×); add orientations tilted about another axis",
             d.x,
             d.y,

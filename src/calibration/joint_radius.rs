@@ -162,9 +162,9 @@ fn held_radius_warning(
         }
         None => "the fit with a free ρ is singular or did not converge".to_string(),
     };
-    warnings.push(
+    warnings.push_with(
         "nominal radius",
-        format!(
+        || format!(
             "stylus `{name}`: the touches do not determine the effective radius ({why}; a small cap cannot tell ρ from the TCP along the stylus axis), so the joint method holds the nominal ρ = sphere + ball radius = {:.4} mm; pretravel, the servo tick and the stopping distance shrink the effective radius, and the TCP is then biased along the stylus axis by about as much (`--radius free` estimates it anyway; a wider cap lets the touches determine it)",
             nominal.map_or(f64::NAN, mm)
         ),

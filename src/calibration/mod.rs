@@ -235,6 +235,10 @@ pub struct CalibrationOptions {
     /// [`Calibration::outliers`] and their warnings) (default: true; a study reads only
     /// TCPs and covariances, so [`CalibrationOptions::from_spec`] sets it false).
     pub diagnose_outliers: bool,
+    /// Whether the result's [`Calibration::warnings`] are written (default: true; a
+    /// study reads none, so [`CalibrationOptions::from_spec`] sets it false and no
+    /// message is formatted).
+    pub warning_texts: bool,
 }
 
 impl Default for CalibrationOptions {
@@ -248,6 +252,7 @@ impl Default for CalibrationOptions {
             detect_convention: true,
             robust: false,
             diagnose_outliers: true,
+            warning_texts: true,
         }
     }
 }
@@ -266,6 +271,7 @@ impl CalibrationOptions {
             method,
             detect_convention: false,
             diagnose_outliers: false,
+            warning_texts: false,
             ..CalibrationOptions::default()
         };
         method.get().apply_variant(variant, &mut options)?;

@@ -230,7 +230,7 @@ fn propagated_covariance(
     warnings: &mut Warnings,
 ) -> Mat3 {
     if variance.is_nan() {
-        warnings.push("no redundancy", format!(
+        warnings.push_with("no redundancy", || format!(
             "stylus `{name}`: every group has exactly as many touches as its sphere fit has unknowns, so nothing is left to estimate the noise: the uncertainty is unknown (add touches)"
         ));
     }
@@ -249,7 +249,7 @@ fn propagated_covariance(
 fn radius_warning(name: &str, rho: f64, known: f64, warnings: &mut Warnings) {
     let diff = rho - known;
     if diff.abs() > 0.05e-3 {
-        warnings.push("radius", format!(
+        warnings.push_with("radius", || format!(
             "stylus `{name}`: the fitted radius {:.4} mm differs from sphere + ball {:.4} mm by {:+.4} mm: check the radii, the pretravel or the stopping distance",
             rho * 1e3,
             known * 1e3,

@@ -189,7 +189,7 @@ fn joint_start(
         })
         .collect();
     if stations.len() > 1 && !radii_known {
-        warnings.push("station radii", format!(
+        warnings.push_with("station radii", || format!(
             "the sphere radius of station(s) {} is not stated, so the joint method takes every station's sphere to have the same radius (one sphere moved); state `# sphere_radius_mm.STATION=…` for an artefact whose spheres differ",
             stations
                 .iter()
@@ -249,7 +249,7 @@ fn joint_start(
             None
         };
         if known.is_none() && !free {
-            warnings.push("free radius", format!(
+            warnings.push_with("free radius", || format!(
                 "stylus `{name}`: sphere or ball radius unknown, so the joint method estimates ρ = sphere + ball radius for it"
             ));
         }
