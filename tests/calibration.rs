@@ -459,3 +459,45 @@ fn streamed_json_equals_the_built_values_pretty_print() {
     }
     assert!(compared >= 20, "only {compared} calibrations compared");
 }
+
+/// A study's methods share the prepared groups of a log (`calibrate_sharing`): each
+/// method's result is the one `calibrate` gives alone, on every reference log, whatever
+/// the methods before it.
+#[test]
+fn methods_sharing_prepared_groups_give_each_method_its_own_result() {
+    use tcpcal::calibration::{PreparedInputs, calibrate_sharing};
+    let specs = [
+        "joint",
+        "virtual-reference",
+        "four-point",
+        "joint:nominal-radius",
+        "virtual-reference:geometric",
+        "joint:free-radius",
+        "stacked",
+    ];
+    let mut compared = 0;
+    for entry in std::fs::read_dir(crate::util::data("")).expect("tests/data") {
+        let path = entry.expect("an entry").path();
+        if path.extension().and_then(|e| e.to_str()) != Some("csv") {
+            continue;
+        }
+        let log = tcpcal::touchlog::read_touch_log(&path).expect("a reference log");
+        let mut prepared = PreparedInputs::default();
+        for spec in specs {
+            let options = CalibrationOptions::from_spec(spec).expect("a method");
+            assert!(!options.warning_texts, "a study's options write no warning");
+            let shared = calibrate_sharing(&log, &options, &mut prepared);
+            let alone = calibrate(&log, &options);
+            match (shared, alone) {
+                (Ok(a), Ok(b)) => assert_eq!(a, b, "{spec} on {}", path.display()),
+                (Err(a), Err(b)) => assert_eq!(a.to_string(), b.to_string()),
+                (a, b) => panic!("{spec} on {}: {a:?} vs {b:?}", path.display()),
+            }
+            compared += 1;
+        }
+        // joint, virtual-reference and the joint variants prepare alike (algebraic
+        // group fits), four-point and the geometric fit otherwise: at most four kept.
+        assert!(prepared.kept() <= 4, "{} kept", prepared.kept());
+    }
+    assert!(compared >= 5 * specs.len(), "{compared} comparisons");
+}

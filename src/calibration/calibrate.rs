@@ -25,6 +25,47 @@ use rayon::prelude::*;
 /// [`Error::Degenerate`] when the orientations cannot determine a TCP or the log has no
 /// usable rows; [`Error::NotConverged`] when an iterative solver fails.
 pub fn calibrate(log: &TouchLog, options: &CalibrationOptions) -> Result<Calibration> {
+    calibrate_sharing(log, options, &mut PreparedInputs::default())
+}
+
+/// The styli of a log checked, fitted and analysed for one method ([`prepare_stylus`]),
+/// kept so that the next methods calibrating the same log with the same kind of touches,
+/// group fit and Jacobi options take them instead of preparing them again (a study
+/// calibrates each simulated log with several methods). Only inputs prepared without
+/// warning texts are kept: with texts, each method writes its own warnings.
+#[derive(Debug, Default)]
+pub struct PreparedInputs<'a> {
+    kept: Vec<(PreparedKey, Vec<StylusInput<'a>>)>,
+}
+
+impl PreparedInputs<'_> {
+    /// How many preparations are kept (one per key met so far).
+    pub fn kept(&self) -> usize {
+        self.kept.len()
+    }
+}
+
+/// What prepared inputs depend on beside the log.
+#[derive(Debug, Clone, PartialEq)]
+struct PreparedKey {
+    kind: TouchKind,
+    group_fit: SphereFit,
+    jacobi: super::JacobiOptions,
+    styli: Vec<usize>,
+}
+
+/// [`calibrate`], taking the prepared styli from `prepared` when an earlier call on the
+/// same `log` prepared them alike, and keeping them there otherwise: the same result as
+/// [`calibrate`] (the preparation is a function of the log and the key). `prepared` must
+/// hold only inputs of this `log`.
+///
+/// # Errors
+/// As [`calibrate`].
+pub fn calibrate_sharing<'a>(
+    log: &'a TouchLog,
+    options: &CalibrationOptions,
+    prepared: &mut PreparedInputs<'a>,
+) -> Result<Calibration> {
     if options.robust {
         return robust_refit(log, options);
     }
@@ -37,19 +78,29 @@ pub fn calibrate(log: &TouchLog, options: &CalibrationOptions) -> Result<Calibra
     let styli = select_styli(log, options, &mut warnings)?;
     check_stations(log, &styli, options)?;
     let group_fit = method.get().group_fit(options);
-    let styli = styli
-        .into_iter()
-        .map(|s| {
-            prepare_stylus(
-                log,
-                s,
-                method.touch_kind(),
-                group_fit,
-                options,
-                &mut warnings,
-            )
-        })
-        .collect::<Result<Vec<_>>>()?;
+    let key = PreparedKey {
+        kind: method.touch_kind(),
+        group_fit,
+        jacobi: options.jacobi,
+        styli,
+    };
+    let kept = (!options.warning_texts)
+        .then(|| prepared.kept.iter().find(|(k, _)| *k == key))
+        .flatten();
+    let styli = match kept {
+        Some((_, inputs)) => inputs.clone(),
+        None => {
+            let inputs = key
+                .styli
+                .iter()
+                .map(|&s| prepare_stylus(log, s, key.kind, group_fit, options, &mut warnings))
+                .collect::<Result<Vec<_>>>()?;
+            if !options.warning_texts {
+                prepared.kept.push((key, inputs.clone()));
+            }
+            inputs
+        }
+    };
     // Before the method, so that a wrong convention is named even when the method fails
     // (the CLI then runs `suspect_convention` itself).
     let suspicion = if options.detect_convention && method.uses_sphere() {

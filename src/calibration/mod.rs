@@ -60,7 +60,7 @@ pub mod tool_check;
 mod two_step;
 pub mod warnings;
 
-pub use calibrate::{calibrate, describe_test};
+pub use calibrate::{PreparedInputs, calibrate, calibrate_sharing, describe_test};
 pub use convention::{Suspicion, suspect_convention};
 pub use method::{
     CalibrationMethod, FittedGroup, Method, MethodInput, MethodOutput, StylusInput, known_rho_at,

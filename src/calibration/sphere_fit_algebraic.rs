@@ -53,7 +53,7 @@ pub struct AlgebraicSystem {
 }
 
 /// Options of the Jacobi iteration (eqs. 13–15).
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct JacobiOptions {
     /// Stop when the largest change of a component is below this, metres
     /// (default: 1e-13 m, i.e. 1e-10 mm).

@@ -13,9 +13,9 @@
 //! so its TCP absorbs exactly that part, as a TCP-only calibration's does.
 
 use super::trial::{CalibrationResult, MethodStylusTrial, TrialContext, TrialOutcome, TrialWorlds};
-use crate::calibration::calibrate;
 use crate::calibration::consistency::REJECT_P;
 use crate::calibration::sphere_fit_geometric::fit_geometric;
+use crate::calibration::{PreparedInputs, calibrate_sharing};
 use crate::identification::{
     Identification, KnownDistance, MIN_TOUCHES_PER_GROUP, Observation, ObservedGroup, Problem,
     identify,
@@ -283,11 +283,12 @@ pub(super) fn run(
         let Some(first) = sims[plan.calibration[0]].as_ref().map(|sim| &sim.log) else {
             continue;
         };
+        let mut prepared = PreparedInputs::default();
         let baselines: Vec<_> = s
             .study
             .methods
             .iter()
-            .map(|m| calibrate(first, &m.options))
+            .map(|m| calibrate_sharing(first, &m.options, &mut prepared))
             .collect();
         for (si, &k) in s.styli.iter().enumerate() {
             let stylus = &s.tool.styli[k];

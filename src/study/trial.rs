@@ -2,7 +2,7 @@
 //! (common random numbers: the same robot and the same simulated touches for every
 //! method), and optionally verify each calibration by measuring the sphere.
 
-use crate::calibration::{calibrate, sphere_fit_algebraic::fit_algebraic};
+use crate::calibration::{PreparedInputs, calibrate_sharing, sphere_fit_algebraic::fit_algebraic};
 use crate::math::Vec3;
 use crate::probing::configuration::{HeldPose, start_sphere_group, touch_in_group};
 use crate::probing::procedure::Procedure;
@@ -288,8 +288,10 @@ impl<'a> TrialContext<'a> {
                 }
             };
             outcome.faults += sim.faults.len() as u64;
+            // The methods that prepare the log alike share its group fits and pose design.
+            let mut prepared = PreparedInputs::default();
             for (mi, m) in methods.iter().enumerate() {
-                let calibration = calibrate(&sim.log, &m.options);
+                let calibration = calibrate_sharing(&sim.log, &m.options, &mut prepared);
                 for (si, &k) in s.styli.iter().enumerate() {
                     let stylus = &world.tool.styli[k];
                     let truth = world
