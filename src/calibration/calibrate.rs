@@ -395,13 +395,12 @@ fn fit_groups<'a>(
             cap_half_angle,
         })
     };
-    let pieces: Vec<Result<Vec<FittedGroup<'a>>>> = groups
-        .par_chunks(FIT_PIECE)
-        .map(|piece| piece.iter().map(fit_one).collect())
+    // Collected in place (an indexed collect writes each fit in its slot), then taken
+    // out of their results in place: one array of fits, not pieces and a copy.
+    let fits: Vec<Result<FittedGroup<'a>>> = groups
+        .par_iter()
+        .with_min_len(FIT_PIECE)
+        .map(fit_one)
         .collect();
-    let mut fits = Vec::with_capacity(groups.len());
-    for piece in pieces {
-        fits.extend(piece?);
-    }
-    Ok(fits)
+    fits.into_iter().collect()
 }
