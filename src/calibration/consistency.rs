@@ -292,8 +292,10 @@ pub fn between_group_misfit(
     if distinct < 3 {
         return None;
     }
-    let rotations: Vec<Mat3> = fits.iter().map(|f| f.group.rotation).collect();
-    let stacked = super::tcp_stacked::coefficients(&rotations)?;
+    // Every group's maps are computed where they are used, and the sums are kept per
+    // orientation: no per-group array (a big log has 200,000 groups).
+    let rotation = |i: usize| fits[i].group.rotation;
+    let stacked = super::tcp_stacked::CoefficientMap::new((0..n).map(rotation))?;
     let (t, c) =
         super::tcp_stacked::solve(fits.iter().map(|f| (f.group.rotation, f.fit.sphere.center)))?;
     let closures: f64 = fits
@@ -305,39 +307,46 @@ pub fn between_group_misfit(
     } else {
         0.0
     };
-    let q = |i: usize, j: usize| {
-        let (kj, lj) = &stacked[j];
-        let qij = rotations[i] * kj - lj;
-        if i == j { qij + Mat3::identity() } else { qij }
-    };
     let explained: f64 = (0..n)
-        .map(|i| (q(i, i) * fits[i].info_inv.unwrap_or_else(Mat3::zeros)).trace())
+        .map(|i| {
+            let (ki, li) = stacked.at(&rotation(i));
+            let qii = rotation(i) * ki - li + Mat3::identity();
+            (qii * fits[i].info_inv.unwrap_or_else(Mat3::zeros)).trace()
+        })
         .sum::<f64>()
         * noise_variance;
+    // The orientations in ascending order of their first group, and each group's slot.
+    let mut orientations = cluster.clone();
+    orientations.sort_unstable();
+    orientations.dedup();
+    let slot = |i: usize| {
+        orientations
+            .binary_search(&cluster[i])
+            .expect("every group's orientation is listed")
+    };
     // Σ_o Σ_{i,j∈o} tr(Q_ij) = Σ_o [tr((Σ_{i∈o} R_i)(Σ_{j∈o} K_j)) − |o|·Σ_{j∈o} tr(L_j) + 3|o|],
     // linear in the number of groups (clusters can hold thousands of repeats).
-    let mut sums: Vec<(Mat3, Mat3, f64, f64)> = vec![(Mat3::zeros(), Mat3::zeros(), 0.0, 0.0); n];
+    let mut sums: Vec<(Mat3, Mat3, f64, f64)> =
+        vec![(Mat3::zeros(), Mat3::zeros(), 0.0, 0.0); orientations.len()];
+    let mut k_sums = vec![Mat3::zeros(); orientations.len()];
     for i in 0..n {
-        let (ks, ls) = &stacked[i];
-        let entry = &mut sums[cluster[i]];
-        entry.0 += rotations[i];
+        let (ks, ls) = stacked.at(&rotation(i));
+        let o = slot(i);
+        let entry = &mut sums[o];
+        entry.0 += rotation(i);
         entry.1 += ks;
         entry.2 += ls.trace();
         entry.3 += 1.0;
+        k_sums[o] += k.map_or(ks, |k| k[i]);
     }
     let shared_trace: f64 = sums
         .iter()
-        .filter(|e| e.3 > 0.0)
         .map(|(r, k, l, count)| (r * k).trace() - count * l + 3.0 * count)
         .sum();
     if shared_trace <= 0.0 {
         return None;
     }
     let tau2 = ((closures - explained) / shared_trace).max(0.0);
-    let mut k_sums = vec![Mat3::zeros(); n];
-    for i in 0..n {
-        k_sums[cluster[i]] += k.map_or(stacked[i].0, |k| k[i]);
-    }
     let kk: Mat3 = k_sums.iter().map(|ko| ko * ko.transpose()).sum();
     Some(BetweenGroupMisfit {
         sigma: tau2.sqrt(),

@@ -34,20 +34,38 @@ pub fn solve(pairs: impl IntoIterator<Item = (Mat3, Vec3)>) -> Option<(Vec3, Vec
 /// The linear maps from each `P_i` to `t` and to `c`: `t = Σ K_i·P_i`, `c = Σ L_i·P_i`
 /// with `K_i = M⁻¹(Sᵀ/n − R_iᵀ)` and `L_i = (S·K_i + I)/n`.
 pub fn coefficients(rotations: &[Mat3]) -> Option<Vec<(Mat3, Mat3)>> {
-    let n = rotations.len() as f64;
-    let s: Mat3 = rotations.iter().sum();
-    let m = Mat3::identity() * n - s.transpose() * s / n;
-    let m_inv = m.cholesky()?.inverse();
-    Some(
-        rotations
-            .iter()
-            .map(|r| {
-                let k = m_inv * (s.transpose() / n - r.transpose());
-                let l = (s * k + Mat3::identity()) / n;
-                (k, l)
-            })
-            .collect(),
-    )
+    let map = CoefficientMap::new(rotations.iter().copied())?;
+    Some(rotations.iter().map(|r| map.at(r)).collect())
+}
+
+/// The maps of [`coefficients`] one at a time, without an array of them (a big log has a
+/// group per five touches): `at(R_i)` is `(K_i, L_i)`, the same numbers.
+#[derive(Debug, Clone, Copy)]
+pub struct CoefficientMap {
+    n: f64,
+    s: Mat3,
+    m_inv: Mat3,
+}
+
+impl CoefficientMap {
+    /// The map of the orientations `rotations` (in their order); `None` for a singular
+    /// design.
+    pub fn new(rotations: impl Iterator<Item = Mat3>) -> Option<Self> {
+        let mut count = 0usize;
+        let s: Mat3 = rotations.inspect(|_| count += 1).sum();
+        let n = count as f64;
+        let m = Mat3::identity() * n - s.transpose() * s / n;
+        let m_inv = m.cholesky()?.inverse();
+        Some(CoefficientMap { n, s, m_inv })
+    }
+
+    /// `(K_i, L_i)` of the orientation `r` (one of the map's).
+    pub fn at(&self, r: &Mat3) -> (Mat3, Mat3) {
+        let (n, s) = (self.n, self.s);
+        let k = self.m_inv * (s.transpose() / n - r.transpose());
+        let l = (s * k + Mat3::identity()) / n;
+        (k, l)
+    }
 }
 
 /// The `t` block of `(AᵀA)⁻¹` for the stacked design `A = [R_i  −I]` (per unit

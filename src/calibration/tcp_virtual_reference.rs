@@ -29,8 +29,13 @@ pub fn solve(pairs: impl IntoIterator<Item = (Mat3, Vec3)>) -> Option<Vec3> {
 /// `K_j = (DᵀD)⁻¹(D_{j−1}ᵀ − D_jᵀ)` (`D_0 = D_n = 0`). Used to propagate the centres'
 /// covariances to the TCP.
 pub fn coefficients(rotations: &[Mat3]) -> Option<Vec<Mat3>> {
-    let n = rotations.len();
-    let d = |i: usize| rotations[i] - rotations[i + 1];
+    coefficients_of(rotations.len(), |i| rotations[i])
+}
+
+/// [`coefficients`] of the `n` orientations `rotation(0..n)`, read where they are
+/// needed (no array of them).
+pub fn coefficients_of(n: usize, rotation: impl Fn(usize) -> Mat3) -> Option<Vec<Mat3>> {
+    let d = |i: usize| rotation(i) - rotation(i + 1);
     let mut h = Mat3::zeros();
     for i in 0..n.saturating_sub(1) {
         let di = d(i);

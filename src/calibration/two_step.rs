@@ -85,19 +85,23 @@ fn two_step_stylus(
                 .unwrap_or(0)
         })
         .collect();
-    let triples: Vec<(Mat3, Vec3, usize)> = fits
-        .iter()
-        .zip(&at)
-        .map(|(f, &a)| (f.group.rotation, f.fit.sphere.center, a))
-        .collect();
+    let triples = || -> Vec<(Mat3, Vec3, usize)> {
+        fits.iter()
+            .zip(&at)
+            .map(|(f, &a)| (f.group.rotation, f.fit.sphere.center, a))
+            .collect()
+    };
     // Only a multi-station log reports per-station points (and their covariance).
     let stations_solution = if log.is_multi_station() {
-        step2.solve_stations(&triples, own.len())
+        step2.solve_stations(&triples(), own.len())
     } else {
         None
     };
     let (tcp, centers, coefficients) = if own.len() == 1 {
-        let pairs: Vec<(Mat3, Vec3)> = triples.iter().map(|(r, p, _)| (*r, *p)).collect();
+        let pairs: Vec<(Mat3, Vec3)> = fits
+            .iter()
+            .map(|f| (f.group.rotation, f.fit.sphere.center))
+            .collect();
         let (tcp, center, coefficients) = step2
             .solve(&pairs)
             .ok_or_else(|| degenerate_design(&name))?;

@@ -42,8 +42,7 @@ impl TwoStepSolve for Eq21 {
     fn solve(&self, pairs: &[(Mat3, Vec3)]) -> Option<(Vec3, Vec3, Vec<Mat3>)> {
         let t = tcp_virtual_reference::solve(pairs.iter().copied())?;
         let c = pairs.iter().map(|(r, p)| r * t + p).sum::<Vec3>() / pairs.len() as f64;
-        let rotations: Vec<Mat3> = pairs.iter().map(|(r, _)| *r).collect();
-        let k = tcp_virtual_reference::coefficients(&rotations)?;
+        let k = tcp_virtual_reference::coefficients_of(pairs.len(), |i| pairs[i].0)?;
         Some((t, c, k))
     }
 }
