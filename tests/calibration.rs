@@ -417,6 +417,19 @@ fn the_default_joint_solver_is_the_documented_one() {
     assert_eq!(solver.max_iterations, 100);
 }
 
+/// Every reference log of `tests/data` (`*.csv`), read.
+fn reference_logs() -> Vec<(std::path::PathBuf, TouchLog)> {
+    let mut logs = Vec::new();
+    for entry in std::fs::read_dir(crate::util::data("")).expect("tests/data") {
+        let path = entry.expect("an entry").path();
+        if path.extension().and_then(|e| e.to_str()) == Some("csv") {
+            let log = tcpcal::touchlog::read_touch_log(&path).expect("a reference log");
+            logs.push((path, log));
+        }
+    }
+    logs
+}
+
 /// `calibrate --json` is written as it goes (the groups' and touches' objects made one
 /// at a time): the bytes equal the built value's pretty print, for every reference log,
 /// method, `--robust`, with and without a controller TCP.
@@ -425,12 +438,7 @@ fn streamed_json_equals_the_built_values_pretty_print() {
     use tcpcal::report::ControllerFormat;
     use tcpcal::report::calibration_json::{calibration_json_with_tcp, write_calibration_json};
     let mut compared = 0;
-    for entry in std::fs::read_dir(crate::util::data("")).expect("tests/data") {
-        let path = entry.expect("an entry").path();
-        if path.extension().and_then(|e| e.to_str()) != Some("csv") {
-            continue;
-        }
-        let log = tcpcal::touchlog::read_touch_log(&path).expect("a reference log");
+    for (path, log) in reference_logs() {
         for name in ["virtual-reference", "stacked", "joint", "four-point"] {
             for robust in [false, true] {
                 let options = CalibrationOptions {
@@ -476,12 +484,7 @@ fn methods_sharing_prepared_groups_give_each_method_its_own_result() {
         "stacked",
     ];
     let mut compared = 0;
-    for entry in std::fs::read_dir(crate::util::data("")).expect("tests/data") {
-        let path = entry.expect("an entry").path();
-        if path.extension().and_then(|e| e.to_str()) != Some("csv") {
-            continue;
-        }
-        let log = tcpcal::touchlog::read_touch_log(&path).expect("a reference log");
+    for (path, log) in reference_logs() {
         let mut prepared = PreparedInputs::default();
         for spec in specs {
             let options = CalibrationOptions::from_spec(spec).expect("a method");

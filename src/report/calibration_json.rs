@@ -79,8 +79,14 @@ impl JsonNode<'_> {
                 Value::Object(map.into_iter().map(|(k, v)| (k, v.into_value())).collect())
             }
             JsonNode::Array(items) => items.into_iter().map(JsonNode::into_value).collect(),
-            JsonNode::Groups(log, s) => s.groups.iter().map(|g| group_json(log, g)).collect(),
-            JsonNode::Touches(s) => (0..s.residuals.len()).map(|i| touch_json(s, i)).collect(),
+            JsonNode::Groups(log, s) => s
+                .groups
+                .iter()
+                .map(|g| built(&group_json(log, g)))
+                .collect(),
+            JsonNode::Touches(s) => (0..s.residuals.len())
+                .map(|i| built(&touch_json(s, i)))
+                .collect(),
         }
     }
 }
@@ -99,6 +105,11 @@ impl Serialize for JsonNode<'_> {
             }
         }
     }
+}
+
+/// A serialisable value as a built [`Value`].
+fn built(v: &impl Serialize) -> Value {
+    serde_json::to_value(v).expect("a report object is plain JSON")
 }
 
 /// An object node of the small values `v` (a `json!({...})` object).
@@ -142,33 +153,64 @@ fn consistency_json(c: &Consistency) -> Value {
 }
 
 /// The stylus's `i`-th per-touch residual: its line, its group's label, the residual.
-fn touch_json(s: &StylusCalibration, i: usize) -> Value {
+/// Serialised directly (a million-row log has a million): the fields in the sorted key
+/// order of a `serde_json::Map`, so that the bytes are those of the built value.
+fn touch_json<'a>(s: &'a StylusCalibration, i: usize) -> TouchJson<'a> {
     let r = &s.residuals[i];
-    json!({
-        "line": r.line,
-        "group": s.groups.get(r.group).map(|g| g.label.as_str()),
-        "residual_mm": to_mm(r.residual),
-    })
+    TouchJson {
+        group: s.groups.get(r.group).map(|g| g.label.as_str()),
+        line: r.line,
+        residual_mm: to_mm(r.residual),
+    }
 }
 
-/// One group's object of a stylus's `groups` array.
-fn group_json(log: &TouchLog, g: &crate::calibration::GroupReport) -> Value {
-    let mut o = json!({
-        "label": g.label,
-        "line": g.line,
-        "touches": g.touches,
-        "center_mm": g.center.as_ref().map(mm3),
-        "radius_mm": g.radius.map(to_mm),
-        "rms_residual_mm": to_mm(g.rms_residual),
-        "condition": g.condition,
-        "cap_half_angle_deg": g.cap_half_angle.map(f64::to_degrees),
-        "closure_mm": g.closure.map(to_mm),
-        "iterations": g.iterations,
-    });
-    if log.is_multi_station() {
-        o["station"] = json!(log.stations.get(g.station).map(|s| s.name.as_str()));
+/// One object of a stylus's `touches` array (keys in sorted order).
+#[derive(serde::Serialize)]
+struct TouchJson<'a> {
+    group: Option<&'a str>,
+    line: u64,
+    residual_mm: f64,
+}
+
+/// One group's object of a stylus's `groups` array, serialised directly as
+/// [`touch_json`] is (keys in sorted order).
+fn group_json<'a>(log: &'a TouchLog, g: &'a crate::calibration::GroupReport) -> GroupJson<'a> {
+    GroupJson {
+        cap_half_angle_deg: g.cap_half_angle.map(f64::to_degrees),
+        center_mm: g
+            .center
+            .as_ref()
+            .map(|c| [to_mm(c.x), to_mm(c.y), to_mm(c.z)]),
+        closure_mm: g.closure.map(to_mm),
+        condition: g.condition,
+        iterations: g.iterations,
+        label: &g.label,
+        line: g.line,
+        radius_mm: g.radius.map(to_mm),
+        rms_residual_mm: to_mm(g.rms_residual),
+        station: log
+            .is_multi_station()
+            .then(|| log.stations.get(g.station).map(|s| s.name.as_str())),
+        touches: g.touches,
     }
-    o
+}
+
+/// One object of a stylus's `groups` array (keys in sorted order; `station` only for a
+/// multi-station log).
+#[derive(serde::Serialize)]
+struct GroupJson<'a> {
+    cap_half_angle_deg: Option<f64>,
+    center_mm: Option<[f64; 3]>,
+    closure_mm: Option<f64>,
+    condition: Option<f64>,
+    iterations: Option<usize>,
+    label: &'a str,
+    line: u64,
+    radius_mm: Option<f64>,
+    rms_residual_mm: f64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    station: Option<Option<&'a str>>,
+    touches: usize,
 }
 
 /// One flagged outlier (see [`crate::calibration::outliers`]).
@@ -256,8 +298,12 @@ pub fn write_calibration_json(
     out: &mut dyn Write,
 ) -> std::io::Result<()> {
     let node = calibration_node(log, calibration, tcp_format);
-    serde_json::to_writer_pretty(&mut *out, &node).map_err(std::io::Error::from)?;
-    out.write_all(b"\n")
+    // The serialiser writes a few bytes at a time: buffered here, without a dynamic call
+    // for each.
+    let mut buffered = std::io::BufWriter::with_capacity(1 << 16, &mut *out);
+    serde_json::to_writer_pretty(&mut buffered, &node).map_err(std::io::Error::from)?;
+    buffered.write_all(b"\n")?;
+    buffered.flush()
 }
 
 /// The calibration's JSON as a node tree (see the module's doc).
