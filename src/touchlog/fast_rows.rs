@@ -190,17 +190,38 @@ pub(super) fn read_rows_fast(
     let mut builder = TouchLogBuilder::with_capacity(lines);
     let pieces = piece_bounds(bytes, start, piece_bytes.max(1));
     let mut rows = 0usize;
-    for batch in pieces.chunks(PIECES_AT_ONCE) {
-        let read: Vec<Option<(ChunkRows<'_>, u64)>> = batch
+    let read_batch = |batch: &[(usize, usize)]| -> Vec<Option<(ChunkRows<'_>, u64)>> {
+        batch
             .par_iter()
             .map(|&(a, b)| read_piece(&text[a..b], plain, layout))
-            .collect();
+            .collect()
+    };
+    // Adds a batch's pieces in file order; false when one needs the general path.
+    let mut add = |read: Vec<Option<(ChunkRows<'_>, u64)>>| -> bool {
         for piece in read {
-            let (chunk, piece_lines) = piece?;
-            builder.push_chunk(&chunk, line, layout.format).ok()?;
+            let Some((chunk, piece_lines)) = piece else {
+                return false;
+            };
+            if builder.push_chunk(&chunk, line, layout.format).is_err() {
+                return false;
+            }
             rows += chunk.len();
             line += piece_lines;
         }
+        true
+    };
+    // Each batch is added while the next is read (the adding is sequential).
+    let mut pending: Option<Vec<Option<(ChunkRows<'_>, u64)>>> = None;
+    for batch in pieces.chunks(PIECES_AT_ONCE) {
+        let (read, added) =
+            rayon::join(|| read_batch(batch), || pending.take().is_none_or(&mut add));
+        if !added {
+            return None;
+        }
+        pending = Some(read);
+    }
+    if !pending.is_none_or(&mut add) {
+        return None;
     }
     Some((rows > 0).then_some(builder))
 }
