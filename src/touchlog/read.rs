@@ -439,16 +439,36 @@ type Stated = (RadiusTarget, f64, u64, String);
 ///
 /// A radius stated twice must agree (a radius and a diameter of the same sphere too):
 /// two different values are an error naming both lines, never a silent override.
+/// The lines of `text` that begin with `#`, with their numbers (from 1), as
+/// `text.lines()` gives them (a `\r` before a line feed removed): found by a scan for the
+/// line feeds, not a walk over every line (a big log has a million).
+fn comment_lines(text: &str) -> impl Iterator<Item = (u64, &str)> {
+    let bytes = text.as_bytes();
+    let starts = std::iter::once(0).chain(memchr::memchr_iter(b'\n', bytes).map(|i| i + 1));
+    starts
+        .enumerate()
+        .filter(move |&(_, start)| bytes.get(start) == Some(&b'#'))
+        .map(move |(i, start)| {
+            let line = match memchr::memchr(b'\n', &bytes[start..]) {
+                Some(len) => {
+                    let line = &text[start..start + len];
+                    line.strip_suffix('\r').unwrap_or(line)
+                }
+                None => &text[start..],
+            };
+            (i as u64 + 1, line)
+        })
+}
+
 fn read_comments(text: &str, file: &Path) -> Result<Comments> {
     let mut stated: Vec<Stated> = Vec::new();
     let mut truth = super::Truth::default();
     let mut stations = super::station_comments::StationComments::default();
     let mut others = Vec::new();
-    for (i, line) in text.lines().enumerate() {
+    for (n, line) in comment_lines(text) {
         let Some(body) = line.strip_prefix('#') else {
             continue;
         };
-        let n = i as u64 + 1;
         match parse_comment(body).map_err(|m| table_error(file, n, None, m))? {
             CommentLine::Radii(items) => {
                 for item in items {
@@ -1102,4 +1122,35 @@ fn parse_approach<R: Fields>(
         ));
     }
     Ok(v / n)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::comment_lines;
+
+    /// The comment lines and numbers are those of `str::lines`.
+    #[test]
+    fn comment_lines_are_those_of_str_lines() {
+        let texts = [
+            "",
+            "#",
+            "#a",
+            "#a\n",
+            "#a\r\n#b\r\n",
+            "x\n#a\r\ny\n\n#b",
+            "\n\n#c\r",
+            "#a\r\r\n#\n#\r",
+            "a,b\n # not\n#yes\nlast",
+        ];
+        for text in texts {
+            let expected: Vec<(u64, &str)> = text
+                .lines()
+                .enumerate()
+                .filter(|(_, l)| l.starts_with('#'))
+                .map(|(i, l)| (i as u64 + 1, l))
+                .collect();
+            let got: Vec<(u64, &str)> = comment_lines(text).collect();
+            assert_eq!(got, expected, "{text:?}");
+        }
+    }
 }
