@@ -28,7 +28,7 @@ pub fn calibrate(log: &TouchLog, options: &CalibrationOptions) -> Result<Calibra
     calibrate_sharing(log, options, &mut PreparedInputs::default())
 }
 
-/// The styli of a log checked, fitted and analysed for one method ([`prepare_stylus`]),
+/// The styli of a log checked, fitted and analysed for one method (`prepare_stylus`),
 /// kept so that the next methods calibrating the same log with the same kind of touches,
 /// group fit and Jacobi options take them instead of preparing them again (a study
 /// calibrates each simulated log with several methods). Only inputs prepared without

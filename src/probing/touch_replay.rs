@@ -3,9 +3,9 @@
 //! A study repeats a calibration several times on one simulated robot per trial, and
 //! every trial plans the same moves from the same joints. Two parts of a touch enter no
 //! random draw: its nominal part (the start's inverse kinematics and Jacobian:
-//! [`NominalMove`]), which depends on the nominal robot only and is the same in every
+//! `touch::NominalMove`), which depends on the nominal robot only and is the same in every
 //! trial, and its contact estimate (the first contact along the true move and the exact
-//! joints there: [`ContactEstimate`]), which depends on the trial's true robot and is
+//! joints there: `touch::ContactEstimate`), which depends on the trial's true robot and is
 //! the same in every repeat. Each group's start on the arm's configuration is nominal
 //! too. A [`TouchReplay`] records them as a calibration takes them and hands them to the
 //! calibrations after it, checked against everything they depend on besides the
