@@ -448,6 +448,15 @@ impl Model<'_> {
             }
             nu += n;
         }
+        if let Blocks::Stored(blocks) = &self.blocks {
+            if let [b] = blocks.as_slice() {
+                if b.units.len() > 2 * TOUCH_PIECE {
+                    if let Some(tested) = one_block_tests(b, ssr, nu, level, keep) {
+                        return tested;
+                    }
+                }
+            }
+        }
         let tested: Vec<(usize, Vec<Test>)> = pieces
             .par_iter()
             .map(|&a| {
@@ -569,35 +578,94 @@ fn block_tests(
     }
     let Some(a_inv) = &b.a_inv else { return };
     for ui in b.alive() {
-        let u = &b.units[ui];
-        let r = b.components;
-        if nu <= r {
-            continue;
+        if let Some(t) = touch_test(b, bi, ui, a_inv, ssr, nu, p_value) {
+            sink(t);
         }
-        let Some(q) = studentized_square(b, ui, a_inv) else {
-            continue;
-        };
-        let s2 = (ssr - q).max(0.0) / (nu - r) as f64;
-        let f = if s2 > 0.0 {
-            q / r as f64 / s2
-        } else {
-            f64::INFINITY
-        };
-        sink(Test {
-            stylus: u.stylus,
-            group: u.group,
-            location: OutlierLocation::Touch {
-                line: 0,
-                row: u.row,
-            },
-            residual: b.e(ui).norm(),
-            statistic: if r == 1 { f.sqrt() } else { f },
-            is_t: r == 1,
-            dof: (r, nu - r),
-            p_value: p_value(f, r, nu - r),
-            unit: Some((bi, ui)),
-        });
     }
+}
+
+/// The test of touch `ui` of block `bi` (see [`block_tests`]); `None` when it has none.
+fn touch_test(
+    b: &Block,
+    bi: usize,
+    ui: usize,
+    a_inv: &DMatrix<f64>,
+    ssr: f64,
+    nu: usize,
+    p_value: &mut dyn FnMut(f64, usize, usize) -> f64,
+) -> Option<Test> {
+    let u = &b.units[ui];
+    let r = b.components;
+    if nu <= r {
+        return None;
+    }
+    let q = studentized_square(b, ui, a_inv)?;
+    let s2 = (ssr - q).max(0.0) / (nu - r) as f64;
+    let f = if s2 > 0.0 {
+        q / r as f64 / s2
+    } else {
+        f64::INFINITY
+    };
+    Some(Test {
+        stylus: u.stylus,
+        group: u.group,
+        location: OutlierLocation::Touch {
+            line: 0,
+            row: u.row,
+        },
+        residual: b.e(ui).norm(),
+        statistic: if r == 1 { f.sqrt() } else { f },
+        is_t: r == 1,
+        dof: (r, nu - r),
+        p_value: p_value(f, r, nu - r),
+        unit: Some((bi, ui)),
+    })
+}
+
+/// Touches of one block tested by one task of [`one_block_tests`].
+const TOUCH_PIECE: usize = 4096;
+
+/// [`Model::tests`] of a model that is one block of many touches (`joint`: every touch
+/// in one fit): its touches tested in pieces on the rayon pool, kept in touch order (each
+/// test on its own: the same on any number of threads). `None` for a block whose tests
+/// are not per touch.
+fn one_block_tests(
+    b: &Block,
+    ssr: f64,
+    nu: usize,
+    level: f64,
+    keep: &(dyn Fn(&Test) -> bool + Sync),
+) -> Option<(usize, Vec<Test>)> {
+    if b.own_group {
+        return None;
+    }
+    let Some(a_inv) = &b.a_inv else {
+        return Some((0, Vec::new()));
+    };
+    let alive: Vec<usize> = b.alive().collect();
+    let tested: Vec<(usize, Vec<Test>)> = alive
+        .par_chunks(TOUCH_PIECE)
+        .map(|piece| {
+            let mut p_values = PValues::new(level);
+            let mut p_value = |f: f64, d1: usize, d2: usize| p_values.get(f, d1, d2);
+            let mut count = 0usize;
+            let mut kept = Vec::new();
+            for &ui in piece {
+                if let Some(t) = touch_test(b, 0, ui, a_inv, ssr, nu, &mut p_value) {
+                    count += 1;
+                    if keep(&t) {
+                        kept.push(t);
+                    }
+                }
+            }
+            (count, kept)
+        })
+        .collect();
+    let count = tested.iter().map(|(c, _)| c).sum();
+    Some((
+        count,
+        tested.into_iter().flat_map(|(_, kept)| kept).collect(),
+    ))
 }
 
 /// Runs the outlier test on a method's output (see the module documentation), with
