@@ -10,7 +10,7 @@
 //! 390 mm stylus), so the recorded poses equal the export's to 1e-9 mm and the TCPs
 //! calibrated from both agree to 1e-6 mm.
 
-use crate::util::{temp_dir, text};
+use crate::util::{temp_dir, text, ur_row};
 use std::io::{BufRead, BufReader, Read, Write};
 use std::net::TcpStream;
 use std::path::{Path, PathBuf};
@@ -18,7 +18,7 @@ use std::process::{Child, Command, Stdio};
 use std::sync::mpsc::{Receiver, channel};
 use std::time::{Duration, Instant};
 use tcpcal::calibration::{CalibrationOptions, calibrate};
-use tcpcal::math::{Vec3, matrix_to_rotvec, mm, to_mm};
+use tcpcal::math::{Vec3, mm, to_mm};
 use tcpcal::touchlog::{TouchLog, read_touch_log};
 
 /// Every wait of these tests (a loaded 2-core machine).
@@ -51,27 +51,6 @@ fn export(dir: &Path) -> (PathBuf, TouchLog) {
 /// The ρ = sphere + ball radius of stylus `main`, metres.
 fn rho(log: &TouchLog) -> f64 {
     log.sphere_radius.unwrap() + log.styli[0].ball_radius.unwrap()
-}
-
-/// One UR row: seq, stylus, group, kind, metres, rotation vector, joints in radians.
-fn ur_row(
-    seq: u64,
-    stylus: &str,
-    group: &str,
-    kind: &str,
-    p: &Vec3,
-    r: &tcpcal::math::Mat3,
-    q: &[f64; 6],
-) -> String {
-    let v = matrix_to_rotvec(r);
-    let mut row = format!(
-        "{seq},{stylus},{group},{kind},{:.12},{:.12},{:.12},{:.12},{:.12},{:.12}",
-        p.x, p.y, p.z, v.x, v.y, v.z
-    );
-    for j in q {
-        row.push_str(&format!(",{j:.12}"));
-    }
-    row
 }
 
 /// What a generated UR program sends for the export `log` (run `run`): comments, header,

@@ -18,7 +18,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::Duration;
 use tcpcal::calibration::{CalibrationOptions, calibrate};
-use tcpcal::math::{Mat3, Vec3, matrix_to_rotvec, mm, to_mm};
+use tcpcal::math::{Mat3, Vec3, mm, to_mm};
 use tcpcal::recorder::next_answer::{NextAnswer, PlanContext};
 use tcpcal::recorder::{RecordOptions, RecordSummary, record};
 use tcpcal::scenario::Scenario;
@@ -42,24 +42,6 @@ fn context(scenario: &Path, max_aim: f64) -> PlanContext {
     let s = Scenario::from_toml_str(&std::fs::read_to_string(scenario).unwrap(), scenario)
         .unwrap_or_else(|e| panic!("{e}"));
     PlanContext::new(&s, max_aim).unwrap_or_else(|e| panic!("{e}"))
-}
-
-fn ur_row(
-    seq: usize,
-    (stylus, group, kind): (&str, &str, &str),
-    p: &Vec3,
-    r: &Mat3,
-    q: &[f64; 6],
-) -> String {
-    let v = matrix_to_rotvec(r);
-    let mut row = format!(
-        "{seq},{stylus},{group},{kind},{:.12},{:.12},{:.12},{:.12},{:.12},{:.12}",
-        p.x, p.y, p.z, v.x, v.y, v.z
-    );
-    for j in q {
-        row.push_str(&format!(",{j:.12}"));
-    }
-    row
 }
 
 /// The program's messages: `(line, whether it waits for a reply)`.
@@ -95,9 +77,11 @@ fn planned_program(log: &TouchLog) -> Vec<(String, bool)> {
     for g in &log.groups {
         let stylus = &log.styli[g.stylus].name;
         for (i, q) in joints.iter().enumerate().take(g.end).skip(g.start) {
-            let row = ur_row(
-                i + 1,
-                (stylus, &g.label, g.kind.name()),
+            let row = crate::util::ur_row(
+                i as u64 + 1,
+                stylus,
+                &g.label,
+                g.kind.name(),
                 &log.positions[i],
                 &log.rotations[i],
                 q,

@@ -350,11 +350,11 @@ fn prepare_stylus<'a>(
     })
 }
 
-/// Sphere groups fitted by one task of [`fit_groups`].
+/// The fewest sphere groups one task of [`fit_groups`] fits.
 const FIT_PIECE: usize = 2048;
 
 /// Fits every sphere group of a stylus (`groups`, in the log's order) with `fit`: in
-/// pieces of [`FIT_PIECE`] groups on the rayon pool, collected in group order (each fit
+/// pieces of at least [`FIT_PIECE`] groups on the rayon pool, collected in group order (each fit
 /// on its own: the same fits on any number of threads).
 ///
 /// # Errors

@@ -42,3 +42,25 @@ pub fn text(o: &Output) -> (String, String) {
 pub fn method(name: &str) -> tcpcal::calibration::Method {
     tcpcal::calibration::Method::by_name(name).expect("a registered method")
 }
+
+/// One UR export row as a recorder receives it: seq, stylus, group, kind, metres,
+/// rotation vector, joints in radians (12 decimals).
+pub fn ur_row(
+    seq: u64,
+    stylus: &str,
+    group: &str,
+    kind: &str,
+    p: &tcpcal::math::Vec3,
+    r: &tcpcal::math::Mat3,
+    q: &[f64; 6],
+) -> String {
+    let v = tcpcal::math::matrix_to_rotvec(r);
+    let mut row = format!(
+        "{seq},{stylus},{group},{kind},{:.12},{:.12},{:.12},{:.12},{:.12},{:.12}",
+        p.x, p.y, p.z, v.x, v.y, v.z
+    );
+    for j in q {
+        row.push_str(&format!(",{j:.12}"));
+    }
+    row
+}
