@@ -323,7 +323,7 @@ fn prepare_stylus<'a>(
     let rotations: Vec<Mat3> = if kind == TouchKind::Point {
         groups
             .iter()
-            .flat_map(|g| log.rotations[g.start..g.end].iter().copied())
+            .flat_map(|g| log.rotations.range(g.start, g.end).copied())
             .collect()
     } else {
         groups.iter().map(|g| g.rotation).collect()

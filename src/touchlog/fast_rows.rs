@@ -161,7 +161,80 @@ pub(super) const PIECE_BYTES: usize = 1 << 18;
 
 /// Pieces read at once (in parallel) before their rows go into the builder, in file
 /// order: bounds the memory of rows read but not yet added.
-const PIECES_AT_ONCE: usize = 16;
+pub(super) const PIECES_AT_ONCE: usize = 16;
+
+/// The rows of a batch of pieces, in file order: each piece's rows and number of lines,
+/// or `None` for a piece that needs the general path.
+pub(super) type ReadPieces = Vec<Option<(ChunkRows, u64)>>;
+
+/// How data text `data` can be read here: `Some(true)` without a carriage return (lines
+/// split a word at a time, [`split_plain_line`]), `Some(false)` with one, `None` for a
+/// quote (the general path; a quote after a carriage return is found by the line scan).
+pub(super) fn plain_text(data: &[u8]) -> Option<bool> {
+    match memchr::memchr2(b'"', b'\r', data) {
+        Some(i) if data[i] == b'"' => None,
+        Some(_) => Some(false),
+        None => Some(true),
+    }
+}
+
+/// Reads the pieces `[a, b)` of `text` on the rayon pool, in file order.
+pub(super) fn read_pieces(
+    text: &str,
+    pieces: &[(usize, usize)],
+    plain: bool,
+    layout: &Layout,
+) -> ReadPieces {
+    pieces
+        .par_iter()
+        .map(|&(a, b)| read_piece(&text[a..b], plain, layout))
+        .collect()
+}
+
+/// Adds pieces' rows to a builder in file order, counting the lines.
+pub(super) struct RowAdder {
+    /// The log so far.
+    pub(super) builder: TouchLogBuilder,
+    /// The line of the next piece's first line.
+    line: u64,
+    /// The rows added.
+    pub(super) rows: usize,
+}
+
+impl RowAdder {
+    /// An adder into `builder` whose first piece begins on line `line`.
+    pub(super) fn new(builder: TouchLogBuilder, line: u64) -> Self {
+        RowAdder {
+            builder,
+            line,
+            rows: 0,
+        }
+    }
+
+    /// Adds a batch's pieces in file order; false when one needs the general path.
+    pub(super) fn add(&mut self, read: ReadPieces, layout: &Layout) -> bool {
+        for piece in read {
+            let Some((chunk, piece_lines)) = piece else {
+                return false;
+            };
+            if self
+                .builder
+                .push_chunk(&chunk, self.line, layout.format)
+                .is_err()
+            {
+                return false;
+            }
+            self.rows += chunk.len();
+            self.line += piece_lines;
+        }
+        true
+    }
+
+    /// The builder, `None` when no row was added.
+    pub(super) fn finish(self) -> Option<TouchLogBuilder> {
+        (self.rows > 0).then_some(self.builder)
+    }
+}
 
 /// Reads the data rows of `text` from byte `start` (the beginning of line `line`) into a
 /// builder: `Some(None)` when there are none, `None` when the general path must read the
@@ -171,64 +244,39 @@ const PIECES_AT_ONCE: usize = 16;
 pub(super) fn read_rows_fast(
     text: &str,
     start: usize,
-    mut line: u64,
+    line: u64,
     layout: &Layout,
     piece_bytes: usize,
 ) -> Option<Option<TouchLogBuilder>> {
     let bytes = text.as_bytes();
     let start = start.min(bytes.len());
     let data = &bytes[start..];
-    // A quote anywhere (a comment line too): the general path. Without a carriage
-    // return, lines are split a word at a time ([`split_plain_line`]).
-    let plain = match memchr::memchr2(b'"', b'\r', data) {
-        Some(i) if data[i] == b'"' => return None,
-        Some(_) => false,
-        None => true,
-    };
+    let plain = plain_text(data)?;
     // Room for every line, so that the arrays never grow by copying.
     let lines = memchr::memchr_iter(b'\n', data).count() + 1;
-    let mut builder = TouchLogBuilder::with_capacity(lines);
+    let mut adder = RowAdder::new(TouchLogBuilder::with_capacity(lines), line);
     let pieces = piece_bounds(bytes, start, piece_bytes.max(1));
-    let mut rows = 0usize;
-    let read_batch = |batch: &[(usize, usize)]| -> Vec<Option<(ChunkRows<'_>, u64)>> {
-        batch
-            .par_iter()
-            .map(|&(a, b)| read_piece(&text[a..b], plain, layout))
-            .collect()
-    };
-    // Adds a batch's pieces in file order; false when one needs the general path.
-    let mut add = |read: Vec<Option<(ChunkRows<'_>, u64)>>| -> bool {
-        for piece in read {
-            let Some((chunk, piece_lines)) = piece else {
-                return false;
-            };
-            if builder.push_chunk(&chunk, line, layout.format).is_err() {
-                return false;
-            }
-            rows += chunk.len();
-            line += piece_lines;
-        }
-        true
-    };
     // Each batch is added while the next is read (the adding is sequential).
-    let mut pending: Option<Vec<Option<(ChunkRows<'_>, u64)>>> = None;
+    let mut pending: Option<ReadPieces> = None;
     for batch in pieces.chunks(PIECES_AT_ONCE) {
-        let (read, added) =
-            rayon::join(|| read_batch(batch), || pending.take().is_none_or(&mut add));
+        let (read, added) = rayon::join(
+            || read_pieces(text, batch, plain, layout),
+            || pending.take().is_none_or(|p| adder.add(p, layout)),
+        );
         if !added {
             return None;
         }
         pending = Some(read);
     }
-    if !pending.is_none_or(&mut add) {
+    if !pending.is_none_or(|p| adder.add(p, layout)) {
         return None;
     }
-    Some((rows > 0).then_some(builder))
+    Some(adder.finish())
 }
 
 /// The pieces `[a, b)` of `bytes[start..]`: each ends after a line feed (or at the end)
 /// once it holds `piece_bytes`.
-fn piece_bounds(bytes: &[u8], start: usize, piece_bytes: usize) -> Vec<(usize, usize)> {
+pub(super) fn piece_bounds(bytes: &[u8], start: usize, piece_bytes: usize) -> Vec<(usize, usize)> {
     let mut pieces = Vec::with_capacity((bytes.len() - start) / piece_bytes + 1);
     let mut a = start;
     while a < bytes.len() {
@@ -244,12 +292,14 @@ fn piece_bounds(bytes: &[u8], start: usize, piece_bytes: usize) -> Vec<(usize, u
 
 /// Reads the lines of one piece (whole lines): its rows, and the number of lines it
 /// holds. `None` for a quirk or a problem (the general path then reads the text).
-fn read_piece<'t>(text: &'t str, plain: bool, layout: &Layout) -> Option<(ChunkRows<'t>, u64)> {
+fn read_piece(text: &str, plain: bool, layout: &Layout) -> Option<(ChunkRows, u64)> {
     let bytes = text.as_bytes();
     // About 90 bytes a row in a typical log.
     let estimate = bytes.len() / 64 + 1;
     let mut chunk = ChunkRows::with_capacity(estimate);
-    let mut index: HashMap<(&'t str, &'t str), u32, LabelHash> = HashMap::default();
+    let mut index: HashMap<(&str, &str), u32, LabelHash> = HashMap::default();
+    // The place of each group's first row, as in the text (the chunk keeps copies).
+    let mut places: Vec<RowPlace<'_>> = Vec::new();
     let mut last: Option<u32> = None;
     let mut fields = SplitLine(Vec::with_capacity(layout.width));
     let mut rotations = RotationCache::default();
@@ -287,10 +337,7 @@ fn read_piece<'t>(text: &'t str, plain: bool, layout: &Layout) -> Option<(ChunkR
             continue;
         }
         // The place again, borrowed from the text rather than the line's fields.
-        let in_text = |i: usize| -> &'t str {
-            let f: &'t str = fields.0[i];
-            f.trim_ascii()
-        };
+        let in_text = |i: usize| fields.0[i].trim_ascii();
         let place = RowPlace {
             stylus: in_text(layout.stylus),
             group: in_text(layout.group),
@@ -298,17 +345,17 @@ fn read_piece<'t>(text: &'t str, plain: bool, layout: &Layout) -> Option<(ChunkR
             kind: place.kind,
         };
         let same = |g: u32| {
-            let p = &chunk.groups[g as usize];
+            let p = &places[g as usize];
             p.stylus == place.stylus && p.group == place.group
         };
         let g = match last.filter(|&g| same(g)) {
             Some(g) => g,
             None => *index.entry((place.stylus, place.group)).or_insert_with(|| {
-                chunk.groups.push(place);
-                (chunk.groups.len() - 1) as u32
+                places.push(place);
+                chunk.add_group(place)
             }),
         };
-        let first = &chunk.groups[g as usize];
+        let first = &places[g as usize];
         // A group that mixes kinds or stations: the general path's error.
         if first.kind != place.kind || first.station != place.station {
             return None;

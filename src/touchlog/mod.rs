@@ -12,7 +12,9 @@ mod decimal;
 mod fast_rows;
 pub mod plausible;
 mod read;
+mod row_rotations;
 mod station_comments;
+mod stream_read;
 mod write;
 
 pub use comments::{CommentLine, RadiusItem, RadiusTarget, parse_comment, parse_positive_mm};
@@ -22,6 +24,7 @@ pub use read::{
     ReadOptions, parse_touch_log, parse_touch_log_with, read_touch_log, read_touch_log_with,
 };
 pub(crate) use read::{detect_delimiter, table_error};
+pub use row_rotations::RowRotations;
 pub use write::{format_touch_log, write_touch_log};
 
 use crate::math::{
@@ -382,8 +385,9 @@ pub struct TouchLog {
     pub groups: Vec<Group>,
     /// Flange centre positions in the base frame, metres.
     pub positions: Vec<Vec3>,
-    /// Flange orientations in the base frame, one per touch like `positions`.
-    pub rotations: Vec<Mat3>,
+    /// Flange orientations in the base frame, one per touch like `positions` (each
+    /// stored once per run of touches that repeat it).
+    pub rotations: RowRotations,
     /// The 1-based line of each touch in its file (0 when not read from a file).
     pub lines: Vec<u64>,
     /// Unit approach directions (base frame), when the log has them.
@@ -597,11 +601,15 @@ impl TouchRow {
 
 /// The rows of one piece of a file read on its own (in parallel with the other pieces),
 /// to be added to a [`TouchLogBuilder`] in file order ([`TouchLogBuilder::push_chunk`]).
+/// It owns the labels it names, so that the text it was read from can go before the
+/// rows are added (the streamed reader keeps only a few blocks of a file).
 #[derive(Debug, Default)]
-pub(crate) struct ChunkRows<'t> {
+pub(crate) struct ChunkRows {
+    /// The labels of the piece's groups (stylus, group, station), one after another.
+    labels: String,
     /// The groups of the piece in order of first appearance, each with the place of its
-    /// first row.
-    pub(crate) groups: Vec<RowPlace<'t>>,
+    /// first row (label ranges in `labels`).
+    groups: Vec<ChunkGroup>,
     /// Per row: its group (index into `groups`).
     pub(crate) row_group: Vec<u32>,
     /// Per row: its line, counted from the piece's first line (0).
@@ -618,7 +626,16 @@ pub(crate) struct ChunkRows<'t> {
     joints: Extra<[f64; 6]>,
 }
 
-impl<'t> ChunkRows<'t> {
+/// A group of a [`ChunkRows`]: where its labels are in the chunk's `labels` (byte ends
+/// of the stylus, group and station labels, which follow each other) and its kind.
+#[derive(Debug, Clone, Copy)]
+struct ChunkGroup {
+    start: u32,
+    ends: [u32; 3],
+    kind: TouchKind,
+}
+
+impl ChunkRows {
     /// An empty piece with room for `rows` rows.
     pub(crate) fn with_capacity(rows: usize) -> Self {
         ChunkRows {
@@ -628,6 +645,37 @@ impl<'t> ChunkRows<'t> {
             rotations: Vec::with_capacity(rows),
             raw: Vec::with_capacity(rows),
             ..ChunkRows::default()
+        }
+    }
+
+    /// Adds a group with the place of its first row; its index.
+    pub(crate) fn add_group(&mut self, place: RowPlace<'_>) -> u32 {
+        let start = self.labels.len() as u32;
+        let mut ends = [0u32; 3];
+        for (end, label) in ends
+            .iter_mut()
+            .zip([place.stylus, place.group, place.station])
+        {
+            self.labels.push_str(label);
+            *end = self.labels.len() as u32;
+        }
+        self.groups.push(ChunkGroup {
+            start,
+            ends,
+            kind: place.kind,
+        });
+        (self.groups.len() - 1) as u32
+    }
+
+    /// The place of group `g`'s first row.
+    pub(crate) fn group(&self, g: u32) -> RowPlace<'_> {
+        let ChunkGroup { start, ends, kind } = self.groups[g as usize];
+        let label = |a: u32, b: u32| &self.labels[a as usize..b as usize];
+        RowPlace {
+            stylus: label(start, ends[0]),
+            group: label(ends[0], ends[1]),
+            station: label(ends[1], ends[2]),
+            kind,
         }
     }
 
@@ -752,7 +800,7 @@ pub struct TouchLogBuilder {
     last_group: Option<usize>,
     row_group: Vec<u32>,
     positions: Vec<Vec3>,
-    rotations: Vec<Mat3>,
+    rotations: RowRotations,
     lines: Vec<u64>,
     /// The optional columns: the values of the rows that have them (all rows or none in
     /// a consistent log), so that a log without them stores nothing per row.
@@ -816,7 +864,7 @@ impl TouchLogBuilder {
         TouchLogBuilder {
             row_group: Vec::with_capacity(rows),
             positions: Vec::with_capacity(rows),
-            rotations: Vec::with_capacity(rows),
+            rotations: RowRotations::with_capacity(rows),
             lines: Vec::with_capacity(rows),
             approach: Extra {
                 capacity: rows,
@@ -1010,14 +1058,12 @@ impl TouchLogBuilder {
     /// As [`TouchLogBuilder::push`] (the error of the chunk's first group that fails).
     pub(crate) fn push_chunk(
         &mut self,
-        chunk: &ChunkRows<'_>,
+        chunk: &ChunkRows,
         first_line: u64,
         format: OrientationFormat,
     ) -> Result<(), BuildError> {
-        let groups = chunk
-            .groups
-            .iter()
-            .map(|&place| self.place(place))
+        let groups = (0..chunk.groups.len() as u32)
+            .map(|g| self.place(chunk.group(g)))
             .collect::<Result<Vec<usize>, _>>()?;
         for (&local, &raw) in chunk.row_group.iter().zip(&chunk.raw) {
             let g = groups[local as usize];
@@ -1029,7 +1075,9 @@ impl TouchLogBuilder {
             self.last_group = Some(groups[last as usize]);
         }
         self.positions.extend_from_slice(&chunk.positions);
-        self.rotations.extend_from_slice(&chunk.rotations);
+        for &r in &chunk.rotations {
+            self.rotations.push(r);
+        }
         self.lines
             .extend(chunk.lines.iter().map(|&l| first_line + u64::from(l)));
         self.approach.extend(&chunk.approach);
@@ -1079,7 +1127,10 @@ impl TouchLogBuilder {
         });
         let order = order.as_deref();
         let positions = permuted(self.positions, order);
-        let rotations = permuted(self.rotations, order);
+        let rotations = match order {
+            None => self.rotations,
+            Some(order) => self.rotations.permuted(order),
+        };
         let lines = permuted(self.lines, order);
         let approach = extra(self.approach, order, "approach_x,approach_y,approach_z")?;
         let stop = extra(self.stop, order, "stop_x_mm,stop_y_mm,stop_z_mm")?;
@@ -1099,15 +1150,14 @@ impl TouchLogBuilder {
         let mut groups = Vec::with_capacity(self.groups.len());
         for (pending, start) in self.groups.into_iter().zip(starts) {
             let end = start + pending.rows;
-            let group_rotations = &rotations[start..end];
-            let (rotation, rotation_spread) = match group_rotations.first() {
+            let group_rotations = rotations.range(start, end);
+            let (rotation, rotation_spread) = match group_rotations.clone().next() {
                 // One orientation repeated exactly (simulated logs, most real ones).
-                Some(first) if group_rotations.iter().all(|r| r == first) => (*first, 0.0),
+                Some(first) if group_rotations.clone().all(|r| r == first) => (*first, 0.0),
                 _ => {
-                    let sum: Mat3 = group_rotations.iter().sum();
+                    let sum: Mat3 = group_rotations.clone().sum();
                     let rotation = nearest_rotation(&sum);
                     let spread = group_rotations
-                        .iter()
                         .map(|r| rotation_angle_between(r, &rotation))
                         .fold(0.0, f64::max);
                     (rotation, spread)

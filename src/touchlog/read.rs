@@ -181,6 +181,9 @@ pub fn read_touch_log(path: &Path) -> Result<TouchLog> {
 /// [`Error::Table`] for any format problem.
 pub fn read_touch_log_with(path: &Path, options: &ReadOptions) -> Result<TouchLog> {
     options.validate()?;
+    if let Some(log) = super::stream_read::read_streamed(path, options) {
+        return Ok(log);
+    }
     let bytes = crate::io::read(path, "cannot read touch log")?;
     parse_touch_log_with(&bytes, path, options)
 }
@@ -232,20 +235,64 @@ pub fn parse_touch_log(bytes: &[u8], file: &Path) -> Result<TouchLog> {
 /// the first problem.
 pub fn parse_touch_log_with(bytes: &[u8], file: &Path, options: &ReadOptions) -> Result<TouchLog> {
     options.validate()?;
-    let err =
-        |line: u64, column: Option<&str>, message: String| table_error(file, line, column, message);
+    let text = utf8_text(bytes, file)?;
+    let comments = read_comments(comment_lines(text), file)?;
+    let mut head = read_head(text, file, options)?;
+    let fast = head.data_start.and_then(|start| {
+        super::fast_rows::read_rows_fast(
+            text,
+            start,
+            head.header_line + 1,
+            &head.layout,
+            super::fast_rows::PIECE_BYTES,
+        )
+    });
+    let builder = match fast {
+        Some(builder) => builder,
+        None => read_rows(&mut head.reader, &head.layout, text.as_bytes(), file)?,
+    };
+    complete_log(builder, &head.layout, comments, file, head.header_line)
+}
+
+/// The text of a log's bytes, without a spreadsheet's UTF-8 byte-order mark (it would
+/// hide a first comment line).
+///
+/// # Errors
+/// [`Error::Table`] naming the line of the first byte that is not UTF-8.
+pub(super) fn utf8_text<'b>(bytes: &'b [u8], file: &Path) -> Result<&'b str> {
     let text = std::str::from_utf8(bytes).map_err(|e| {
         let line = 1 + bytes[..e.valid_up_to()]
             .iter()
             .filter(|&&b| b == b'\n')
             .count() as u64;
-        err(line, None, "the file is not UTF-8 text".into())
+        table_error(file, line, None, "the file is not UTF-8 text".into())
     })?;
-    // A spreadsheet's UTF-8 byte-order mark would hide a first comment line.
-    let text = text.strip_prefix('\u{FEFF}').unwrap_or(text);
-    let comments = read_comments(text, file)?;
+    Ok(text.strip_prefix('\u{FEFF}').unwrap_or(text))
+}
 
-    let (header_start, _) = record_start(text.as_bytes(), 0, 1);
+/// A log's header as read from the beginning of its text.
+pub(super) struct Head<'t> {
+    /// The csv reader, after the header record (for the general path).
+    reader: csv::Reader<&'t [u8]>,
+    /// Where each column sits.
+    pub(super) layout: Layout,
+    /// The header's line.
+    pub(super) header_line: u64,
+    /// The byte after the header line when the fast path may read the rows (the header
+    /// is a plain line, no quote or lone carriage return, on the line the csv reader
+    /// read it from); `None` for the general path.
+    pub(super) data_start: Option<usize>,
+}
+
+/// Reads the header of `text` (the whole text, or a beginning of it that holds the
+/// header line).
+///
+/// # Errors
+/// [`Error::Table`] for an empty file or a bad header.
+pub(super) fn read_head<'t>(text: &'t str, file: &Path, options: &ReadOptions) -> Result<Head<'t>> {
+    let err =
+        |line: u64, column: Option<&str>, message: String| table_error(file, line, column, message);
+    let (header_start, header_start_line) = record_start(text.as_bytes(), 0, 1);
     let header_text = text[header_start..].lines().next().unwrap_or("");
     let delimiter = detect_delimiter(header_text);
     let mut reader = csv::ReaderBuilder::new()
@@ -263,39 +310,41 @@ pub fn parse_touch_log_with(bytes: &[u8], file: &Path, options: &ReadOptions) ->
     let header_line = line_of(text.as_bytes(), &record);
     let layout = parse_header(&record, options, delimiter)
         .map_err(|(c, m)| err(header_line, c.as_deref(), m))?;
-    // The fast path when the header is a plain line (no quote, no lone carriage return)
-    // on the line the csv reader read it from; the general path for the rest.
-    let header_end = text[header_start..].find('\n').map(|n| header_start + n);
-    let fast = header_end
+    let data_start = text[header_start..]
+        .find('\n')
+        .map(|n| header_start + n)
         .filter(|&end| {
             let raw = &text[header_start..end];
-            header_line == record_start(text.as_bytes(), 0, 1).1
+            header_line == header_start_line
                 && !raw.contains('"')
                 && !raw.strip_suffix('\r').unwrap_or(raw).contains('\r')
         })
-        .and_then(|end| {
-            super::fast_rows::read_rows_fast(
-                text,
-                end + 1,
-                header_line + 1,
-                &layout,
-                super::fast_rows::PIECE_BYTES,
-            )
-        });
-    let builder = match fast {
-        Some(builder) => builder,
-        None => read_rows(&mut reader, &layout, text.as_bytes(), file)?,
-    };
-    let Some(builder) = builder else {
-        return Err(err(
-            header_line,
-            None,
-            "the log has a header but no data rows".into(),
-        ));
-    };
+        .map(|end| end + 1);
+    Ok(Head {
+        reader,
+        layout,
+        header_line,
+        data_start,
+    })
+}
+
+/// The log from its rows (`None`: the header had none) and its comment lines.
+///
+/// # Errors
+/// [`Error::Table`] for a log without rows, incomplete optional columns or comments that
+/// disagree with the rows.
+pub(super) fn complete_log(
+    builder: Option<TouchLogBuilder>,
+    layout: &Layout,
+    comments: Comments,
+    file: &Path,
+    header_line: u64,
+) -> Result<TouchLog> {
+    let err = |message: &str| table_error(file, header_line, None, message.into());
+    let builder = builder.ok_or_else(|| err("the log has a header but no data rows"))?;
     let mut log = builder
         .finish()
-        .map_err(|_| err(header_line, None, "optional columns are incomplete".into()))?;
+        .map_err(|_| err("optional columns are incomplete"))?;
     log.source = PathBuf::from(file);
     log.orientation_format = layout.format;
     if let Some(sources) = &mut log.source_columns {
@@ -341,7 +390,7 @@ fn delimiter_name(d: u8) -> &'static str {
 ///
 /// The csv reader reports a record's position as where it began looking, that is before
 /// the comment lines and empty lines it skipped; this skips them the same way.
-fn record_start(text: &[u8], mut byte: usize, mut line: u64) -> (usize, u64) {
+pub(super) fn record_start(text: &[u8], mut byte: usize, mut line: u64) -> (usize, u64) {
     loop {
         match text.get(byte) {
             Some(b'#') => match text[byte..].iter().position(|&b| b == b'\n') {
@@ -417,7 +466,7 @@ fn read_record(
 }
 
 /// What the comment lines of a log say.
-struct Comments {
+pub(super) struct Comments {
     /// The sphere radius (metres).
     sphere: Option<f64>,
     /// The ball radius of every stylus (metres).
@@ -435,14 +484,10 @@ struct Comments {
 /// One radius stated in the comments: the target, the radius, the line and the item.
 type Stated = (RadiusTarget, f64, u64, String);
 
-/// Reads the comment lines (those starting with `#`) of the whole text.
-///
-/// A radius stated twice must agree (a radius and a diameter of the same sphere too):
-/// two different values are an error naming both lines, never a silent override.
 /// The lines of `text` that begin with `#`, with their numbers (from 1), as
 /// `text.lines()` gives them (a `\r` before a line feed removed): found by a scan for the
 /// line feeds, not a walk over every line (a big log has a million).
-fn comment_lines(text: &str) -> impl Iterator<Item = (u64, &str)> {
+pub(super) fn comment_lines(text: &str) -> impl Iterator<Item = (u64, &str)> {
     let bytes = text.as_bytes();
     let starts = std::iter::once(0).chain(memchr::memchr_iter(b'\n', bytes).map(|i| i + 1));
     starts
@@ -460,12 +505,23 @@ fn comment_lines(text: &str) -> impl Iterator<Item = (u64, &str)> {
         })
 }
 
-fn read_comments(text: &str, file: &Path) -> Result<Comments> {
+/// Reads the comment lines (those starting with `#`, with their line numbers) of a log.
+///
+/// A radius stated twice must agree (a radius and a diameter of the same sphere too):
+/// two different values are an error naming both lines, never a silent override.
+///
+/// # Errors
+/// [`Error::Table`] naming the line of a comment that cannot be read or disagrees with
+/// an earlier one.
+pub(super) fn read_comments<'l>(
+    lines: impl Iterator<Item = (u64, &'l str)>,
+    file: &Path,
+) -> Result<Comments> {
     let mut stated: Vec<Stated> = Vec::new();
     let mut truth = super::Truth::default();
     let mut stations = super::station_comments::StationComments::default();
     let mut others = Vec::new();
-    for (n, line) in comment_lines(text) {
+    for (n, line) in lines {
         let Some(body) = line.strip_prefix('#') else {
             continue;
         };
