@@ -36,6 +36,9 @@
 //! report never holds a value tree of its touches. Keys are written in sorted order, as
 //! `serde_json::Map` keeps them, so the bytes equal `to_string_pretty` of the value.
 
+use super::json_parallel_arrays::{
+    BigArray, ParallelArrays, RenderArrays, hand_over, pretty_elements,
+};
 use super::tcp_format::{ControllerFormat, half_width_95};
 use crate::calibration::consistency::{Consistency, ConsistencyTest};
 use crate::calibration::{Calibration, Outlier, RadiusEstimate, StationPoint, StylusCalibration};
@@ -54,10 +57,11 @@ enum JsonNode<'a> {
     Object(BTreeMap<String, JsonNode<'a>>),
     /// An array of nodes.
     Array(Vec<JsonNode<'a>>),
-    /// A stylus's `groups` array, one small object at a time.
-    Groups(&'a TouchLog, &'a StylusCalibration),
-    /// A stylus's `touches` array (its per-touch residuals), one object at a time.
-    Touches(&'a StylusCalibration),
+    /// A stylus's `groups` array, one small object at a time; `k` is the stylus's index.
+    Groups(&'a TouchLog, &'a StylusCalibration, usize),
+    /// A stylus's `touches` array (its per-touch residuals), one object at a time; `k`
+    /// is the stylus's index.
+    Touches(&'a StylusCalibration, usize),
 }
 
 impl JsonNode<'_> {
@@ -79,12 +83,12 @@ impl JsonNode<'_> {
                 Value::Object(map.into_iter().map(|(k, v)| (k, v.into_value())).collect())
             }
             JsonNode::Array(items) => items.into_iter().map(JsonNode::into_value).collect(),
-            JsonNode::Groups(log, s) => s
+            JsonNode::Groups(log, s, _) => s
                 .groups
                 .iter()
                 .map(|g| built(&group_json(log, g)))
                 .collect(),
-            JsonNode::Touches(s) => (0..s.residuals.len())
+            JsonNode::Touches(s, _) => (0..s.residuals.len())
                 .map(|i| built(&touch_json(s, i)))
                 .collect(),
         }
@@ -97,10 +101,17 @@ impl Serialize for JsonNode<'_> {
             JsonNode::Value(v) => v.serialize(serializer),
             JsonNode::Object(map) => serializer.collect_map(map),
             JsonNode::Array(items) => serializer.collect_seq(items),
-            JsonNode::Groups(log, s) => {
+            // Written in parallel by the report's formatter, when it is the one writing.
+            JsonNode::Groups(_, _, k) if hand_over(BigArray::Groups(*k)) => {
+                serializer.serialize_unit()
+            }
+            JsonNode::Touches(_, k) if hand_over(BigArray::Touches(*k)) => {
+                serializer.serialize_unit()
+            }
+            JsonNode::Groups(log, s, _) => {
                 serializer.collect_seq(s.groups.iter().map(|g| group_json(log, g)))
             }
-            JsonNode::Touches(s) => {
+            JsonNode::Touches(s, _) => {
                 serializer.collect_seq((0..s.residuals.len()).map(|i| touch_json(s, i)))
             }
         }
@@ -301,9 +312,42 @@ pub fn write_calibration_json(
     // The serialiser writes a few bytes at a time: buffered here, without a dynamic call
     // for each.
     let mut buffered = std::io::BufWriter::with_capacity(1 << 16, &mut *out);
-    serde_json::to_writer_pretty(&mut buffered, &node).map_err(std::io::Error::from)?;
+    let arrays = ReportArrays { log, calibration };
+    let formatter = ParallelArrays::new(&arrays);
+    let mut serializer = serde_json::Serializer::with_formatter(&mut buffered, formatter);
+    node.serialize(&mut serializer)
+        .map_err(std::io::Error::from)?;
+    drop(serializer);
     buffered.write_all(b"\n")?;
     buffered.flush()
+}
+
+/// The `groups` and `touches` arrays of a report, for [`ParallelArrays`].
+struct ReportArrays<'a> {
+    log: &'a TouchLog,
+    calibration: &'a Calibration,
+}
+
+impl RenderArrays for ReportArrays<'_> {
+    fn len(&self, array: BigArray) -> usize {
+        match array {
+            BigArray::Groups(k) => self.calibration.styli[k].groups.len(),
+            BigArray::Touches(k) => self.calibration.styli[k].residuals.len(),
+        }
+    }
+
+    fn render(&self, array: BigArray, range: std::ops::Range<usize>) -> Vec<u8> {
+        match array {
+            BigArray::Groups(k) => {
+                let s = &self.calibration.styli[k];
+                pretty_elements(range, |g| group_json(self.log, &s.groups[g]))
+            }
+            BigArray::Touches(k) => {
+                let s = &self.calibration.styli[k];
+                pretty_elements(range, |i| touch_json(s, i))
+            }
+        }
+    }
 }
 
 /// The calibration's JSON as a node tree (see the module's doc).
@@ -317,7 +361,8 @@ fn calibration_node<'a>(
     let styli: Vec<JsonNode<'a>> = calibration
         .styli
         .iter()
-        .map(|s| {
+        .enumerate()
+        .map(|(k, s)| {
             let known = s.uncertainty_known();
             let mut o = json!({
                 "name": s.name,
@@ -357,8 +402,8 @@ fn calibration_node<'a>(
             }
             let mut node = object(o);
             if let JsonNode::Object(map) = &mut node {
-                map.insert("groups".to_string(), JsonNode::Groups(log, s));
-                map.insert("touches".to_string(), JsonNode::Touches(s));
+                map.insert("groups".to_string(), JsonNode::Groups(log, s, k));
+                map.insert("touches".to_string(), JsonNode::Touches(s, k));
             }
             node
         })

@@ -8,6 +8,7 @@ pub mod calibration_text;
 pub mod error_json;
 pub mod identification_json;
 pub mod identification_text;
+mod json_parallel_arrays;
 pub mod markdown;
 pub mod paper_md;
 pub mod plots;
