@@ -131,6 +131,9 @@ fn two_step_stylus(
         // The closure test with a reference point per station; the misfit model has one.
         (closure_test_stations(fits, &at, own.len(), ssr, dof), None)
     };
+    // A coefficient matrix per group: gone before the reports of the groups and the
+    // touches are made (the peak memory of a big log).
+    drop(coefficients);
     let stations = own
         .iter()
         .enumerate()

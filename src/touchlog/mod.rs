@@ -617,7 +617,7 @@ pub(crate) struct ChunkRows {
     /// Per row: its flange position (metres).
     pub(crate) positions: Vec<Vec3>,
     /// Per row: its flange orientation.
-    pub(crate) rotations: Vec<Mat3>,
+    pub(crate) rotations: RowRotations,
     /// Per row: its orientation numbers as written.
     pub(crate) raw: Vec<[f64; 4]>,
     /// The optional columns, as in the builder.
@@ -642,7 +642,7 @@ impl ChunkRows {
             row_group: Vec::with_capacity(rows),
             lines: Vec::with_capacity(rows),
             positions: Vec::with_capacity(rows),
-            rotations: Vec::with_capacity(rows),
+            rotations: RowRotations::with_capacity(rows),
             raw: Vec::with_capacity(rows),
             ..ChunkRows::default()
         }
@@ -1075,7 +1075,7 @@ impl TouchLogBuilder {
             self.last_group = Some(groups[last as usize]);
         }
         self.positions.extend_from_slice(&chunk.positions);
-        for &r in &chunk.rotations {
+        for &r in chunk.rotations.iter() {
             self.rotations.push(r);
         }
         self.lines
