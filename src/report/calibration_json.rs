@@ -336,15 +336,15 @@ impl RenderArrays for ReportArrays<'_> {
         }
     }
 
-    fn render(&self, array: BigArray, range: std::ops::Range<usize>) -> Vec<u8> {
+    fn render(&self, array: BigArray, range: std::ops::Range<usize>, depth: usize) -> Vec<u8> {
         match array {
             BigArray::Groups(k) => {
                 let s = &self.calibration.styli[k];
-                pretty_elements(range, |g| group_json(self.log, &s.groups[g]))
+                pretty_elements(range, depth, |g| group_json(self.log, &s.groups[g]))
             }
             BigArray::Touches(k) => {
                 let s = &self.calibration.styli[k];
-                pretty_elements(range, |i| touch_json(s, i))
+                pretty_elements(range, depth, |i| touch_json(s, i))
             }
         }
     }

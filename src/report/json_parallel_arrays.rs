@@ -5,13 +5,13 @@
 //!
 //! A node of such an array hands it over through a thread-local slot and serialises a
 //! unit; the formatter ([`ParallelArrays`]) sees the slot filled when it is asked for
-//! that `null` and writes the array instead. Each chunk is printed pretty on its own
-//! (depth 0) and indented to the array's depth after every line feed: serde_json's
-//! pretty printer indents by depth only, and a line feed inside a JSON string is always
-//! escaped, so the bytes are the printer's own.
+//! that `null` and writes the array instead. Each chunk is printed as an array by a
+//! pretty printer that starts at the array's depth ([`Pretty`], serde_json's
+//! `PrettyFormatter` with a starting depth), and written without its brackets: the
+//! elements and the separators are then those the printer writes for the whole array.
 
 use serde::Serialize;
-use serde_json::ser::{Formatter, PrettyFormatter};
+use serde_json::ser::Formatter;
 use std::cell::Cell;
 use std::io::{self, Write};
 use std::ops::Range;
@@ -56,13 +56,16 @@ pub(super) fn hand_over(array: BigArray) -> bool {
 pub(super) trait RenderArrays: Sync {
     /// The number of elements of `array`.
     fn len(&self, array: BigArray) -> usize;
-    /// Elements `range` of `array` as a pretty JSON array at depth 0.
-    fn render(&self, array: BigArray, range: Range<usize>) -> Vec<u8>;
+    /// Elements `range` of `array` as a pretty JSON array that stands `depth` levels
+    /// deep ([`pretty_elements`]).
+    fn render(&self, array: BigArray, range: Range<usize>, depth: usize) -> Vec<u8>;
 }
 
-/// Elements `range` of `element` as a pretty JSON array at depth 0 (`[\n  …\n]`).
+/// Elements `range` of `element` as a pretty JSON array that stands `depth` levels deep
+/// (`[\n{indent}  …\n{indent}]`, the indent of `depth` levels).
 pub(super) fn pretty_elements<T: Serialize>(
     range: Range<usize>,
+    depth: usize,
     element: impl Fn(usize) -> T,
 ) -> Vec<u8> {
     struct Elements<F>(Range<usize>, F);
@@ -72,17 +75,103 @@ pub(super) fn pretty_elements<T: Serialize>(
         }
     }
     let mut out = Vec::with_capacity(range.len() * 64);
-    serde_json::to_writer_pretty(&mut out, &Elements(range, element))
+    let mut serializer = serde_json::Serializer::with_formatter(&mut out, Pretty::at(depth));
+    Elements(range, element)
+        .serialize(&mut serializer)
         .expect("a report element is plain JSON");
     out
+}
+
+/// serde_json's `PrettyFormatter` (two spaces a level) starting `depth` levels deep:
+/// the same bytes, level for level.
+pub(super) struct Pretty {
+    /// Containers open, counting the levels it starts at.
+    depth: usize,
+    /// Whether the innermost open container has a value.
+    has_value: bool,
+}
+
+impl Pretty {
+    /// A printer whose first value stands `depth` levels deep.
+    pub(super) fn at(depth: usize) -> Self {
+        Pretty {
+            depth,
+            has_value: false,
+        }
+    }
+
+    fn indent<W: ?Sized + Write>(&self, w: &mut W) -> io::Result<()> {
+        for _ in 0..self.depth {
+            w.write_all(INDENT)?;
+        }
+        Ok(())
+    }
+
+    fn open<W: ?Sized + Write>(&mut self, w: &mut W, bracket: &[u8]) -> io::Result<()> {
+        self.depth += 1;
+        self.has_value = false;
+        w.write_all(bracket)
+    }
+
+    fn close<W: ?Sized + Write>(&mut self, w: &mut W, bracket: &[u8]) -> io::Result<()> {
+        self.depth -= 1;
+        if self.has_value {
+            w.write_all(b"\n")?;
+            self.indent(w)?;
+        }
+        w.write_all(bracket)
+    }
+
+    fn item<W: ?Sized + Write>(&mut self, w: &mut W, first: bool) -> io::Result<()> {
+        w.write_all(if first { b"\n" } else { b",\n" })?;
+        self.indent(w)
+    }
+}
+
+impl Formatter for Pretty {
+    fn begin_array<W: ?Sized + Write>(&mut self, w: &mut W) -> io::Result<()> {
+        self.open(w, b"[")
+    }
+
+    fn end_array<W: ?Sized + Write>(&mut self, w: &mut W) -> io::Result<()> {
+        self.close(w, b"]")
+    }
+
+    fn begin_array_value<W: ?Sized + Write>(&mut self, w: &mut W, first: bool) -> io::Result<()> {
+        self.item(w, first)
+    }
+
+    fn end_array_value<W: ?Sized + Write>(&mut self, _w: &mut W) -> io::Result<()> {
+        self.has_value = true;
+        Ok(())
+    }
+
+    fn begin_object<W: ?Sized + Write>(&mut self, w: &mut W) -> io::Result<()> {
+        self.open(w, b"{")
+    }
+
+    fn end_object<W: ?Sized + Write>(&mut self, w: &mut W) -> io::Result<()> {
+        self.close(w, b"}")
+    }
+
+    fn begin_object_key<W: ?Sized + Write>(&mut self, w: &mut W, first: bool) -> io::Result<()> {
+        self.item(w, first)
+    }
+
+    fn begin_object_value<W: ?Sized + Write>(&mut self, w: &mut W) -> io::Result<()> {
+        w.write_all(b": ")
+    }
+
+    fn end_object_value<W: ?Sized + Write>(&mut self, _w: &mut W) -> io::Result<()> {
+        self.has_value = true;
+        Ok(())
+    }
 }
 
 /// serde_json's pretty printer that writes the arrays handed over ([`hand_over`]) in
 /// parallel chunks.
 pub(super) struct ParallelArrays<'r, R: RenderArrays> {
-    pretty: PrettyFormatter<'static>,
-    /// Containers open (the pretty printer's indentation level).
-    depth: usize,
+    pretty: Pretty,
     arrays: &'r R,
 }
 
@@ -92,8 +181,7 @@ impl<'r, R: RenderArrays> ParallelArrays<'r, R> {
         WRITING.set(true);
         HANDED.set(None);
         ParallelArrays {
-            pretty: PrettyFormatter::new(),
-            depth: 0,
+            pretty: Pretty::at(0),
             arrays,
         }
     }
@@ -104,7 +192,7 @@ impl<'r, R: RenderArrays> ParallelArrays<'r, R> {
         if n == 0 {
             return w.write_all(b"[]");
         }
-        let indent = INDENT.repeat(self.depth);
+        let depth = self.pretty.depth;
         let chunks: Vec<Range<usize>> = (0..n)
             .step_by(CHUNK)
             .map(|a| a..(a + CHUNK).min(n))
@@ -113,7 +201,13 @@ impl<'r, R: RenderArrays> ParallelArrays<'r, R> {
             use rayon::prelude::*;
             batch
                 .par_iter()
-                .map(|r| indented(&self.arrays.render(array, r.clone()), &indent))
+                .map(|r| {
+                    // Without the brackets: `\n{indent}  a,\n{indent}  b`.
+                    let mut chunk = self.arrays.render(array, r.clone(), depth);
+                    chunk.truncate(chunk.len() - 2 - INDENT.len() * depth);
+                    chunk.remove(0);
+                    chunk
+                })
                 .collect()
         };
         w.write_all(b"[")?;
@@ -143,7 +237,7 @@ impl<'r, R: RenderArrays> ParallelArrays<'r, R> {
             ready = rendered;
         }
         w.write_all(b"\n")?;
-        w.write_all(&indent)?;
+        self.pretty.indent(w)?;
         w.write_all(b"]")
     }
 }
@@ -155,22 +249,6 @@ impl<R: RenderArrays> Drop for ParallelArrays<'_, R> {
     }
 }
 
-/// The elements of a depth-0 pretty array (`[\n  a,\n  b\n]`) as they stand one level
-/// below a container at `indent`: `\n{indent}  a,\n{indent}  b`.
-fn indented(array: &[u8], indent: &[u8]) -> Vec<u8> {
-    let body = &array[1..array.len() - 2];
-    let lines = memchr::memchr_iter(b'\n', body).count();
-    let mut out = Vec::with_capacity(body.len() + lines * indent.len());
-    let mut start = 0;
-    for at in memchr::memchr_iter(b'\n', body) {
-        out.extend_from_slice(&body[start..=at]);
-        out.extend_from_slice(indent);
-        start = at + 1;
-    }
-    out.extend_from_slice(&body[start..]);
-    out
-}
-
 impl<R: RenderArrays> Formatter for ParallelArrays<'_, R> {
     fn write_null<W: ?Sized + Write>(&mut self, w: &mut W) -> io::Result<()> {
         match HANDED.take() {
@@ -180,12 +258,10 @@ impl<R: RenderArrays> Formatter for ParallelArrays<'_, R> {
     }
 
     fn begin_array<W: ?Sized + Write>(&mut self, w: &mut W) -> io::Result<()> {
-        self.depth += 1;
         self.pretty.begin_array(w)
     }
 
     fn end_array<W: ?Sized + Write>(&mut self, w: &mut W) -> io::Result<()> {
-        self.depth -= 1;
         self.pretty.end_array(w)
     }
 
@@ -198,12 +274,10 @@ impl<R: RenderArrays> Formatter for ParallelArrays<'_, R> {
     }
 
     fn begin_object<W: ?Sized + Write>(&mut self, w: &mut W) -> io::Result<()> {
-        self.depth += 1;
         self.pretty.begin_object(w)
     }
 
     fn end_object<W: ?Sized + Write>(&mut self, w: &mut W) -> io::Result<()> {
-        self.depth -= 1;
         self.pretty.end_object(w)
     }
 
@@ -236,10 +310,11 @@ mod tests {
                 BigArray::Groups(k) | BigArray::Touches(k) => self.0[k].len(),
             }
         }
-        fn render(&self, array: BigArray, range: Range<usize>) -> Vec<u8> {
+        fn render(&self, array: BigArray, range: Range<usize>, depth: usize) -> Vec<u8> {
             let (BigArray::Groups(k) | BigArray::Touches(k)) = array;
             pretty_elements(
                 range,
+                depth,
                 |i| serde_json::json!({"label": self.0[k][i].0, "v": self.0[k][i].1, "nested": [1, {"a": null}]}),
             )
         }
