@@ -65,6 +65,20 @@ proptest! {
     }
 
     #[test]
+    fn a_point_carried_through_the_chain_is_the_flange_pose_applied_to_it(
+        q in joints_strategy(2.0 * PI),
+        point in proptest::array::uniform3(-0.5..0.5f64),
+    ) {
+        let point = Vec3::from(point);
+        for file in ["ur10e.urdf", "kr6_r900_sixx.urdf"] {
+            let chain = load(file).chain;
+            let by_pose = chain.forward(&q).transform_point(&point);
+            let gap = (chain.forward_point(&q, &point) - by_pose).norm();
+            prop_assert!(gap < 1e-15, "{file}: the point differs by {gap} m");
+        }
+    }
+
+    #[test]
     fn every_closed_form_branch_reproduces_the_pose(q in joints_strategy(PI)) {
         for file in ["ur10e.urdf", "ur5e.urdf"] {
             let chain = load(file).chain;

@@ -11,7 +11,7 @@
 use super::configuration::{HeldPose, move_keeping_configuration};
 use super::robot_noise::RobotNoise;
 use super::touch::TouchFault;
-use crate::math::{Mat3, Vec3};
+use crate::math::{Mat3, Vec3, Vec6};
 use crate::robot::{Joints, Pose};
 use crate::world::World;
 use rand::{Rng, RngExt};
@@ -123,30 +123,34 @@ impl OperatorModel {
                 .solve(&Pose::new(*rotation, *p), q)
                 .map_err(|e| TouchFault::Unreachable(e.to_string()))
         };
-        // Large jogs move the joints by their first-order prediction, small ones are
-        // solved exactly; the loop ends on an exact solution.
-        // The true tip with the joint compliance's deflection at every jog: the jogs span
-        // the kinematic error and the sag (up to a millimetre), over which the deflection
-        // changes by ~1e-6 rad.
-        let mut exact = true;
-        for _ in 0..30 {
-            let tip = robot.true_flange(&q).transform_point(&t) + offset;
-            let step = target - tip;
-            if exact && step.amax() < super::touch::CONTACT_TOLERANCE {
-                break;
-            }
-            p += step;
-            q += local.joint_motion(&step);
-            exact = step.amax() < super::touch::PREDICTION_STEP;
-            if exact {
-                q = jog(&p, &q)?;
+        match chord_align(world, &local, rotation, &t, &target, &offset, &q) {
+            Some((aligned, commanded)) => (q, p) = (aligned, commanded),
+            // Large jogs move the joints by their first-order prediction, small ones are
+            // solved exactly; the loop ends on an exact solution.
+            None => {
+                let mut exact = true;
+                for _ in 0..30 {
+                    let tip = true_tip(world, &q, &t) + offset;
+                    let step = target - tip;
+                    if exact && step.amax() < super::touch::CONTACT_TOLERANCE {
+                        break;
+                    }
+                    p += step;
+                    q += local.joint_motion(&step);
+                    exact = step.amax() < super::touch::PREDICTION_STEP;
+                    if exact {
+                        q = jog(&p, &q)?;
+                    }
+                }
             }
         }
         // Three draws whatever the increment (uniform in [−½, ½) per axis).
         let grid = Vec3::from_fn(|_, _| rng.random::<f64>() - 0.5);
         if self.jog_increment > 0.0 {
-            p += grid * self.jog_increment;
-            q = jog(&p, &q)?;
+            // From the first-order joints of the grid's offset (under half an increment).
+            let offset = grid * self.jog_increment;
+            p += offset;
+            q = jog(&p, &(q + local.joint_motion(&offset)))?;
         }
         held.joints = q;
         let joints = q + noise.sample_joint_noise(rng);
@@ -156,4 +160,54 @@ impl OperatorModel {
             configuration_changed,
         })
     }
+}
+
+/// The true position of the flange point `t` at joints `q`, with the joint compliance's
+/// deflection there (the jogs span the kinematic error and the sag, up to a millimetre,
+/// over which the deflection changes by ~1e-6 rad).
+#[inline]
+fn true_tip(world: &World, q: &Joints, t: &Vec3) -> Vec3 {
+    let robot = &world.robot;
+    robot.true_point_with(&robot.deflection_at(q), q, t)
+}
+
+/// Chord steps on the nominal Jacobian factorised in `local`, from the joints `q` of the
+/// commanded first guess, toward joints whose true tip (plus the robot's `offset`) is at
+/// `target` and whose nominal orientation is `rotation`: the position and orientation
+/// errors corrected in one step each time. The true chain differs from the nominal one by
+/// a slowly varying offset, so the steps contract by its slope (~1e-3) and a few reach
+/// the tolerances ([`super::touch::CONTACT_TOLERANCE`] at the tip, 1e-13 rad). The
+/// aligned joints and the commanded flange position there (their nominal forward
+/// kinematics); `None` when the steps do not converge within the joint limits.
+fn chord_align(
+    world: &World,
+    local: &super::local_ik::LocalIk<'_>,
+    rotation: &Mat3,
+    t: &Vec3,
+    target: &Vec3,
+    offset: &Vec3,
+    q: &Joints,
+) -> Option<(Joints, Vec3)> {
+    /// Orientation tolerance, radians (as the local inverse kinematics').
+    const ROTATION_TOLERANCE: f64 = 1e-13;
+    /// A step larger than this (radians) means the linear model does not hold.
+    const MAX_STEP: f64 = 0.2;
+    let nominal = &world.robot.nominal;
+    let mut q = *q;
+    for _ in 0..30 {
+        let dp = target - (true_tip(world, &q, t) + offset);
+        let pose = nominal.forward(&q);
+        let dr = crate::robot::pose::rotation_log(&(rotation * pose.rotation.transpose()));
+        if dp.amax() < super::touch::CONTACT_TOLERANCE && dr.amax() < ROTATION_TOLERANCE {
+            return nominal.within_limits(&q).then_some((q, pose.translation));
+        }
+        let step = local
+            .lu()
+            .solve(&Vec6::new(dp.x, dp.y, dp.z, dr.x, dr.y, dr.z))?;
+        if step.amax() > MAX_STEP {
+            return None;
+        }
+        q += step;
+    }
+    None
 }

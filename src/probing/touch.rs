@@ -603,10 +603,7 @@ fn refine_contact<'a>(
     let mut deflection = estimate.deflection;
     let mut exact = true;
     for _ in 0..30 {
-        let b = robot
-            .true_flange_with(&deflection, &lost.true_joints(&q))
-            .transform_point(&t)
-            + offset;
+        let b = robot.true_point_with(&deflection, &lost.true_joints(&q), &t) + offset;
         let Some(step) = entry_distance(&b, &d, &c, rho_at(&b)) else {
             return Err(TouchFault::Miss("the true ball passes the sphere".into()));
         };

@@ -72,6 +72,23 @@ impl Chain {
         a.compose(&b).compose(&c)
     }
 
+    /// The base-frame position of `point` (given in the flange frame) at joints `q`: the
+    /// chain applied to the point from the flange inwards, matrix by vector, without the
+    /// orientation products of [`Chain::forward`] (equal to
+    /// `forward(q).transform_point(point)` to rounding).
+    #[inline]
+    pub fn forward_point(&self, q: &Joints, point: &Vec3) -> Vec3 {
+        let (s, c) = self.joint_sin_cos(q);
+        let mut v = self.flange.rotation * point + self.flange.translation;
+        for i in (0..JOINT_COUNT).rev() {
+            // Rz(θᵢ)·v, then joint i's origin.
+            let turned = Vec3::new(c[i] * v.x - s[i] * v.y, s[i] * v.x + c[i] * v.y, v.z);
+            let o = &self.origins[i];
+            v = o.rotation * turned + o.translation;
+        }
+        v
+    }
+
     /// Sines and cosines of the joint angles plus zero offsets.
     #[inline(always)]
     fn joint_sin_cos(&self, q: &Joints) -> ([f64; JOINT_COUNT], [f64; JOINT_COUNT]) {

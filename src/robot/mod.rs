@@ -123,6 +123,13 @@ impl Robot {
         self.truth.forward(&deflection.apply(q))
     }
 
+    /// The true base-frame position of `point` (flange frame) at joints `q` deflected by
+    /// `deflection` ([`Chain::forward_point`] of the true chain).
+    #[inline]
+    pub fn true_point_with(&self, deflection: &Deflection, q: &Joints, point: &Vec3) -> Vec3 {
+        self.truth.forward_point(&deflection.apply(q), point)
+    }
+
     /// The true flange pose at joints `q`, deflected by the compliance at `q`.
     #[inline]
     pub fn true_flange(&self, q: &Joints) -> Pose {
