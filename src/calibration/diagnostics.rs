@@ -30,8 +30,9 @@ pub fn check_groups(
     warnings: &mut Warnings,
 ) -> Result<()> {
     // Every sphere group's flatness, computed on the rayon pool (each on its own); the
-    // checks and warnings then go in group order.
-    let ratios: Vec<f64> = if kind == TouchKind::Sphere {
+    // checks and warnings then go in group order. Only a warning needs it: not computed
+    // for a list that keeps none (a study's trial).
+    let ratios: Vec<f64> = if kind == TouchKind::Sphere && warnings.wanted() {
         groups
             .par_iter()
             .map(|g| out_of_plane_ratio(log.group_positions(g)))
@@ -63,8 +64,7 @@ pub fn check_groups(
                 g.rotation_spread.to_degrees()
             ));
         }
-        if kind == TouchKind::Sphere {
-            let ratio = ratios[gi];
+        if let Some(&ratio) = ratios.get(gi) {
             if ratio < COPLANAR_RATIO {
                 warnings.push_with(
 &format!("coplanar {name}"),

@@ -271,6 +271,10 @@ pub(crate) struct ContactEstimate {
     joints: Result<Joints, TouchFault>,
     /// The joint compliance's deflection at those joints.
     deflection: Deflection,
+    /// The true ball centre at those joints (the deflection and the move's lost motion
+    /// applied), without the repeatability offset: the first step of every repeat's
+    /// refinement.
+    ball: Vec3,
 }
 
 /// The nominal part of the touch of `path` from `q_start` ([`NominalMove`]).
@@ -558,9 +562,14 @@ fn estimate_contact(
     // first for the whole refinement it would be off by ~1e-9 rad at the contact (the
     // cast's estimate is micrometres away; `∂δq/∂q` is 1e-4 to 1e-3), ~1e-6 mm at the
     // ball (test `with_compliance_the_true_ball_of_a_simulated_touch_lies_on_the_sphere`).
-    let deflection = match &joints {
-        Ok(q) => robot.deflection_at(&lost.true_joints(q)),
-        Err(_) => Deflection::default(),
+    let (deflection, ball) = match &joints {
+        Ok(q) => {
+            let q_true = lost.true_joints(q);
+            let deflection = robot.deflection_at(&q_true);
+            let ball = robot.true_point_with(&deflection, &q_true, &path.stylus.ball_center);
+            (deflection, ball)
+        }
+        Err(_) => (Deflection::default(), Vec3::zeros()),
     };
     ContactEstimate {
         distance: s,
@@ -568,6 +577,7 @@ fn estimate_contact(
         motion,
         joints,
         deflection,
+        ball,
     }
 }
 
@@ -602,8 +612,13 @@ fn refine_contact<'a>(
     let mut q = estimate.joints.clone()?;
     let mut deflection = estimate.deflection;
     let mut exact = true;
-    for _ in 0..30 {
-        let b = robot.true_point_with(&deflection, &lost.true_joints(&q), &t) + offset;
+    for iteration in 0..30 {
+        // The first at the estimate's joints, whose true ball it holds.
+        let b = if iteration == 0 {
+            estimate.ball
+        } else {
+            robot.true_point_with(&deflection, &lost.true_joints(&q), &t)
+        } + offset;
         let Some(step) = entry_distance(&b, &d, &c, rho_at(&b)) else {
             return Err(TouchFault::Miss("the true ball passes the sphere".into()));
         };
