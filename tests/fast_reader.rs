@@ -4,7 +4,7 @@
 //! document is compared with itself with one field quoted.
 
 use std::path::Path;
-use tcpcal::touchlog::{parse_plain_decimal, parse_touch_log};
+use tcpcal::touchlog::{parse_plain_decimal, parse_touch_log, read_touch_log};
 
 /// The document with the stylus of its last `main` row quoted (`"main"`, the same field
 /// to the csv reader): read by the general path.
@@ -130,6 +130,58 @@ fn a_log_read_in_many_pieces_is_the_csv_paths_log() {
         assert_same(&with_bad);
         assert!(read(&with_bad).starts_with("error"), "{bad}");
     }
+}
+
+/// A file of several read blocks (a block is 4 MB): read from the file block by block,
+/// it is the log of its whole text, and a bad row in a late block gets the whole text's
+/// message.
+#[test]
+fn a_file_read_in_blocks_is_its_whole_texts_log() {
+    let mut doc = String::from(HEADER);
+    let mut i = 0u32;
+    while doc.len() < 9 << 20 {
+        let note = if i % 5000 == 7 { "# a note\n\n" } else { "" };
+        doc.push_str(&format!(
+            "{note}main,{},sphere,{}.{:03},{},-{}.5,{},20,180\n",
+            i / 5,
+            i % 400,
+            i % 1000,
+            (i * 7) % 300,
+            i % 90,
+            i % 7
+        ));
+        i += 1;
+    }
+    let dir = std::env::temp_dir().join(format!("tcpcal-blocks-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("t.csv");
+    let read_file = |doc: &str| {
+        std::fs::write(&path, doc).unwrap();
+        match read_touch_log(&path) {
+            Ok(log) => format!("{log:?}"),
+            Err(e) => format!("error: {e:?}"),
+        }
+    };
+    let whole = |doc: &str| match parse_touch_log(doc.as_bytes(), &path) {
+        Ok(log) => format!("{log:?}"),
+        Err(e) => format!("error: {e:?}"),
+    };
+    assert!(whole(&doc).starts_with("TouchLog"));
+    assert_eq!(read_file(&doc), whole(&doc));
+    let at = doc.len() - 1000;
+    let line_start = at + doc[at..].find('\n').unwrap() + 1;
+    let bad = format!(
+        "{}main,1,sphere,1,x,3,0,0,0\n{}",
+        &doc[..line_start],
+        &doc[line_start..]
+    );
+    let error = read_file(&bad);
+    assert!(
+        error.starts_with("error") && error.contains("y_mm"),
+        "{error}"
+    );
+    assert_eq!(error, whole(&bad));
+    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
