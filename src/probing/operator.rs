@@ -148,9 +148,9 @@ impl OperatorModel {
         let grid = Vec3::from_fn(|_, _| rng.random::<f64>() - 0.5);
         if self.jog_increment > 0.0 {
             // From the first-order joints of the grid's offset (under half an increment).
-            let offset = grid * self.jog_increment;
-            p += offset;
-            q = jog(&p, &(q + local.joint_motion(&offset)))?;
+            let to_grid = grid * self.jog_increment;
+            p += to_grid;
+            q = jog(&p, &(q + local.joint_motion(&to_grid)))?;
         }
         held.joints = q;
         let joints = q + noise.sample_joint_noise(rng);

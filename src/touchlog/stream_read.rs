@@ -116,10 +116,11 @@ fn read_in_blocks(
     let mut comments = CommentLines::default();
     let mut next_line = 1 + comments.scan(text, 1);
     // Room for the rows the first block's line length predicts, so that the arrays
-    // rarely grow (a growth moves them, it does not copy them twice over).
+    // rarely grow (a growth moves them, it does not copy them twice over); never more
+    // than the file could hold (a row has at least 16 bytes).
     let first_lines = memchr::memchr_iter(b'\n', &text.as_bytes()[data_start..]).count() + 1;
     let data_bytes = (text.len() - data_start).max(1) as u64;
-    let rows = first_lines as u64 * size.div_ceil(data_bytes);
+    let rows = (first_lines as u64 * size.div_ceil(data_bytes)).min(size / 16);
     let builder = TouchLogBuilder::with_capacity(rows.min(1 << 32) as usize + 16);
     let mut adder = RowAdder::new(builder, header_line + 1);
     // The block being read: its text and where its rows begin.
