@@ -36,9 +36,7 @@
 //! report never holds a value tree of its touches. Keys are written in sorted order, as
 //! `serde_json::Map` keeps them, so the bytes equal `to_string_pretty` of the value.
 
-use super::json_parallel_arrays::{
-    BigArray, ParallelArrays, RenderArrays, hand_over, pretty_elements,
-};
+use super::json_parallel_arrays::{BigArray, Pretty, RenderArrays, hand_over, pretty_elements};
 use super::tcp_format::{ControllerFormat, half_width_95};
 use crate::calibration::consistency::{Consistency, ConsistencyTest};
 use crate::calibration::{Calibration, Outlier, RadiusEstimate, StationPoint, StylusCalibration};
@@ -313,7 +311,7 @@ pub fn write_calibration_json(
     // for each.
     let mut buffered = std::io::BufWriter::with_capacity(1 << 16, &mut *out);
     let arrays = ReportArrays { log, calibration };
-    let formatter = ParallelArrays::new(&arrays);
+    let formatter = Pretty::parallel(&arrays);
     let mut serializer = serde_json::Serializer::with_formatter(&mut buffered, formatter);
     node.serialize(&mut serializer)
         .map_err(std::io::Error::from)?;
@@ -322,7 +320,7 @@ pub fn write_calibration_json(
     buffered.flush()
 }
 
-/// The `groups` and `touches` arrays of a report, for [`ParallelArrays`].
+/// The `groups` and `touches` arrays of a report, for [`Pretty::parallel`].
 struct ReportArrays<'a> {
     log: &'a TouchLog,
     calibration: &'a Calibration,

@@ -4,7 +4,7 @@
 //! writes for the whole report.
 //!
 //! A node of such an array hands it over through a thread-local slot and serialises a
-//! unit; the formatter ([`ParallelArrays`]) sees the slot filled when it is asked for
+//! unit; the formatter ([`Pretty::parallel`]) sees the slot filled when it is asked for
 //! that `null` and writes the array instead. Each chunk is printed as an array by a
 //! pretty printer that starts at the array's depth ([`Pretty`], serde_json's
 //! `PrettyFormatter` with a starting depth), and written without its brackets: the
@@ -34,13 +34,13 @@ pub(super) enum BigArray {
 }
 
 thread_local! {
-    /// Whether a [`ParallelArrays`] formatter is writing on this thread.
+    /// Whether a [`Pretty::parallel`] formatter is writing on this thread.
     static WRITING: Cell<bool> = const { Cell::new(false) };
     /// The array handed over to it, to write in place of the next `null`.
     static HANDED: Cell<Option<BigArray>> = const { Cell::new(None) };
 }
 
-/// Hands `array` to the [`ParallelArrays`] formatter writing on this thread, which
+/// Hands `array` to the [`Pretty::parallel`] formatter writing on this thread, which
 /// writes it in place of the unit the caller serialises next; false when no such
 /// formatter is writing (the caller then serialises the array itself).
 pub(super) fn hand_over(array: BigArray) -> bool {
@@ -83,20 +83,35 @@ pub(super) fn pretty_elements<T: Serialize>(
 }
 
 /// serde_json's `PrettyFormatter` (two spaces a level) starting `depth` levels deep:
-/// the same bytes, level for level.
-pub(super) struct Pretty {
+/// the same bytes, level for level. Made by [`Pretty::parallel`], it also writes the
+/// arrays handed over ([`hand_over`]) in parallel chunks.
+pub(super) struct Pretty<'r> {
     /// Containers open, counting the levels it starts at.
     depth: usize,
     /// Whether the innermost open container has a value.
     has_value: bool,
+    /// What renders the handed-over arrays; `None` for a plain printer.
+    arrays: Option<&'r dyn RenderArrays>,
 }
 
-impl Pretty {
+impl<'r> Pretty<'r> {
     /// A printer whose first value stands `depth` levels deep.
     pub(super) fn at(depth: usize) -> Self {
         Pretty {
             depth,
             has_value: false,
+            arrays: None,
+        }
+    }
+
+    /// A printer for one report on this thread, rendering the arrays handed over with
+    /// `arrays`.
+    pub(super) fn parallel(arrays: &'r dyn RenderArrays) -> Self {
+        WRITING.set(true);
+        HANDED.set(None);
+        Pretty {
+            arrays: Some(arrays),
+            ..Pretty::at(0)
         }
     }
 
@@ -128,7 +143,17 @@ impl Pretty {
     }
 }
 
-impl Formatter for Pretty {
+impl Formatter for Pretty<'_> {
+    fn write_null<W: ?Sized + Write>(&mut self, w: &mut W) -> io::Result<()> {
+        match self
+            .arrays
+            .and_then(|arrays| HANDED.take().map(|a| (arrays, a)))
+        {
+            Some((arrays, array)) => self.write_array(w, arrays, array),
+            None => w.write_all(b"null"),
+        }
+    }
+
     fn begin_array<W: ?Sized + Write>(&mut self, w: &mut W) -> io::Result<()> {
         self.open(w, b"[")
     }
@@ -168,31 +193,19 @@ impl Formatter for Pretty {
     }
 }
 
-/// serde_json's pretty printer that writes the arrays handed over ([`hand_over`]) in
-/// parallel chunks.
-pub(super) struct ParallelArrays<'r, R: RenderArrays> {
-    pretty: Pretty,
-    arrays: &'r R,
-}
-
-impl<'r, R: RenderArrays> ParallelArrays<'r, R> {
-    /// A formatter for one report on this thread, rendering the arrays with `arrays`.
-    pub(super) fn new(arrays: &'r R) -> Self {
-        WRITING.set(true);
-        HANDED.set(None);
-        ParallelArrays {
-            pretty: Pretty::at(0),
-            arrays,
-        }
-    }
-
+impl Pretty<'_> {
     /// Writes `array` at the current depth: its elements one level deeper.
-    fn write_array<W: ?Sized + Write>(&self, w: &mut W, array: BigArray) -> io::Result<()> {
-        let n = self.arrays.len(array);
+    fn write_array<W: ?Sized + Write>(
+        &self,
+        w: &mut W,
+        arrays: &dyn RenderArrays,
+        array: BigArray,
+    ) -> io::Result<()> {
+        let n = arrays.len(array);
         if n == 0 {
             return w.write_all(b"[]");
         }
-        let depth = self.pretty.depth;
+        let depth = self.depth;
         let chunks: Vec<Range<usize>> = (0..n)
             .step_by(CHUNK)
             .map(|a| a..(a + CHUNK).min(n))
@@ -203,7 +216,7 @@ impl<'r, R: RenderArrays> ParallelArrays<'r, R> {
                 .par_iter()
                 .map(|r| {
                     // Without the brackets: `\n{indent}  a,\n{indent}  b`.
-                    let mut chunk = self.arrays.render(array, r.clone(), depth);
+                    let mut chunk = arrays.render(array, r.clone(), depth);
                     chunk.truncate(chunk.len() - 2 - INDENT.len() * depth);
                     chunk.remove(0);
                     chunk
@@ -237,64 +250,17 @@ impl<'r, R: RenderArrays> ParallelArrays<'r, R> {
             ready = rendered;
         }
         w.write_all(b"\n")?;
-        self.pretty.indent(w)?;
+        self.indent(w)?;
         w.write_all(b"]")
     }
 }
 
-impl<R: RenderArrays> Drop for ParallelArrays<'_, R> {
+impl Drop for Pretty<'_> {
     fn drop(&mut self) {
-        WRITING.set(false);
-        HANDED.set(None);
-    }
-}
-
-impl<R: RenderArrays> Formatter for ParallelArrays<'_, R> {
-    fn write_null<W: ?Sized + Write>(&mut self, w: &mut W) -> io::Result<()> {
-        match HANDED.take() {
-            Some(array) => self.write_array(w, array),
-            None => w.write_all(b"null"),
+        if self.arrays.is_some() {
+            WRITING.set(false);
+            HANDED.set(None);
         }
-    }
-
-    fn begin_array<W: ?Sized + Write>(&mut self, w: &mut W) -> io::Result<()> {
-        self.pretty.begin_array(w)
-    }
-
-    fn end_array<W: ?Sized + Write>(&mut self, w: &mut W) -> io::Result<()> {
-        self.pretty.end_array(w)
-    }
-
-    fn begin_array_value<W: ?Sized + Write>(&mut self, w: &mut W, first: bool) -> io::Result<()> {
-        self.pretty.begin_array_value(w, first)
-    }
-
-    fn end_array_value<W: ?Sized + Write>(&mut self, w: &mut W) -> io::Result<()> {
-        self.pretty.end_array_value(w)
-    }
-
-    fn begin_object<W: ?Sized + Write>(&mut self, w: &mut W) -> io::Result<()> {
-        self.pretty.begin_object(w)
-    }
-
-    fn end_object<W: ?Sized + Write>(&mut self, w: &mut W) -> io::Result<()> {
-        self.pretty.end_object(w)
-    }
-
-    fn begin_object_key<W: ?Sized + Write>(&mut self, w: &mut W, first: bool) -> io::Result<()> {
-        self.pretty.begin_object_key(w, first)
-    }
-
-    fn end_object_key<W: ?Sized + Write>(&mut self, w: &mut W) -> io::Result<()> {
-        self.pretty.end_object_key(w)
-    }
-
-    fn begin_object_value<W: ?Sized + Write>(&mut self, w: &mut W) -> io::Result<()> {
-        self.pretty.begin_object_value(w)
-    }
-
-    fn end_object_value<W: ?Sized + Write>(&mut self, w: &mut W) -> io::Result<()> {
-        self.pretty.end_object_value(w)
     }
 }
 
@@ -364,7 +330,7 @@ mod tests {
         );
         let mut parallel = Vec::new();
         {
-            let formatter = ParallelArrays::new(&numbers);
+            let formatter = Pretty::parallel(&numbers);
             let mut ser = serde_json::Serializer::with_formatter(&mut parallel, formatter);
             Doc(&numbers).serialize(&mut ser).unwrap();
         }

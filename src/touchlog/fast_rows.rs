@@ -298,8 +298,6 @@ fn read_piece(text: &str, plain: bool, layout: &Layout) -> Option<(ChunkRows, u6
     let estimate = bytes.len() / 64 + 1;
     let mut chunk = ChunkRows::with_capacity(estimate);
     let mut index: HashMap<(&str, &str), u32, LabelHash> = HashMap::default();
-    // The place of each group's first row, as in the text (the chunk keeps copies).
-    let mut places: Vec<RowPlace<'_>> = Vec::new();
     let mut last: Option<u32> = None;
     let mut fields = SplitLine(Vec::with_capacity(layout.width));
     let mut rotations = RotationCache::default();
@@ -345,17 +343,16 @@ fn read_piece(text: &str, plain: bool, layout: &Layout) -> Option<(ChunkRows, u6
             kind: place.kind,
         };
         let same = |g: u32| {
-            let p = &places[g as usize];
+            let p = chunk.group(g);
             p.stylus == place.stylus && p.group == place.group
         };
         let g = match last.filter(|&g| same(g)) {
             Some(g) => g,
-            None => *index.entry((place.stylus, place.group)).or_insert_with(|| {
-                places.push(place);
-                chunk.add_group(place)
-            }),
+            None => *index
+                .entry((place.stylus, place.group))
+                .or_insert_with(|| chunk.add_group(place)),
         };
-        let first = &places[g as usize];
+        let first = chunk.group(g);
         // A group that mixes kinds or stations: the general path's error.
         if first.kind != place.kind || first.station != place.station {
             return None;
