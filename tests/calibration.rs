@@ -484,23 +484,74 @@ fn methods_sharing_prepared_groups_give_each_method_its_own_result() {
         "stacked",
     ];
     let mut compared = 0;
+    let mut derived = 0;
     for (path, log) in reference_logs() {
-        let mut prepared = PreparedInputs::default();
-        for spec in specs {
-            let options = CalibrationOptions::from_spec(spec).expect("a method");
-            assert!(!options.warning_texts, "a study's options write no warning");
-            let shared = calibrate_sharing(&log, &options, &mut prepared);
-            let alone = calibrate(&log, &options);
-            match (shared, alone) {
-                (Ok(a), Ok(b)) => assert_eq!(a, b, "{spec} on {}", path.display()),
-                (Err(a), Err(b)) => assert_eq!(a.to_string(), b.to_string()),
-                (a, b) => panic!("{spec} on {}: {a:?} vs {b:?}", path.display()),
+        // Forwards and backwards: `joint` derives from `joint:free-radius` and back.
+        for order in [specs.to_vec(), specs.iter().rev().copied().collect()] {
+            let mut prepared = PreparedInputs::default();
+            for spec in order {
+                let options = CalibrationOptions::from_spec(spec).expect("a method");
+                assert!(!options.warning_texts, "a study's options write no warning");
+                let shared = calibrate_sharing(&log, &options, &mut prepared);
+                let alone = calibrate(&log, &options);
+                match (shared, alone) {
+                    (Ok(a), Ok(b)) => assert_eq!(a, b, "{spec} on {}", path.display()),
+                    (Err(a), Err(b)) => assert_eq!(a.to_string(), b.to_string()),
+                    (a, b) => panic!("{spec} on {}: {a:?} vs {b:?}", path.display()),
+                }
+                compared += 1;
             }
-            compared += 1;
+            // joint, virtual-reference and the joint variants prepare alike (algebraic
+            // group fits), four-point and the geometric fit otherwise: at most four kept.
+            assert!(prepared.kept() <= 4, "{} kept", prepared.kept());
+            derived += prepared.derived();
         }
-        // joint, virtual-reference and the joint variants prepare alike (algebraic
-        // group fits), four-point and the geometric fit otherwise: at most four kept.
-        assert!(prepared.kept() <= 4, "{} kept", prepared.kept());
     }
-    assert!(compared >= 5 * specs.len(), "{compared} comparisons");
+    assert!(compared >= 10 * specs.len(), "{compared} comparisons");
+    // Some reference log's `joint` frees every radius, so a derivation happened.
+    assert!(derived > 0, "no result was derived");
+}
+
+/// A study's options leave out the group reports and touch residuals
+/// (`CalibrationOptions::reports`), and nothing else: every estimate, covariance, test
+/// and radius is the one with the reports.
+#[test]
+fn calibrations_without_reports_estimate_the_same() {
+    let specs = [
+        "joint",
+        "virtual-reference",
+        "four-point",
+        "joint:free-radius",
+        "stacked",
+    ];
+    let mut compared = 0;
+    for (path, log) in reference_logs() {
+        for spec in specs {
+            let lean = CalibrationOptions::from_spec(spec).expect("a method");
+            assert!(!lean.reports, "a study's options make no reports");
+            let full = CalibrationOptions {
+                reports: true,
+                ..lean
+            };
+            let (Ok(a), Ok(b)) = (calibrate(&log, &lean), calibrate(&log, &full)) else {
+                continue;
+            };
+            for (a, b) in a.styli.iter().zip(&b.styli) {
+                let what = format!("{spec} on {}", path.display());
+                assert!(a.groups.is_empty() && a.residuals.is_empty(), "{what}");
+                assert_eq!(a.rms_residual, b.rms_residual, "{what}");
+                assert!(!b.groups.is_empty() && !b.residuals.is_empty(), "{what}");
+                assert_eq!(a.tcp, b.tcp, "{what}");
+                assert_eq!(a.covariance, b.covariance, "{what}");
+                assert_eq!(a.dof, b.dof, "{what}");
+                assert_eq!(a.consistency, b.consistency, "{what}");
+                assert_eq!(a.misfit, b.misfit, "{what}");
+                assert_eq!(a.radius, b.radius, "{what}");
+                assert_eq!(a.reference_point, b.reference_point, "{what}");
+                assert_eq!(a.stations, b.stations, "{what}");
+                compared += 1;
+            }
+        }
+    }
+    assert!(compared >= 20, "only {compared} calibrations compared");
 }

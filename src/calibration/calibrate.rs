@@ -36,12 +36,21 @@ pub fn calibrate(log: &TouchLog, options: &CalibrationOptions) -> Result<Calibra
 #[derive(Debug, Default)]
 pub struct PreparedInputs<'a> {
     kept: Vec<(PreparedKey, Vec<StylusInput<'a>>)>,
+    /// The results of the methods that derive results from each other
+    /// ([`super::CalibrationMethod::derives`]), with their options.
+    results: Vec<(CalibrationOptions, Calibration)>,
+    derived: usize,
 }
 
 impl PreparedInputs<'_> {
     /// How many preparations are kept (one per key met so far).
     pub fn kept(&self) -> usize {
         self.kept.len()
+    }
+
+    /// How many results were derived from kept ones instead of solved.
+    pub fn derived(&self) -> usize {
+        self.derived
     }
 }
 
@@ -51,13 +60,17 @@ struct PreparedKey {
     kind: TouchKind,
     group_fit: SphereFit,
     jacobi: super::JacobiOptions,
+    /// Whether the groups' cap angles were computed ([`CalibrationOptions::reports`]).
+    reports: bool,
     styli: Vec<usize>,
 }
 
 /// [`calibrate`], taking the prepared styli from `prepared` when an earlier call on the
 /// same `log` prepared them alike, and keeping them there otherwise: the same result as
-/// [`calibrate`] (the preparation is a function of the log and the key). `prepared` must
-/// hold only inputs of this `log`.
+/// [`calibrate`] (the preparation is a function of the log and the key). A method that
+/// derives results ([`super::CalibrationMethod::derive`]) takes its result from an
+/// earlier one of the same computation. `prepared` must hold only inputs of this `log`.
+/// Without warning texts only: with texts, each calibration writes its own.
 ///
 /// # Errors
 /// As [`calibrate`].
@@ -69,6 +82,32 @@ pub fn calibrate_sharing<'a>(
     if options.robust {
         return robust_refit(log, options);
     }
+    let method = options.method;
+    let derives = method.get().derives() && !options.warning_texts;
+    if derives {
+        let derived = prepared
+            .results
+            .iter()
+            .filter(|(o, _)| o.method == method)
+            .find_map(|(o, kept)| method.get().derive(kept, o, options));
+        if let Some(c) = derived {
+            prepared.derived += 1;
+            return Ok(c);
+        }
+    }
+    let calibration = calibrate_prepared(log, options, prepared)?;
+    if derives {
+        prepared.results.push((*options, calibration.clone()));
+    }
+    Ok(calibration)
+}
+
+/// [`calibrate_sharing`] once no result could be derived.
+fn calibrate_prepared<'a>(
+    log: &'a TouchLog,
+    options: &CalibrationOptions,
+    prepared: &mut PreparedInputs<'a>,
+) -> Result<Calibration> {
     let method = options.method;
     let mut warnings = if options.warning_texts {
         Warnings::default()
@@ -82,6 +121,7 @@ pub fn calibrate_sharing<'a>(
         kind: method.touch_kind(),
         group_fit,
         jacobi: options.jacobi,
+        reports: options.reports,
         styli,
     };
     let kept = (!options.warning_texts)
@@ -386,7 +426,12 @@ fn fit_groups<'a>(
             .map_err(|e| e.in_group(name, &group.label, log.group_line(group)))?;
         let ssr = fit.sphere.residuals(points).map(|r| r * r).sum();
         let info_inv = center_information_inverse(points, &fit.sphere, fit.free_radius);
-        let cap_half_angle = cap_half_angle(points, &fit.sphere.center);
+        // Read by the group reports and the small-cap warning only.
+        let cap_half_angle = if options.reports || options.warning_texts {
+            cap_half_angle(points, &fit.sphere.center)
+        } else {
+            f64::NAN
+        };
         Ok(FittedGroup {
             group,
             fit,

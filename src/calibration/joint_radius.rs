@@ -5,7 +5,7 @@
 
 use super::tcp_joint::{JointFailure, JointSolution, JointSolver, JointState, JointTouch};
 use super::warnings::Warnings;
-use super::{AUTO_MAX_RHO_TCP_CORRELATION, MethodInput, RadiusEstimate, RadiusMode};
+use super::{AUTO_MAX_RHO_TCP_CORRELATION, Calibration, MethodInput, RadiusEstimate, RadiusMode};
 
 /// `Σ e² / (touches − unknowns)` of a solution (NaN without residual degrees of freedom).
 pub(crate) fn residual_variance(solution: &JointSolution, touches: usize) -> f64 {
@@ -108,11 +108,7 @@ pub(crate) fn solve_radii(
         Err(_) => vec![None; nominal.len()],
     };
     let hold: Vec<bool> = (0..nominal.len())
-        .map(|k| {
-            mode == RadiusMode::Auto
-                && nominal[k].is_some()
-                && !fits[k].is_some_and(|f| f.determined())
-        })
+        .map(|k| mode == RadiusMode::Auto && auto_holds(nominal[k], fits[k]))
         .collect();
     let radii = (0..nominal.len())
         .map(|k| estimate(k, !hold[k], fits[k]))
@@ -132,6 +128,53 @@ pub(crate) fn solve_radii(
     let mut state = held_where(&|k| hold[k]);
     let solution = solver.solve(touches, &mut state)?;
     Ok((state, solution, radii))
+}
+
+/// Whether [`RadiusMode::Auto`] holds a stylus's `ρ` after the fit with every `ρ` free,
+/// from what that fit found (`nominal` known, its `fit`).
+fn auto_holds(nominal: Option<f64>, fit: Option<FreeRho>) -> bool {
+    nominal.is_some() && !fit.is_some_and(|f| f.determined())
+}
+
+/// `kept`, a joint calibration made in radius mode `from`, as mode `to` gives it, when
+/// the two are one solve: [`RadiusMode::Free`] and [`RadiusMode::Auto`] both fit with
+/// every `ρ` free first, and when `Auto` then holds none the results differ only in
+/// [`RadiusEstimate::auto`]. `None` when `to` needs a solve of its own (`Auto` holds a
+/// radius, or either mode is `Nominal`).
+pub(crate) fn derive_radius_mode(
+    kept: &Calibration,
+    from: RadiusMode,
+    to: RadiusMode,
+) -> Option<Calibration> {
+    use RadiusMode::{Auto, Free};
+    let radii = || kept.styli.iter().map(|s| s.radius);
+    let every_free_fit = match (from, to) {
+        _ if from == to => return Some(kept.clone()),
+        // Auto's result is its free fit when it held no radius.
+        (Auto, Free) => radii().all(|r| r.is_some_and(|r| r.free)),
+        // Free's result is the fit Auto starts with: Auto keeps it unless it holds one.
+        (Free, Auto) => radii().all(|r| {
+            r.is_some_and(|r| {
+                let fit = r.effective.map(|rho| FreeRho {
+                    rho,
+                    std: f64::NAN,
+                    correlation: r.tcp_correlation,
+                });
+                r.free && !auto_holds(r.nominal, fit)
+            })
+        }),
+        _ => false,
+    };
+    if !every_free_fit {
+        return None;
+    }
+    let mut derived = kept.clone();
+    for s in &mut derived.styli {
+        if let Some(r) = &mut s.radius {
+            r.auto = to == Auto && r.nominal.is_some();
+        }
+    }
+    Some(derived)
 }
 
 /// The warning of a stylus whose `ρ` [`RadiusMode::Auto`] held at the nominal value.

@@ -5,7 +5,7 @@
 
 use super::group_fit::GroupSphere;
 use super::pose_design::PoseDesign;
-use super::result::{StationPoint, StylusCalibration};
+use super::result::{Calibration, StationPoint, StylusCalibration};
 use super::warnings::Warnings;
 use super::{CalibrationOptions, SphereFit, methods::METHODS};
 use crate::error::Result;
@@ -68,6 +68,28 @@ pub trait CalibrationMethod: Sync + Send + std::panic::RefUnwindSafe + 'static {
     /// [`crate::Error::Degenerate`] when the data cannot determine the result,
     /// [`crate::Error::NotConverged`] when an iterative solver fails.
     fn solve(&self, input: &MethodInput<'_>, warnings: &mut Warnings) -> Result<MethodOutput>;
+
+    /// Whether [`CalibrationMethod::derive`] can give a result: then the driver keeps
+    /// this method's results on a log for the next calibrations of the same log
+    /// ([`super::calibrate_sharing`]; default: false).
+    fn derives(&self) -> bool {
+        false
+    }
+
+    /// This method's result with `options`, derived without solving from `kept`, its
+    /// result on the same log with `kept_options` (the same method), when the two are
+    /// one computation: exactly what [`super::calibrate`] would return. `None` (the
+    /// default) when it has to solve. `joint` derives its radius modes from each other
+    /// when both keep every `ρ` free.
+    fn derive(
+        &self,
+        kept: &Calibration,
+        kept_options: &CalibrationOptions,
+        options: &CalibrationOptions,
+    ) -> Option<Calibration> {
+        let _ = (kept, kept_options, options);
+        None
+    }
 }
 
 /// One sphere group of a stylus with the driver's fit of it.

@@ -206,7 +206,7 @@ impl FromStr for RadiusMode {
 }
 
 /// How to calibrate.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CalibrationOptions {
     /// The method (default: `joint`).
     pub method: Method,
@@ -239,6 +239,12 @@ pub struct CalibrationOptions {
     /// study reads none, so [`CalibrationOptions::from_spec`] sets it false and no
     /// message is formatted).
     pub warning_texts: bool,
+    /// Whether the result carries its per-group reports and per-touch residuals
+    /// ([`StylusCalibration::groups`], [`StylusCalibration::residuals`]) (default: true;
+    /// a study reads only TCPs, covariances and tests, so
+    /// [`CalibrationOptions::from_spec`] sets it false and both are empty). Every
+    /// estimate, covariance, test and RMS is the same either way.
+    pub reports: bool,
 }
 
 impl Default for CalibrationOptions {
@@ -253,6 +259,7 @@ impl Default for CalibrationOptions {
             robust: false,
             diagnose_outliers: true,
             warning_texts: true,
+            reports: true,
         }
     }
 }
@@ -272,6 +279,7 @@ impl CalibrationOptions {
             detect_convention: false,
             diagnose_outliers: false,
             warning_texts: false,
+            reports: false,
             ..CalibrationOptions::default()
         };
         method.get().apply_variant(variant, &mut options)?;

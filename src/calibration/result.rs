@@ -154,10 +154,11 @@ pub struct StylusCalibration {
     /// Whether the method held or estimated `ρ` and the effective radius it found
     /// (`joint`; `None` for the methods that have no choice).
     pub radius: Option<RadiusEstimate>,
-    /// Per-group results, in order of first appearance.
+    /// Per-group results, in order of first appearance (empty without
+    /// [`super::CalibrationOptions::reports`]).
     pub groups: Vec<GroupReport>,
     /// Per-touch residuals, in log order within each group (what the outlier warnings
-    /// read).
+    /// read; empty without [`super::CalibrationOptions::reports`]).
     pub residuals: Vec<TouchResidual>,
     /// The quality of the orientation set.
     pub design: PoseDesign,

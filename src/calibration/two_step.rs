@@ -56,7 +56,7 @@ pub fn calibrate_two_step(
     let styli = input
         .styli
         .iter()
-        .map(|s| two_step_stylus(input.log, s, step2, warnings))
+        .map(|s| two_step_stylus(input.log, s, step2, input.options.reports, warnings))
         .collect::<Result<Vec<_>>>()?;
     Ok(MethodOutput {
         styli,
@@ -69,6 +69,7 @@ fn two_step_stylus(
     log: &TouchLog,
     stylus: &StylusInput<'_>,
     step2: &dyn TwoStepSolve,
+    reports: bool,
     warnings: &mut Warnings,
 ) -> Result<StylusCalibration> {
     let name = log.styli[stylus.index].name.clone();
@@ -159,9 +160,9 @@ fn two_step_stylus(
             }
         })
         .collect();
-    let mut groups = Vec::with_capacity(fits.len());
-    let mut residuals = Vec::with_capacity(log.len());
-    for (gi, f) in fits.iter().enumerate() {
+    let mut groups = Vec::new();
+    let mut residuals = Vec::new();
+    for (gi, f) in fits.iter().enumerate().filter(|_| reports) {
         let closure = (f.group.rotation * tcp + f.fit.sphere.center - centers[at[gi]]).norm();
         groups.push(fitted_group_report(log, f, Some(closure)));
         for i in f.group.start..f.group.end {
@@ -200,7 +201,13 @@ fn two_step_stylus(
         tcp,
         covariance,
         dof,
-        rms_residual: rms(residuals.iter().map(|r| r.residual)),
+        rms_residual: if reports {
+            rms(residuals.iter().map(|r| r.residual))
+        } else {
+            rms(fits.iter().flat_map(|f| {
+                (f.group.start..f.group.end).map(|i| f.fit.sphere.residual(&log.positions[i]))
+            }))
+        },
         reference_point: center,
         stations,
         rho: Some(rho),

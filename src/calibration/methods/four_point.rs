@@ -32,7 +32,7 @@ impl CalibrationMethod for FourPoint {
         let styli = input
             .styli
             .iter()
-            .map(|s| four_point_stylus(input.log, s, input.options.point_sigma))
+            .map(|s| four_point_stylus(input.log, s, input.options.point_sigma, input.options.reports))
             .collect::<Result<Vec<_>>>()?;
         Ok(MethodOutput {
             styli,
@@ -46,6 +46,7 @@ fn four_point_stylus(
     log: &TouchLog,
     stylus: &StylusInput<'_>,
     point_sigma: Option<f64>,
+    reports: bool,
 ) -> Result<StylusCalibration> {
     let name = log.styli[stylus.index].name.clone();
     let groups = &stylus.groups;
@@ -56,7 +57,7 @@ fn four_point_stylus(
     let m_inv =
         tcp_stacked::t_information_inverse(&rotations).ok_or_else(|| degenerate_design(&name))?;
     let mut residuals = Vec::new();
-    let mut reports = Vec::new();
+    let mut group_reports = Vec::new();
     let mut ssr = 0.0;
     for (gi, g) in groups.iter().enumerate() {
         let mut sum = 0.0;
@@ -66,11 +67,13 @@ fn four_point_stylus(
             let e = (tip - point).norm();
             implied_point += tip;
             sum += e * e;
-            residuals.push(TouchResidual {
-                line: log.lines[i],
-                group: gi,
-                residual: e,
-            });
+            if reports {
+                residuals.push(TouchResidual {
+                    line: log.lines[i],
+                    group: gi,
+                    residual: e,
+                });
+            }
         }
         ssr += sum;
         let closure = if g.len() == 1 {
@@ -78,7 +81,10 @@ fn four_point_stylus(
         } else {
             (implied_point / g.len() as f64 - point).norm()
         };
-        reports.push(GroupReport {
+        if !reports {
+            continue;
+        }
+        group_reports.push(GroupReport {
             label: g.label.clone(),
             line: log.group_line(g),
             station: g.station,
@@ -99,7 +105,11 @@ fn four_point_stylus(
         tcp,
         covariance: m_inv * variance,
         dof,
-        rms_residual: rms(residuals.iter().map(|r| r.residual)),
+        rms_residual: if reports {
+            rms(residuals.iter().map(|r| r.residual))
+        } else {
+            rms(rows().map(|i| (log.rotations[i] * tcp + log.positions[i] - point).norm()))
+        },
         reference_point: point,
         stations: groups
             .first()
@@ -113,7 +123,7 @@ fn four_point_stylus(
             .collect(),
         rho: None,
         radius: None,
-        groups: reports,
+        groups: group_reports,
         residuals,
         design: stylus.design.clone(),
         covariance_from_scatter: m_inv * variance,

@@ -15,9 +15,9 @@ use crate::calibration::tcp_joint::{
 use crate::calibration::consistency::{BetweenGroupMisfit, Consistency, between_group_misfit};
 use crate::calibration::two_step::{degenerate_design, within_group_scatter};
 use crate::calibration::warnings::Warnings;
-use crate::calibration::joint_radius::{residual_variance, solve_radii};
+use crate::calibration::joint_radius::{derive_radius_mode, residual_variance, solve_radii};
 use crate::calibration::{
-    CalibrationMethod, CalibrationOptions, MethodInput, MethodOutput,
+    Calibration, CalibrationMethod, CalibrationOptions, MethodInput, MethodOutput,
     RadiusMode, SphereFit, StylusInput, group_fit::cap_half_angle, known_rho_at,
     tcp_stacked,
 };
@@ -68,6 +68,26 @@ impl CalibrationMethod for Joint {
         Ok(())
     }
 
+    fn derives(&self) -> bool {
+        true
+    }
+
+    /// `auto` and `free` both start with a fit with every `ρ` free: when `auto` keeps that
+    /// fit for every stylus, the two results differ only in [`RadiusEstimate::auto`].
+    fn derive(
+        &self,
+        kept: &Calibration,
+        kept_options: &CalibrationOptions,
+        options: &CalibrationOptions,
+    ) -> Option<Calibration> {
+        let same_but_radius =
+            CalibrationOptions { radius: options.radius, ..*kept_options } == *options;
+        if !same_but_radius {
+            return None;
+        }
+        derive_radius_mode(kept, kept_options.radius, options.radius)
+    }
+
     fn solve(&self, input: &MethodInput<'_>, warnings: &mut Warnings) -> Result<MethodOutput> {
         let log = input.log;
         let (start, nominal, touches, stations) = joint_start(input, warnings)?;
@@ -89,7 +109,8 @@ impl CalibrationMethod for Joint {
             .iter()
             .enumerate()
             .map(|(k, s)| {
-                let mut result = stylus_result(log, s, k, &state, &stations, &solution);
+                let mut result =
+                    stylus_result(log, s, k, &state, &stations, &solution, input.options.reports);
                 result.radius = Some(radii[k]);
                 result.covariance = solver.tcp_information_inverse(k) * variance;
                 result.covariance_from_scatter = result.covariance;
@@ -310,7 +331,7 @@ fn joint_failure(f: JointFailure, solver: &JointSolver) -> Error {
     }
 }
 
-/// Stylus `k`'s result (covariance and dof filled in by the caller): per-touch
+/// Stylus `k`'s result (covariance and dof filled in by the caller); with `reports`, per-touch
 /// residuals, and per group the centre it implies, `c − R_i·t`, and the closure of its
 /// own sphere fit `|R_i·t + P_i − c|`.
 fn stylus_result(
@@ -320,6 +341,7 @@ fn stylus_result(
     state: &JointState,
     stations: &[usize],
     solution: &JointSolution,
+    reports: bool,
 ) -> StylusCalibration {
     let tcp = state.tcp[k];
     let problem_station = |st: usize| {
@@ -328,9 +350,9 @@ fn stylus_result(
             .position(|&o| o == st)
             .expect("a touched station")
     };
-    let mut groups = Vec::with_capacity(s.fits.len());
+    let mut groups = Vec::new();
     let mut residuals = Vec::new();
-    for (gi, f) in s.fits.iter().enumerate() {
+    for (gi, f) in s.fits.iter().enumerate().filter(|_| reports) {
         let g = f.group;
         let a = problem_station(g.station);
         let (center, rho) = (state.centers[a], state.rho[k] + state.rho_offsets[a]);
@@ -364,7 +386,16 @@ fn stylus_result(
         tcp,
         covariance: crate::math::Mat3::zeros(),
         dof: 0,
-        rms_residual: rms(residuals.iter().map(|r| r.residual)),
+        rms_residual: if reports {
+            rms(residuals.iter().map(|r| r.residual))
+        } else {
+            rms(s.fits.iter().flat_map(|f| {
+                let a = problem_station(f.group.station);
+                let (center, rho) = (state.centers[a], state.rho[k] + state.rho_offsets[a]);
+                (f.group.start..f.group.end)
+                    .map(move |i| (log.rotations[i] * tcp + log.positions[i] - center).norm() - rho)
+            }))
+        },
         reference_point: s
             .fits
             .first()
