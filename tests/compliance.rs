@@ -268,7 +268,7 @@ fn ur10e(compliant: bool) -> Scenario {
 fn with_compliance_the_true_ball_of_a_simulated_touch_lies_on_the_sphere() {
     // The true ball at the refined contact, with the deflection computed afresh there,
     // is on the sphere to 1e-6 mm (a deflection frozen at the cast's contact estimate
-    // leaves ~1.3e-6 mm: the refinement refreshes it at its exact solves). The rigid truth at the same joints is not (the
+    // leaves ~1.3e-6 mm: the refinement refreshes it at every step). The rigid truth at the same joints is not (the
     // sag moves it by micrometres or more), so a refinement that ignored the compliance
     // would fail here.
     let s = ur10e(true);

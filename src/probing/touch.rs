@@ -102,9 +102,17 @@ pub const CONTACT_TOLERANCE: f64 = 2e-12;
 /// [`CONTACT_TOLERANCE`] (the iteration contracts by a factor below 0.01).
 const FINAL_STEP: f64 = 1e-10;
 
-/// Refinement steps above this (metres) move the joints by their first-order prediction;
-/// below it the joints are solved exactly.
+/// Jogging steps of the operator's fallback alignment above this (metres) move the joints
+/// by their first-order prediction; below it the joints are solved exactly.
 pub const PREDICTION_STEP: f64 = 1e-8;
+
+/// The contact refinement evaluates the kinematic error at first-order joints within
+/// this distance along the move from its last exact joints, metres (20 µm: their
+/// second-order error there, ~1e-9 rad for joints curving by a few rad/m², moves the
+/// kinematic error at the ball by ~1e-13 m; at 50 µm the true ball ended up to 3e-12 m
+/// off the sphere, at 20 µm 4e-13 m, test
+/// `the_refined_true_ball_is_on_the_sphere_for_any_offset`).
+const ANCHOR_STEP: f64 = 2e-5;
 
 /// How far past the planned contact the move goes before it counts as a miss, metres.
 pub const SEARCH_BEYOND: f64 = 3e-3;
@@ -480,12 +488,13 @@ impl<'a> TouchPath<'a> {
     }
 }
 
-/// The refined contact of one touch: the path distance from the start, the exact nominal
+/// The refined contact of one touch: the path distance from the start, the nominal
 /// joints there, and the local inverse kinematics around it.
 struct RefinedContact<'a> {
     /// The path distance from the start of the move to the true contact, metres.
     distance: f64,
-    /// The nominal joints at that distance.
+    /// The nominal joints at that distance, to first order from exact ones within
+    /// [`ANCHOR_STEP`] (a start for an exact solve nearby).
     joints: Joints,
     /// The factorised Jacobian near the contact.
     ik: LocalIk<'a>,
@@ -557,8 +566,8 @@ fn estimate_contact(
     let joints = contact_ik
         .solve(&Pose::new(r, p_start + d * s), &guess)
         .map_err(unreachable);
-    // The joint compliance's deflection (none without compliance): computed at the
-    // exact solves only, the first and the last one or two of a contact. Frozen at the
+    // The joint compliance's deflection (none without compliance): computed here and
+    // at every step of the refinement. Frozen at the
     // first for the whole refinement it would be off by ~1e-9 rad at the contact (the
     // cast's estimate is micrometres away; `∂δq/∂q` is 1e-4 to 1e-3), ~1e-6 mm at the
     // ball (test `with_compliance_the_true_ball_of_a_simulated_touch_lies_on_the_sphere`).
@@ -587,6 +596,18 @@ fn estimate_contact(
 /// deflection there, plus the move's repeatability `offset`) enters the true sphere
 /// (with its form error).
 ///
+/// The true ball at path distance `s` is the nominal one, which the controller keeps on
+/// the straight move (`p_start + d·s` plus the rotated TCP, exactly), plus the
+/// kinematic error at the ball, true minus nominal forward kinematics at the same
+/// commanded joints. That error varies slowly with the joints (by the size of the
+/// kinematic errors, ~1e-4 m per radian), so it is evaluated at the first-order joints
+/// `q(s_a) + q'·(s − s_a)` from the last exact ones (`s_a`, the estimate's at first):
+/// their second-order error (~1e-9 rad over the tens of micrometres a repeatability offset
+/// moves the contact) move it by ~1e-13 m. Beyond [`ANCHOR_STEP`] from `s_a` the joints
+/// are solved exactly again. The fixed point on `s` contracts by the slope of the
+/// true-vs-nominal mismatch along the move (far below 0.01), so a step below
+/// [`FINAL_STEP`] leaves an error below [`CONTACT_TOLERANCE`].
+///
 /// # Errors
 /// [`TouchFault::Miss`] when the true ball passes the sphere or the refinement does not
 /// converge, [`TouchFault::Unreachable`] when a pose of the refinement cannot be reached.
@@ -608,26 +629,23 @@ fn refine_contact<'a>(
     };
     let contact_ik = LocalIk::with_lu(robot, estimate.lu);
     let dq_contact = estimate.motion;
+    // The nominal ball on the straight move at path distance `s` (exact joints there put
+    // the flange at `p_start + d·s`).
+    let rt = r * t;
+    let on_line = |s: f64| p_start + d * s + rt;
+    // The last exact joints and their path distance.
+    let (mut s_exact, mut q_exact) = (estimate.distance, estimate.joints.clone()?);
     let mut s = estimate.distance;
-    let mut q = estimate.joints.clone()?;
+    // The first true ball: the estimate's, at its exact joints.
+    let mut b = estimate.ball + offset;
     let mut deflection = estimate.deflection;
-    let mut exact = true;
-    for iteration in 0..30 {
-        // The first at the estimate's joints, whose true ball it holds.
-        let b = if iteration == 0 {
-            estimate.ball
-        } else {
-            robot.true_point_with(&deflection, &lost.true_joints(&q), &t)
-        } + offset;
+    for _ in 0..30 {
         let Some(step) = entry_distance(&b, &d, &c, rho_at(&b)) else {
             return Err(TouchFault::Miss("the true ball passes the sphere".into()));
         };
         s += step;
-        // The fixed point contracts by the slope of the true-vs-nominal path mismatch
-        // (far below 0.01 for any realistic kinematic error), so after a step below
-        // `FINAL_STEP` taken from exact joints the remaining error is below
-        // CONTACT_TOLERANCE.
-        if exact && step.abs() < FINAL_STEP {
+        let mut q = q_exact + dq_contact * (s - s_exact);
+        if step.abs() < FINAL_STEP {
             return Ok(RefinedContact {
                 distance: s,
                 joints: q,
@@ -635,16 +653,19 @@ fn refine_contact<'a>(
                 motion: dq_contact,
             });
         }
-        q += dq_contact * step;
-        exact = step.abs() < PREDICTION_STEP;
-        if exact {
+        if (s - s_exact).abs() > ANCHOR_STEP {
             q = contact_ik
                 .solve(&Pose::new(r, p_start + d * s), &q)
                 .map_err(unreachable)?;
-            if deflection.offsets.is_some() {
-                deflection = robot.deflection_at(&lost.true_joints(&q));
-            }
+            (s_exact, q_exact) = (s, q);
         }
+        let q_true = lost.true_joints(&q);
+        if deflection.offsets.is_some() {
+            deflection = robot.deflection_at(&q_true);
+        }
+        let error =
+            robot.true_point_with(&deflection, &q_true, &t) - robot.nominal.forward_point(&q, &t);
+        b = on_line(s) + error + offset;
     }
     Err(TouchFault::Miss(
         "the contact refinement did not converge".into(),
@@ -695,4 +716,78 @@ fn record<R: Rng + ?Sized>(
         stop_position: p_start + d * s_stop,
         contact_distance: s,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::probing::streams::TrialStreams;
+    use crate::scenario::Scenario;
+
+    /// The refinement puts the true ball (the exact joints at the refined distance, their
+    /// lost motion and deflection, plus the repeatability offset) on the true sphere to
+    /// [`CONTACT_TOLERANCE`] (4e-13 m at worst here; the refinement before, which solved
+    /// the joints exactly at its last steps, 1e-13 m), for offsets from none to 0.2 mm (beyond [`ANCHOR_STEP`],
+    /// where it solves again). UR10e with the Table 2 kinematic errors, every touch of
+    /// the procedure.
+    #[test]
+    fn the_refined_true_ball_is_on_the_sphere_for_any_offset() {
+        let path =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/paper_table2.toml");
+        let s = Scenario::load(&path).expect("the scenario");
+        let world = s
+            .trial_world(&mut TrialStreams::new(7, 0).robot())
+            .expect("a world");
+        let models = ProbingModels::from(&s);
+        let robot = &world.robot;
+        let stylus = &world.tool.styli[s.styli[0]];
+        let axis = (stylus.ball_center - stylus.stem_from).normalize();
+        let rho = world.scene.sphere_radius + stylus.ball_radius;
+        let offsets = [
+            Vec3::zeros(),
+            Vec3::new(3e-6, -2e-6, 1e-6),
+            Vec3::new(-2e-5, 3e-5, -1e-5),
+            Vec3::new(4e-5, 1e-5, 3e-5),
+            Vec3::new(-1e-4, -1.5e-4, 5e-5),
+        ];
+        let mut worst: f64 = 0.0;
+        let mut checked = 0;
+        for group in 0..s.procedure.orientations.len() {
+            for target in s.procedure.group_targets(group, &axis) {
+                let path = TouchPath::plan(&world, s.styli[0], &target, s.procedure.standoff);
+                let q_start = robot
+                    .inverse_nominal(&Pose::new(path.rotation, path.start), &s.procedure.ik_seed)
+                    .expect("the start");
+                let nominal = prepare_nominal(&world, &models, &path, &q_start);
+                let start = nominal.start.as_ref().expect("a regular start");
+                let estimate = estimate_true_contact(&world, &path, s.styli[0], &q_start, start)
+                    .expect("a contact");
+                for offset in &offsets {
+                    let contact = refine_contact(&world, &path, &estimate, offset, &start.lost)
+                        .expect("refined");
+                    let flange = Pose::new(
+                        path.rotation,
+                        path.start + path.direction * contact.distance,
+                    );
+                    let q = robot
+                        .inverse_nominal(&flange, &contact.joints)
+                        .expect("reachable");
+                    let q_true = start.lost.true_joints(&q);
+                    let ball = robot.true_point_with(
+                        &robot.deflection_at(&q_true),
+                        &q_true,
+                        &stylus.ball_center,
+                    ) + offset;
+                    let gap = (ball - world.scene.sphere_center).norm() - rho;
+                    worst = worst.max(gap.abs());
+                    checked += 1;
+                }
+            }
+        }
+        assert!(checked >= 80, "{checked} contacts");
+        assert!(
+            worst < CONTACT_TOLERANCE,
+            "the true ball is {worst:e} m off the sphere"
+        );
+    }
 }
