@@ -60,7 +60,8 @@ struct PreparedKey {
     kind: TouchKind,
     group_fit: SphereFit,
     jacobi: super::JacobiOptions,
-    /// Whether the groups' cap angles were computed ([`CalibrationOptions::reports`]).
+    /// Whether the groups' cap angles and fit conditions were computed
+    /// ([`CalibrationOptions::reports`]).
     reports: bool,
     styli: Vec<usize>,
 }
@@ -422,8 +423,14 @@ fn fit_groups<'a>(
     let fit_one = |group: &&'a Group| -> Result<FittedGroup<'a>> {
         let group: &'a Group = group;
         let points = log.group_positions(group);
-        let fit = fit_group(points, fit, rho_at(group.station), &options.jacobi)
-            .map_err(|e| e.in_group(name, &group.label, log.group_line(group)))?;
+        let fit = fit_group(
+            points,
+            fit,
+            rho_at(group.station),
+            &options.jacobi,
+            options.reports,
+        )
+        .map_err(|e| e.in_group(name, &group.label, log.group_line(group)))?;
         let ssr = fit.sphere.residuals(points).map(|r| r * r).sum();
         let info_inv = center_information_inverse(points, &fit.sphere, fit.free_radius);
         // Read by the group reports and the small-cap warning only.

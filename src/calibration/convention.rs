@@ -173,7 +173,7 @@ fn own_fits(log: &TouchLog, stylus: usize, options: &CalibrationOptions) -> Vec<
         .filter(|(_, g)| g.stylus == stylus && g.kind == TouchKind::Sphere)
         .filter_map(|(i, g)| {
             let points = log.group_positions(g);
-            let fit = fit_group(points, SphereFit::Algebraic, None, &options.jacobi).ok()?;
+            let fit = fit_group(points, SphereFit::Algebraic, None, &options.jacobi, false).ok()?;
             Some(GroupData {
                 group: i,
                 center: fit.sphere.center,

@@ -12,7 +12,7 @@ use crate::math::{Mat3, Vec3};
 pub struct GroupSphere {
     /// The fitted sphere: centre `P_i` (the virtual reference point) and radius.
     pub sphere: Sphere,
-    /// Condition number of the fit's system.
+    /// Condition number of the fit's system (NaN when not asked for: [`fit_group`]).
     pub condition: f64,
     /// Iterations of an iterative fit (Jacobi or Levenberg–Marquardt).
     pub iterations: Option<usize>,
@@ -27,7 +27,9 @@ impl GroupSphere {
     }
 }
 
-/// Fits one group. `known_radius` (metres) is used by [`SphereFit::KnownRadius`] only.
+/// Fits one group. `known_radius` (metres) is used by [`SphereFit::KnownRadius`] only;
+/// `condition` says whether the algebraic fits compute their system's condition number
+/// (an eigen-decomposition, read by the group reports only; NaN without).
 ///
 /// # Errors
 /// The fit's own errors (too few or coplanar points, Jacobi non-convergence).
@@ -36,13 +38,21 @@ pub fn fit_group(
     fit: SphereFit,
     known_radius: Option<f64>,
     jacobi: &JacobiOptions,
+    condition: bool,
 ) -> Result<GroupSphere> {
+    let condition_of = |system: &AlgebraicSystem| {
+        if condition {
+            system.condition()
+        } else {
+            f64::NAN
+        }
+    };
     Ok(match fit {
         SphereFit::Algebraic => {
             let system = AlgebraicSystem::new(points)?;
             GroupSphere {
                 sphere: system.solve_direct()?,
-                condition: system.condition(),
+                condition: condition_of(&system),
                 iterations: None,
                 free_radius: true,
             }
@@ -52,7 +62,7 @@ pub fn fit_group(
             let (sphere, iterations) = system.solve_jacobi(jacobi)?;
             GroupSphere {
                 sphere,
-                condition: system.condition(),
+                condition: condition_of(&system),
                 iterations: Some(iterations),
                 free_radius: true,
             }

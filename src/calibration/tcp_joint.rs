@@ -178,6 +178,10 @@ fn accumulate(n: &mut Normal, touches: &[JointTouch], s: &JointState) {
     n.g_c.clear();
     n.g_c.resize(stations, Vec3::zeros());
     let mut cost = 0.0;
+    if s.tcp.len() == 1 && stations == 1 {
+        accumulate_one(n, touches, s);
+        return;
+    }
     for touch in touches {
         let (k, st) = (touch.stylus, touch.station);
         let rho = s.rho[k] + s.rho_offsets[st];
@@ -196,6 +200,37 @@ fn accumulate(n: &mut Normal, touches: &[JointTouch], s: &JointState) {
             block.a[(3, 3)] = 1.0;
         }
     }
+    n.cost = cost;
+}
+
+/// [`accumulate`] for one stylus at one station (the usual log), its sums kept in locals
+/// instead of the blocks: the same operations in the same order, so the same normal
+/// equations bit for bit.
+fn accumulate_one(n: &mut Normal, touches: &[JointTouch], s: &JointState) {
+    let (tcp, center) = (s.tcp[0], s.centers[0]);
+    let rho = s.rho[0] + s.rho_offsets[0];
+    let rho_column = if s.rho_free[0] { -1.0 } else { 0.0 };
+    let (mut a, mut g) = (Mat4::zeros(), Vec4::zeros());
+    let mut cross = Mat4x3::zeros();
+    let (mut c_block, mut g_c) = (Mat3::zeros(), Vec3::zeros());
+    let mut cost = 0.0;
+    for touch in touches {
+        let (e, dt, dc) = residual_and_gradient(touch, &tcp, &center, rho);
+        let jk = Vec4::new(dt.x, dt.y, dt.z, rho_column);
+        a += jk * jk.transpose();
+        g += jk * e;
+        cross += jk * dc.transpose();
+        c_block += dc * dc.transpose();
+        g_c += dc * e;
+        cost += e * e;
+    }
+    if !s.rho_free[0] {
+        a[(3, 3)] = 1.0;
+    }
+    let block = &mut n.blocks[0];
+    (block.a, block.g) = (a, g);
+    n.cross[0] = cross;
+    (n.c_blocks[0], n.g_c[0]) = (c_block, g_c);
     n.cost = cost;
 }
 
