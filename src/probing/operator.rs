@@ -9,10 +9,12 @@
 //! of the (noisy) recorded joints: a `point` row of the touch log.
 
 use super::configuration::{HeldPose, move_keeping_configuration};
+use super::local_ik::LocalIk;
 use super::robot_noise::RobotNoise;
 use super::touch::TouchFault;
+use super::touch_replay::{PinStart, PinStartKey, TouchReplay};
 use crate::math::{Mat3, Vec3, Vec6};
-use crate::robot::{Joints, Pose};
+use crate::robot::{ArmConfiguration, Joints, Pose};
 use crate::world::World;
 use rand::{Rng, RngExt};
 use rand_distr::{Distribution, StandardNormal};
@@ -101,49 +103,90 @@ impl OperatorModel {
         held: &mut HeldPose,
         rng: &mut R,
     ) -> Result<Alignment, TouchFault> {
+        self.align_replaying(world, noise, stylus, rotation, held, None, rng)
+    }
+
+    /// [`OperatorModel::align`], with the alignment's nominal start ([`PinStart`]) from
+    /// `replay` when an earlier alignment solved it: the same result, bit for bit.
+    ///
+    /// The operator jogs from the pin's nominal pose on the configuration the arm holds:
+    /// chord steps from its joints, on the nominal Jacobian factorised there, bring the
+    /// true tip to the target ([`chord_align`]). When they do not converge, leave the
+    /// configuration's nearest solution or come near a limit, or the pin's pose is not
+    /// reachable on it, or the arm has no closed-form inverse kinematics (UR), the
+    /// alignment starts again from the exact inverse kinematics at the target and jogs
+    /// from there.
+    ///
+    /// # Errors
+    /// [`TouchFault::Unreachable`] when the pose cannot be reached.
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn align_replaying<R: Rng + ?Sized>(
+        &self,
+        world: &World,
+        noise: &RobotNoise,
+        stylus: usize,
+        rotation: &Mat3,
+        held: &mut HeldPose,
+        replay: Option<&mut TouchReplay>,
+        rng: &mut R,
+    ) -> Result<Alignment, TouchFault> {
         let robot = &world.robot;
         let t = world.tool.styli[stylus].ball_center;
         let target = world.scene.pin_tip + self.sample_tip_error(rng);
         let offset = noise.sample_offset(rng);
-        // Jog until the true tip is at the target (a fixed point: the true robot differs
-        // from the nominal one by a slowly varying offset), on the configuration the arm
-        // holds (the nearest solution when a limit forces a change).
-        let mut p = target - rotation * t;
-        let configuration_changed =
-            move_keeping_configuration(world, &Pose::new(*rotation, p), held)?;
-        let mut q = held.joints;
-        // Jogging moves the flange by micrometres: chord steps on one factorisation.
-        let Some(local) = super::local_ik::LocalIk::at(robot, &q) else {
-            return Err(TouchFault::Unreachable(
-                "the alignment pose is at a singularity".into(),
-            ));
+        let wanted = held
+            .configuration
+            .unwrap_or_else(|| robot.configuration(&held.joints));
+        let key = PinStartKey {
+            pin_tip: world.scene.pin_tip,
+            stylus,
+            rotation: *rotation,
+            configuration: wanted,
+        };
+        let solve = || pin_start(world, stylus, rotation, held, wanted);
+        // The closed form places each joint nearest the held one, whichever joints a
+        // start was solved from; other solvers may not, so they always solve.
+        let start = match replay {
+            _ if robot.ur.is_none() => None,
+            Some(replay) => replay.pin_start(key, solve),
+            None => solve(),
+        };
+        let from_pin = start.and_then(|start| {
+            let local = LocalIk::with_lu(robot, start.lu);
+            // Each joint a whole number of turns nearest the held one, as the closed form
+            // places them.
+            let q_pin = nearest_turns(&start.joints, &held.joints);
+            // First-order joints at the target's commanded pose.
+            let shift = target - world.scene.pin_tip;
+            let q0 = q_pin + local.joint_motion(&shift);
+            let (q, p) = chord_align(world, &local, rotation, &t, &target, &offset, &q0)?;
+            // On the held configuration, each joint clearly nearest the held one (no
+            // equivalent a turn away nearly as near) and clear of its limits (the jog
+            // grid moves it by ~1e-5 rad): the solution the closed form's nearest within
+            // the limits on that configuration gives.
+            let chain = &robot.nominal;
+            let nearest = (0..6).all(|i| {
+                (q[i] - held.joints[i]).abs() < NEAREST_TURN
+                    && q[i] >= chain.lower_rad[i] + LIMIT_CLEARANCE
+                    && q[i] <= chain.upper_rad[i] - LIMIT_CLEARANCE
+            });
+            (nearest && robot.configuration(&q) == wanted).then_some((q, p, local))
+        });
+        let (mut q, mut p, local, configuration_changed) = match from_pin {
+            Some((q, p, local)) => {
+                *held = HeldPose {
+                    joints: q,
+                    configuration: Some(wanted),
+                };
+                (q, p, local, false)
+            }
+            None => self.align_from_target(world, rotation, &t, &target, &offset, held)?,
         };
         let jog = |p: &Vec3, q: &Joints| {
             local
                 .solve(&Pose::new(*rotation, *p), q)
                 .map_err(|e| TouchFault::Unreachable(e.to_string()))
         };
-        match chord_align(world, &local, rotation, &t, &target, &offset, &q) {
-            Some((aligned, commanded)) => (q, p) = (aligned, commanded),
-            // Large jogs move the joints by their first-order prediction, small ones are
-            // solved exactly; the loop ends on an exact solution.
-            None => {
-                let mut exact = true;
-                for _ in 0..30 {
-                    let tip = true_tip(world, &q, &t) + offset;
-                    let step = target - tip;
-                    if exact && step.amax() < super::touch::CONTACT_TOLERANCE {
-                        break;
-                    }
-                    p += step;
-                    q += local.joint_motion(&step);
-                    exact = step.amax() < super::touch::PREDICTION_STEP;
-                    if exact {
-                        q = jog(&p, &q)?;
-                    }
-                }
-            }
-        }
         // Three draws whatever the increment (uniform in [−½, ½) per axis).
         let grid = Vec3::from_fn(|_, _| rng.random::<f64>() - 0.5);
         if self.jog_increment > 0.0 {
@@ -160,6 +203,100 @@ impl OperatorModel {
             configuration_changed,
         })
     }
+
+    /// The alignment from the exact inverse kinematics at the target's commanded pose on
+    /// the configuration `held` holds (the nearest solution when a limit forces a
+    /// change): the aligned joints, the commanded flange position, the local inverse
+    /// kinematics there and whether the configuration changed. `held` is left at the
+    /// target's joints and their configuration.
+    fn align_from_target<'w>(
+        &self,
+        world: &'w World,
+        rotation: &Mat3,
+        t: &Vec3,
+        target: &Vec3,
+        offset: &Vec3,
+        held: &mut HeldPose,
+    ) -> Result<(Joints, Vec3, LocalIk<'w>, bool), TouchFault> {
+        let robot = &world.robot;
+        // Jog until the true tip is at the target (a fixed point: the true robot differs
+        // from the nominal one by a slowly varying offset).
+        let mut p = target - rotation * t;
+        let configuration_changed =
+            move_keeping_configuration(world, &Pose::new(*rotation, p), held)?;
+        let mut q = held.joints;
+        // Jogging moves the flange by micrometres: chord steps on one factorisation.
+        let Some(local) = LocalIk::at(robot, &q) else {
+            return Err(TouchFault::Unreachable(
+                "the alignment pose is at a singularity".into(),
+            ));
+        };
+        match chord_align(world, &local, rotation, t, target, offset, &q) {
+            Some((aligned, commanded)) => (q, p) = (aligned, commanded),
+            // Large jogs move the joints by their first-order prediction, small ones are
+            // solved exactly; the loop ends on an exact solution.
+            None => {
+                let mut exact = true;
+                for _ in 0..30 {
+                    let tip = true_tip(world, &q, t) + offset;
+                    let step = target - tip;
+                    if exact && step.amax() < super::touch::CONTACT_TOLERANCE {
+                        break;
+                    }
+                    p += step;
+                    q += local.joint_motion(&step);
+                    exact = step.amax() < super::touch::PREDICTION_STEP;
+                    if exact {
+                        q = local
+                            .solve(&Pose::new(*rotation, p), &q)
+                            .map_err(|e| TouchFault::Unreachable(e.to_string()))?;
+                    }
+                }
+            }
+        }
+        Ok((q, p, local, configuration_changed))
+    }
+}
+
+/// An alignment from the pin's start is kept only when each joint ends within this of
+/// the held one (radians, half a turn less 1e-3 rad, above the held joints' scatter
+/// between calibrations): no equivalent a whole turn away is then as near, so the closed
+/// form from the held joints gives the same one.
+const NEAREST_TURN: f64 = std::f64::consts::PI - 1e-3;
+
+/// `q` with each joint moved by whole turns to lie nearest `reference`'s.
+fn nearest_turns(q: &Joints, reference: &Joints) -> Joints {
+    use std::f64::consts::TAU;
+    Joints::from_fn(|i, _| q[i] + TAU * ((reference[i] - q[i]) / TAU).round())
+}
+
+/// A joint of an alignment from the pin's start this close to a limit (radians) may be
+/// one the inverse kinematics would have put a turn away: the alignment then starts
+/// again from the target's inverse kinematics.
+const LIMIT_CLEARANCE: f64 = 0.01;
+
+/// The nominal start of an alignment of stylus `stylus` at orientation `rotation` on
+/// configuration `wanted` from the pose `held` the arm holds: the joints with the ball
+/// centre on the pin tip and the Jacobian there; `None` when that pose is not reachable
+/// on `wanted` or is singular.
+fn pin_start(
+    world: &World,
+    stylus: usize,
+    rotation: &Mat3,
+    held: &HeldPose,
+    wanted: ArmConfiguration,
+) -> Option<PinStart> {
+    let t = world.tool.styli[stylus].ball_center;
+    let pose = Pose::new(*rotation, world.scene.pin_tip - rotation * t);
+    let (q, reached) = world
+        .robot
+        .inverse_on_configuration(&pose, &held.joints, wanted)
+        .ok()?;
+    let local = LocalIk::at(&world.robot, &q).filter(|_| reached == wanted)?;
+    Some(PinStart {
+        joints: q,
+        lu: *local.lu(),
+    })
 }
 
 /// The true position of the flange point `t` at joints `q`, with the joint compliance's
@@ -181,7 +318,7 @@ fn true_tip(world: &World, q: &Joints, t: &Vec3) -> Vec3 {
 /// kinematics); `None` when the steps do not converge within the joint limits.
 fn chord_align(
     world: &World,
-    local: &super::local_ik::LocalIk<'_>,
+    local: &LocalIk<'_>,
     rotation: &Mat3,
     t: &Vec3,
     target: &Vec3,

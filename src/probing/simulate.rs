@@ -309,7 +309,8 @@ impl Recorder<'_> {
             )
         };
         let mut rng = self.streams.alignment(k, group);
-        match operator.align(world, &models.noise, k, &rotation, arm, &mut rng) {
+        let replay = self.replay.as_deref_mut();
+        match operator.align_replaying(world, &models.noise, k, &rotation, arm, replay, &mut rng) {
             Ok(alignment) => {
                 if alignment.configuration_changed {
                     self.configuration_changes.push(where_());

@@ -7,7 +7,8 @@
 //! trial, and its contact estimate (the first contact along the true move and the exact
 //! joints there: `touch::ContactEstimate`), which depends on the trial's true robot and is
 //! the same in every repeat. Each group's start on the arm's configuration is nominal
-//! too. A [`TouchReplay`] records them as a calibration takes them and hands them to the
+//! too, and so is each pin alignment's start (the joints with the ball on the pin tip,
+//! where the operator's alignment begins: `operator::OperatorModel::align`). A [`TouchReplay`] records them as a calibration takes them and hands them to the
 //! calibrations after it, checked against everything they depend on besides the
 //! scenario (the stylus, the planned move, the joints it starts from): a step that
 //! differs is computed again, so the results are those of computing every step, bit for
@@ -20,7 +21,7 @@
 use super::configuration::HeldPose;
 use super::touch::{ContactEstimate, NominalMove, StartMotion, TouchFault};
 use crate::math::{Mat3, Vec3};
-use crate::robot::Joints;
+use crate::robot::{ArmConfiguration, JacobianLu, Joints};
 
 /// What a touch's noise-free part depends on, besides the world and the models.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -50,6 +51,33 @@ pub(crate) struct GroupStartKey {
     pub(crate) group: usize,
     /// The pose the arm holds before the group.
     pub(crate) held: HeldPose,
+}
+
+/// What a pin alignment's nominal start depends on, besides the nominal robot and the
+/// tool: the pin, the stylus, the flange orientation and the arm configuration it is
+/// solved on.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct PinStartKey {
+    /// The pin tip, base frame, metres.
+    pub(crate) pin_tip: Vec3,
+    /// The stylus.
+    pub(crate) stylus: usize,
+    /// The flange orientation of the alignment.
+    pub(crate) rotation: Mat3,
+    /// The configuration the arm holds.
+    pub(crate) configuration: ArmConfiguration,
+}
+
+/// A pin alignment's nominal start: the nominal joints that put the ball centre on the
+/// pin tip at the key's orientation on its configuration (solved from the joints the arm
+/// held at the first alignment that needed them: a later one moves each by whole turns
+/// nearest its own), and the factorised nominal Jacobian there.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct PinStart {
+    /// The joints, radians.
+    pub(crate) joints: Joints,
+    /// The factorised nominal Jacobian at them.
+    pub(crate) lu: JacobianLu,
 }
 
 /// One recorded nominal step.
@@ -84,6 +112,9 @@ pub struct TouchReplay {
     contacts: Vec<TrialPart>,
     cursor: usize,
     replayed: u64,
+    /// The pin alignments' nominal starts, kept across trials (`None`: none on that
+    /// configuration).
+    pin_starts: Vec<(PinStartKey, Option<PinStart>)>,
 }
 
 impl TouchReplay {
@@ -174,6 +205,21 @@ impl TouchReplay {
             unreachable!("the contact estimate was just recorded")
         };
         (recorded, estimate.as_ref())
+    }
+
+    /// The nominal start of the pin alignment with `key`, recorded or computed (by
+    /// `compute`; not counted in [`TouchReplay::replayed`]).
+    pub(crate) fn pin_start(
+        &mut self,
+        key: PinStartKey,
+        compute: impl FnOnce() -> Option<PinStart>,
+    ) -> Option<PinStart> {
+        if let Some((_, start)) = self.pin_starts.iter().find(|(k, _)| *k == key) {
+            return *start;
+        }
+        let start = compute();
+        self.pin_starts.push((key, start));
+        start
     }
 
     /// The pose after the group start with `key` and its outcome, recorded or computed
