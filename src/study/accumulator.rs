@@ -5,13 +5,14 @@
 //! - Sums are exact ([`ExactSum`]: Shewchuk's non-overlapping partials, as in Python's
 //!   `math.fsum`), so the mean and standard deviation are correctly rounded functions of
 //!   the multiset of values.
-//! - Quantiles come from a sparse histogram with logarithmic bins of relative width
-//!   [`RELATIVE_BIN`] (0.1 %): memory is bounded by the number of occupied bins (a few
-//!   thousand at most for any realistic spread), independent of the number of trials, and
-//!   a quantile is exact to within half a bin (0.05 %).
+//! - Quantiles come from a histogram with logarithmic bins of relative width
+//!   [`RELATIVE_BIN`] (0.1 %): memory is bounded by the span of the occupied bins (dense
+//!   up to [`super::bin_counts::MAX_DENSE`] bins, a few thousand for any realistic
+//!   spread, sparse beyond), independent of the number of trials, and a quantile is
+//!   exact to within half a bin (0.05 %).
 
+use super::bin_counts::BinCounts;
 use serde::{Deserialize, Serialize};
-use std::collections::BTreeMap;
 
 /// An exactly rounded running sum.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
@@ -84,8 +85,8 @@ pub const RELATIVE_BIN: f64 = 1e-3;
 /// A sparse logarithmic histogram of signed values.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct Histogram {
-    positive: BTreeMap<i32, u64>,
-    negative: BTreeMap<i32, u64>,
+    positive: BinCounts,
+    negative: BinCounts,
     zeros: u64,
 }
 
@@ -101,9 +102,9 @@ impl Histogram {
     /// Adds a finite value.
     pub fn add(&mut self, x: f64) {
         if x > 0.0 {
-            *self.positive.entry(bin_of(x)).or_default() += 1;
+            self.positive.add(bin_of(x), 1);
         } else if x < 0.0 {
-            *self.negative.entry(bin_of(-x)).or_default() += 1;
+            self.negative.add(bin_of(-x), 1);
         } else {
             self.zeros += 1;
         }
@@ -111,18 +112,18 @@ impl Histogram {
 
     /// Adds another histogram.
     pub fn merge(&mut self, other: &Histogram) {
-        for (b, n) in &other.positive {
-            *self.positive.entry(*b).or_default() += n;
+        for (b, n) in other.positive.entries() {
+            self.positive.add(b, n);
         }
-        for (b, n) in &other.negative {
-            *self.negative.entry(*b).or_default() += n;
+        for (b, n) in other.negative.entries() {
+            self.negative.add(b, n);
         }
         self.zeros += other.zeros;
     }
 
     /// The number of values.
     pub fn count(&self) -> u64 {
-        self.positive.values().sum::<u64>() + self.negative.values().sum::<u64>() + self.zeros
+        self.positive.total() + self.negative.total() + self.zeros
     }
 
     /// The `p` quantile (nearest rank), to within half a bin.
@@ -133,20 +134,20 @@ impl Histogram {
         }
         let rank = ((p * n as f64).ceil() as u64).clamp(1, n);
         let mut seen = 0;
-        for (b, c) in self.negative.iter().rev() {
+        for (b, c) in self.negative.entries().into_iter().rev() {
             seen += c;
             if seen >= rank {
-                return -bin_center(*b);
+                return -bin_center(b);
             }
         }
         seen += self.zeros;
         if seen >= rank {
             return 0.0;
         }
-        for (b, c) in &self.positive {
+        for (b, c) in self.positive.entries() {
             seen += c;
             if seen >= rank {
-                return bin_center(*b);
+                return bin_center(b);
             }
         }
         f64::NAN
@@ -172,17 +173,19 @@ impl Histogram {
         let w = RELATIVE_BIN.ln_1p();
         let mut out: Vec<(f64, f64, u64)> = self
             .negative
-            .iter()
+            .entries()
+            .into_iter()
             .rev()
-            .map(|(b, c)| (-((*b as f64 + 1.0) * w).exp(), -((*b as f64) * w).exp(), *c))
+            .map(|(b, c)| (-((b as f64 + 1.0) * w).exp(), -((b as f64) * w).exp(), c))
             .collect();
         if self.zeros > 0 {
             out.push((0.0, 0.0, self.zeros));
         }
         out.extend(
             self.positive
-                .iter()
-                .map(|(b, c)| (((*b as f64) * w).exp(), ((*b as f64 + 1.0) * w).exp(), *c)),
+                .entries()
+                .into_iter()
+                .map(|(b, c)| (((b as f64) * w).exp(), ((b as f64 + 1.0) * w).exp(), c)),
         );
         out
     }

@@ -17,6 +17,7 @@
 pub mod accumulator;
 pub mod adaptive;
 pub mod batches;
+pub mod bin_counts;
 pub mod gates;
 pub mod identification_trial;
 pub mod metric;
@@ -209,7 +210,9 @@ impl Engine<'_> {
         self.cancel.is_some_and(|c| c.load(Ordering::Relaxed))
     }
 
-    /// Runs trials `range`, folding them into `stats` in order and into `sink`.
+    /// Runs trials `range`, folding them into `stats` in order and into `sink`: in
+    /// chunks of [`CHUNK`] on the pool, each chunk folded on this thread while the pool
+    /// runs the next one.
     ///
     /// # Errors
     /// [`Error::Cancelled`] when the cancel flag is set (checked before every trial; the
@@ -221,35 +224,54 @@ impl Engine<'_> {
         sink: &mut Sink<'_>,
         progress: Option<&indicatif::ProgressBar>,
     ) -> Result<()> {
-        let mut start = range.start;
-        while start < range.end {
-            let end = (start + CHUNK).min(range.end);
-            let outcomes: Vec<Option<TrialOutcome>> = self.pool.install(|| {
-                (start..end)
-                    .into_par_iter()
-                    .map(|i| {
-                        if self.cancelled() {
-                            return None;
-                        }
-                        let slot = rayon::current_thread_index().unwrap_or(0) % self.worlds.len();
-                        let mut world = self.worlds[slot].lock().unwrap_or_else(|p| p.into_inner());
-                        Some(self.ctx.run(&mut world, i))
-                    })
-                    .collect()
-            });
-            if self.cancelled() {
-                return Err(Error::Cancelled);
-            }
+        let fold = |outcomes: &[Option<TrialOutcome>],
+                    stats: &mut StudyStats,
+                    sink: &mut Sink<'_>|
+         -> Result<()> {
             for o in outcomes.iter().flatten() {
                 stats.add(o);
                 sink.add(stats, o)?;
             }
             if let Some(p) = progress {
-                p.inc(end - start);
+                p.inc(outcomes.len() as u64);
             }
+            Ok(())
+        };
+        let mut finished: Vec<Option<TrialOutcome>> = Vec::new();
+        let mut start = range.start;
+        while start < range.end {
+            let end = (start + CHUNK).min(range.end);
+            let outcomes = std::thread::scope(|scope| {
+                let chunk = scope.spawn(|| self.run_chunk(start..end));
+                fold(&finished, stats, sink)?;
+                chunk
+                    .join()
+                    .map_err(|panic| std::panic::resume_unwind(panic))
+            })?;
+            if self.cancelled() {
+                return Err(Error::Cancelled);
+            }
+            finished = outcomes;
             start = end;
         }
-        Ok(())
+        fold(&finished, stats, sink)
+    }
+
+    /// Trials `range` on the pool, in order (`None` for those the cancel flag stopped).
+    fn run_chunk(&self, range: std::ops::Range<u64>) -> Vec<Option<TrialOutcome>> {
+        self.pool.install(|| {
+            range
+                .into_par_iter()
+                .map(|i| {
+                    if self.cancelled() {
+                        return None;
+                    }
+                    let slot = rayon::current_thread_index().unwrap_or(0) % self.worlds.len();
+                    let mut world = self.worlds[slot].lock().unwrap_or_else(|p| p.into_inner());
+                    Some(self.ctx.run(&mut world, i))
+                })
+                .collect()
+        })
     }
 }
 
