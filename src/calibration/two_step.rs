@@ -160,8 +160,11 @@ fn two_step_stylus(
             }
         })
         .collect();
-    let mut groups = Vec::new();
-    let mut residuals = Vec::new();
+    let (mut groups, mut residuals) = if reports {
+        (Vec::with_capacity(fits.len()), Vec::with_capacity(log.len()))
+    } else {
+        (Vec::new(), Vec::new())
+    };
     for (gi, f) in fits.iter().enumerate().filter(|_| reports) {
         let closure = (f.group.rotation * tcp + f.fit.sphere.center - centers[at[gi]]).norm();
         groups.push(fitted_group_report(log, f, Some(closure)));

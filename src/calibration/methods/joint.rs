@@ -350,7 +350,7 @@ fn stylus_result(
             .position(|&o| o == st)
             .expect("a touched station")
     };
-    let mut groups = Vec::new();
+    let mut groups = Vec::with_capacity(if reports { s.fits.len() } else { 0 });
     let mut residuals = Vec::new();
     for (gi, f) in s.fits.iter().enumerate().filter(|_| reports) {
         let g = f.group;
