@@ -83,9 +83,53 @@ fn neighbour_cells(q: [f64; 4]) -> impl Iterator<Item = [i64; 4]> {
     })
 }
 
+/// How many analyses of short orientation lists each thread keeps ([`PoseDesign::analyse`]).
+const KEPT_ANALYSES: usize = 4;
+
+/// Orientation lists up to this long are kept with their analysis.
+const KEPT_ORIENTATIONS: usize = 64;
+
 impl PoseDesign {
     /// Analyses the orientations of the groups, in order. Linear in their number.
+    ///
+    /// A study analyses the same few commanded orientations in every calibration, so
+    /// each thread keeps the last [`KEPT_ANALYSES`] analyses of lists of up to
+    /// [`KEPT_ORIENTATIONS`] and returns a kept one for the same list, bit for bit.
     pub fn analyse(rotations: &[Mat3]) -> PoseDesign {
+        type Kept = Vec<(Vec<Mat3>, PoseDesign)>;
+        thread_local! {
+            static KEPT: std::cell::RefCell<(Kept, usize)> =
+                const { std::cell::RefCell::new((Vec::new(), 0)) };
+        }
+        if rotations.len() > KEPT_ORIENTATIONS {
+            return Self::analyse_afresh(rotations);
+        }
+        let kept = KEPT.with(|k| {
+            k.borrow()
+                .0
+                .iter()
+                .find(|(r, _)| r.as_slice() == rotations)
+                .map(|(_, d)| d.clone())
+        });
+        if let Some(design) = kept {
+            return design;
+        }
+        let design = Self::analyse_afresh(rotations);
+        KEPT.with(|k| {
+            let (list, next) = &mut *k.borrow_mut();
+            let entry = (rotations.to_vec(), design.clone());
+            if list.len() < KEPT_ANALYSES {
+                list.push(entry);
+            } else {
+                list[*next] = entry;
+                *next = (*next + 1) % KEPT_ANALYSES;
+            }
+        });
+        design
+    }
+
+    /// [`PoseDesign::analyse`] without the kept analyses.
+    fn analyse_afresh(rotations: &[Mat3]) -> PoseDesign {
         let mut h = Mat3::zeros();
         for pair in rotations.windows(2) {
             let d = pair[0] - pair[1];

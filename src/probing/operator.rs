@@ -156,8 +156,11 @@ impl OperatorModel {
             // Each joint a whole number of turns nearest the held one, as the closed form
             // places them.
             let q_pin = nearest_turns(&start.joints, &held.joints);
-            // First-order joints at the target's commanded pose.
-            let shift = target - world.scene.pin_tip;
+            // First-order joints where the nominal tip makes up for the true tip's
+            // offset from it at the pin's start (the kinematic error there) and the
+            // robot's offset: the chord steps then start micrometres from the solution.
+            let error = true_tip(world, &q_pin, &t) - world.scene.pin_tip;
+            let shift = target - offset - error - world.scene.pin_tip;
             let q0 = q_pin + local.joint_motion(&shift);
             let (q, p) = chord_align(world, &local, rotation, &t, &target, &offset, &q0)?;
             // On the held configuration, each joint clearly nearest the held one (no
