@@ -161,7 +161,10 @@ fn two_step_stylus(
         })
         .collect();
     let (mut groups, mut residuals) = if reports {
-        (Vec::with_capacity(fits.len()), Vec::with_capacity(log.len()))
+        (
+            Vec::with_capacity(fits.len()),
+            Vec::with_capacity(log.len()),
+        )
     } else {
         (Vec::new(), Vec::new())
     };

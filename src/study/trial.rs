@@ -288,16 +288,26 @@ impl<'a> TrialContext<'a> {
                 }
             };
             outcome.faults += sim.faults.len() as u64;
+            // Per stylus: the truth (the effective TCP) and the sphere touches of this log.
+            let truths: Vec<(Vec3, usize)> = s
+                .styli
+                .iter()
+                .map(|&k| {
+                    let stylus = &world.tool.styli[k];
+                    let truth = world
+                        .robot
+                        .errors
+                        .effective_tcp(&world.robot.nominal, &stylus.ball_center);
+                    (truth, sphere_touches(&sim.log, &stylus.name))
+                })
+                .collect();
             // The methods that prepare the log alike share its group fits and pose design.
             let mut prepared = PreparedInputs::default();
             for (mi, m) in methods.iter().enumerate() {
                 let calibration = calibrate_sharing(&sim.log, &m.options, &mut prepared);
                 for (si, &k) in s.styli.iter().enumerate() {
                     let stylus = &world.tool.styli[k];
-                    let truth = world
-                        .robot
-                        .errors
-                        .effective_tcp(&world.robot.nominal, &stylus.ball_center);
+                    let (truth, touches) = truths[si];
                     let result = calibration
                         .as_ref()
                         .ok()
@@ -310,7 +320,7 @@ impl<'a> TrialContext<'a> {
                             uncertainty_stated: true,
                             reference: c.reference_point,
                             radius_free: c.radius.map(|r| r.free),
-                            touches: Some(sphere_touches(&sim.log, &stylus.name)),
+                            touches: Some(touches),
                             adaptive: s.procedure.adaptive.is_some(),
                         });
                     let slot = &mut outcome.results[mi][si];

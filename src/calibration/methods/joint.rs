@@ -89,61 +89,74 @@ impl CalibrationMethod for Joint {
     }
 
     fn solve(&self, input: &MethodInput<'_>, warnings: &mut Warnings) -> Result<MethodOutput> {
-        let log = input.log;
-        let (start, nominal, touches, stations) = joint_start(input, warnings)?;
-        let mut solver = JointSolver::new();
-        let (state, solution, radii) =
-            solve_radii(input, &mut solver, start, &nominal, &touches, warnings)
-                .map_err(|f| joint_failure(f, &solver))?;
-        let dof = touches.len().saturating_sub(solution.unknowns);
-        let variance = residual_variance(&solution, touches.len());
-        // Each stylus's groups' own scatter (sum of squares, dof), computed once.
-        let scatter: Vec<(f64, usize)> = input
-            .styli
-            .iter()
-            .map(|s| within_group_scatter(&s.fits))
-            .collect();
-        let consistency = pooled_test(&scatter, solution.cost, dof);
-        let styli = input
-            .styli
-            .iter()
-            .enumerate()
-            .map(|(k, s)| {
-                let mut result =
-                    stylus_result(log, s, k, &state, &stations, &solution, input.options.reports);
-                result.radius = Some(radii[k]);
-                result.covariance = solver.tcp_information_inverse(k) * variance;
-                result.covariance_from_scatter = result.covariance;
-                result.dof = dof;
-                result.dof_from_scatter = dof;
-                if consistency.is_some_and(|c| c.rejects()) {
-                    // The pooled residual then holds the misfit too: the scatter is the
-                    // groups' own, and the driver adds the misfit once.
-                    let (ss, within_dof) = scatter[k];
-                    if within_dof > 0 {
-                        result.covariance_from_scatter =
-                            solver.tcp_information_inverse(k) * (ss / within_dof as f64);
-                        result.dof_from_scatter = within_dof;
-                    }
-                }
-                result.consistency = consistency;
-                // The between-group misfit model has one reference point.
-                result.misfit = (stations.len() == 1)
-                    .then(|| stylus_misfit(s, scatter[k]))
-                    .flatten();
-                result.stations = station_points(log, &stations, &state, &solver, variance)
-                    .into_iter()
-                    .filter(|p| s.fits.iter().any(|f| f.group.station == p.station))
-                    .collect();
-                result
-            })
-            .collect();
-        Ok(MethodOutput {
-            styli,
-            shared_sphere_center: (stations.len() == 1).then(|| state.centers[0]),
-            shared_station_centers: station_points(log, &stations, &state, &solver, variance),
-        })
+        // One solver per thread: its buffers serve every calibration the thread makes.
+        thread_local! {
+            static SOLVER: std::cell::RefCell<JointSolver> =
+                std::cell::RefCell::new(JointSolver::new());
+        }
+        SOLVER.with(|solver| solve_with(&mut solver.borrow_mut(), input, warnings))
     }
+}
+
+/// [`Joint`]'s solve with `solver`.
+fn solve_with(
+    solver: &mut JointSolver,
+    input: &MethodInput<'_>,
+    warnings: &mut Warnings,
+) -> Result<MethodOutput> {
+    let log = input.log;
+    let (start, nominal, touches, stations) = joint_start(input, warnings)?;
+    let (state, solution, radii) =
+        solve_radii(input, solver, start, &nominal, &touches, warnings)
+            .map_err(|f| joint_failure(f, solver))?;
+    let dof = touches.len().saturating_sub(solution.unknowns);
+    let variance = residual_variance(&solution, touches.len());
+    // Each stylus's groups' own scatter (sum of squares, dof), computed once.
+    let scatter: Vec<(f64, usize)> = input
+        .styli
+        .iter()
+        .map(|s| within_group_scatter(&s.fits))
+        .collect();
+    let consistency = pooled_test(&scatter, solution.cost, dof);
+    let styli = input
+        .styli
+        .iter()
+        .enumerate()
+        .map(|(k, s)| {
+            let mut result =
+                stylus_result(log, s, k, &state, &stations, &solution, input.options.reports);
+            result.radius = Some(radii[k]);
+            result.covariance = solver.tcp_information_inverse(k) * variance;
+            result.covariance_from_scatter = result.covariance;
+            result.dof = dof;
+            result.dof_from_scatter = dof;
+            if consistency.is_some_and(|c| c.rejects()) {
+                // The pooled residual then holds the misfit too: the scatter is the
+                // groups' own, and the driver adds the misfit once.
+                let (ss, within_dof) = scatter[k];
+                if within_dof > 0 {
+                    result.covariance_from_scatter =
+                        solver.tcp_information_inverse(k) * (ss / within_dof as f64);
+                    result.dof_from_scatter = within_dof;
+                }
+            }
+            result.consistency = consistency;
+            // The between-group misfit model has one reference point.
+            result.misfit = (stations.len() == 1)
+                .then(|| stylus_misfit(s, scatter[k]))
+                .flatten();
+            result.stations = station_points(log, &stations, &state, solver, variance)
+                .into_iter()
+                .filter(|p| s.fits.iter().any(|f| f.group.station == p.station))
+                .collect();
+            result
+        })
+        .collect();
+    Ok(MethodOutput {
+        styli,
+        shared_sphere_center: (stations.len() == 1).then(|| state.centers[0]),
+        shared_station_centers: station_points(log, &stations, &state, solver, variance),
+    })
 }
 
 /// The nested-model F test: the joint residual sum of squares (one TCP per stylus, one
