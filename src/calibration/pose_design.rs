@@ -93,8 +93,9 @@ impl PoseDesign {
     /// Analyses the orientations of the groups, in order. Linear in their number.
     ///
     /// A study analyses the same few commanded orientations in every calibration, so
-    /// each thread keeps the last [`KEPT_ANALYSES`] analyses of lists of up to
-    /// [`KEPT_ORIENTATIONS`] and returns a kept one for the same list, bit for bit.
+    /// each thread keeps its last few analyses of short lists (`KEPT_ANALYSES` of up to
+    /// `KEPT_ORIENTATIONS` orientations) and returns a kept one for the same list, bit
+    /// for bit.
     pub fn analyse(rotations: &[Mat3]) -> PoseDesign {
         type Kept = Vec<(Vec<Mat3>, PoseDesign)>;
         thread_local! {

@@ -73,7 +73,8 @@ impl CalibrationMethod for Joint {
     }
 
     /// `auto` and `free` both start with a fit with every `ρ` free: when `auto` keeps that
-    /// fit for every stylus, the two results differ only in [`RadiusEstimate::auto`].
+    /// fit for every stylus, the two results differ only in
+    /// [`crate::calibration::RadiusEstimate::auto`].
     fn derive(
         &self,
         kept: &Calibration,
