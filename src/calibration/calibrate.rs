@@ -126,26 +126,31 @@ fn calibrate_prepared<'a>(
         styli,
     };
     let kept = (!options.warning_texts)
-        .then(|| prepared.kept.iter().find(|(k, _)| *k == key))
+        .then(|| prepared.kept.iter().position(|(k, _)| *k == key))
         .flatten();
-    let styli = match kept {
-        Some((_, inputs)) => inputs.clone(),
+    // Inputs prepared with warning texts are this method's own.
+    let own: Vec<StylusInput<'a>>;
+    let styli: &[StylusInput<'a>] = match kept {
+        Some(i) => &prepared.kept[i].1,
         None => {
             let inputs = key
                 .styli
                 .iter()
                 .map(|&s| prepare_stylus(log, s, key.kind, group_fit, options, &mut warnings))
                 .collect::<Result<Vec<_>>>()?;
-            if !options.warning_texts {
-                prepared.kept.push((key, inputs.clone()));
+            if options.warning_texts {
+                own = inputs;
+                &own
+            } else {
+                prepared.kept.push((key, inputs));
+                &prepared.kept[prepared.kept.len() - 1].1
             }
-            inputs
         }
     };
     // Before the method, so that a wrong convention is named even when the method fails
     // (the CLI then runs `suspect_convention` itself).
     let suspicion = if options.detect_convention && method.uses_sphere() {
-        super::convention::detect(log, &styli, options)
+        super::convention::detect(log, styli, options)
     } else if options.detect_convention {
         super::convention::suspect_convention(log, options)
     } else {

@@ -147,8 +147,9 @@ pub struct MethodInput<'a> {
     pub log: &'a TouchLog,
     /// The user's options.
     pub options: &'a CalibrationOptions,
-    /// The styli that have rows of the method's kind, in order of first appearance.
-    pub styli: Vec<StylusInput<'a>>,
+    /// The styli that have rows of the method's kind, in order of first appearance (as
+    /// the driver prepared them, or kept them from an earlier method).
+    pub styli: &'a [StylusInput<'a>],
 }
 
 /// What a method returns.

@@ -243,7 +243,7 @@ fn joint_start(
     };
     // How many styli touched each station (the centres' start is their mean).
     let mut count = vec![0usize; stations.len()];
-    for s in &input.styli {
+    for s in input.styli {
         for (a, &st) in stations.iter().enumerate() {
             count[a] += usize::from(s.fits.iter().any(|f| f.group.station == st));
         }
