@@ -8,7 +8,7 @@
 //! axis); plus the robot's own noise. The recorded pose is the nominal forward kinematics
 //! of the (noisy) recorded joints: a `point` row of the touch log.
 
-use super::configuration::{HeldPose, move_keeping_configuration};
+use super::configuration::{HeldPose, move_keeping_configuration, start_pin_alignment};
 use super::local_ik::LocalIk;
 use super::robot_noise::RobotNoise;
 use super::touch::TouchFault;
@@ -143,7 +143,7 @@ impl OperatorModel {
             rotation: *rotation,
             configuration: wanted,
         };
-        let solve = || pin_start(world, stylus, rotation, held, wanted);
+        let solve = || pin_start(world, stylus, rotation, held);
         // The closed form places each joint nearest the held one, whichever joints a
         // start was solved from; other solvers may not, so they always solve.
         let start = match replay {
@@ -152,28 +152,7 @@ impl OperatorModel {
             None => solve(),
         };
         let from_pin = start.and_then(|start| {
-            let local = LocalIk::with_lu(robot, start.lu);
-            // Each joint a whole number of turns nearest the held one, as the closed form
-            // places them.
-            let q_pin = nearest_turns(&start.joints, &held.joints);
-            // First-order joints where the nominal tip makes up for the true tip's
-            // offset from it at the pin's start (the kinematic error there) and the
-            // robot's offset: the chord steps then start micrometres from the solution.
-            let error = true_tip(world, &q_pin, &t) - world.scene.pin_tip;
-            let shift = target - offset - error - world.scene.pin_tip;
-            let q0 = q_pin + local.joint_motion(&shift);
-            let (q, p) = chord_align(world, &local, rotation, &t, &target, &offset, &q0)?;
-            // On the held configuration, each joint clearly nearest the held one (no
-            // equivalent a turn away nearly as near) and clear of its limits (the jog
-            // grid moves it by ~1e-5 rad): the solution the closed form's nearest within
-            // the limits on that configuration gives.
-            let chain = &robot.nominal;
-            let nearest = (0..6).all(|i| {
-                (q[i] - held.joints[i]).abs() < NEAREST_TURN
-                    && q[i] >= chain.lower_rad[i] + LIMIT_CLEARANCE
-                    && q[i] <= chain.upper_rad[i] - LIMIT_CLEARANCE
-            });
-            (nearest && robot.configuration(&q) == wanted).then_some((q, p, local))
+            align_from_pin(world, rotation, &t, &target, &offset, held, &start, wanted)
         });
         let (mut q, mut p, local, configuration_changed) = match from_pin {
             Some((q, p, local)) => {
@@ -185,18 +164,13 @@ impl OperatorModel {
             }
             None => self.align_from_target(world, rotation, &t, &target, &offset, held)?,
         };
-        let jog = |p: &Vec3, q: &Joints| {
-            local
-                .solve(&Pose::new(*rotation, *p), q)
-                .map_err(|e| TouchFault::Unreachable(e.to_string()))
-        };
         // Three draws whatever the increment (uniform in [−½, ½) per axis).
         let grid = Vec3::from_fn(|_, _| rng.random::<f64>() - 0.5);
         if self.jog_increment > 0.0 {
             // From the first-order joints of the grid's offset (under half an increment).
             let to_grid = grid * self.jog_increment;
             p += to_grid;
-            q = jog(&p, &(q + local.joint_motion(&to_grid)))?;
+            q = solve_at(&local, rotation, &p, &(q + local.joint_motion(&to_grid)))?;
         }
         held.joints = q;
         let joints = q + noise.sample_joint_noise(rng);
@@ -250,9 +224,7 @@ impl OperatorModel {
                     q += local.joint_motion(&step);
                     exact = step.amax() < super::touch::PREDICTION_STEP;
                     if exact {
-                        q = local
-                            .solve(&Pose::new(*rotation, p), &q)
-                            .map_err(|e| TouchFault::Unreachable(e.to_string()))?;
+                        q = solve_at(&local, rotation, &p, &q)?;
                     }
                 }
             }
@@ -278,28 +250,68 @@ fn nearest_turns(q: &Joints, reference: &Joints) -> Joints {
 /// again from the target's inverse kinematics.
 const LIMIT_CLEARANCE: f64 = 0.01;
 
-/// The nominal start of an alignment of stylus `stylus` at orientation `rotation` on
-/// configuration `wanted` from the pose `held` the arm holds: the joints with the ball
-/// centre on the pin tip and the Jacobian there; `None` when that pose is not reachable
-/// on `wanted` or is singular.
-fn pin_start(
-    world: &World,
-    stylus: usize,
+/// The alignment from the pin's nominal start `start` on configuration `wanted`: chord
+/// steps from first-order joints where the nominal tip makes up for the true tip's offset
+/// from it there (the kinematic error) and the robot's `offset`, so that they start
+/// micrometres from the solution. The aligned joints, the commanded flange position and
+/// the local inverse kinematics; `None` when the steps do not converge or end off the
+/// solution the closed form would give from `held` (a joint nearly half a turn from the
+/// held one, within [`LIMIT_CLEARANCE`] of a limit, or on another configuration).
+#[allow(clippy::too_many_arguments)]
+fn align_from_pin<'w>(
+    world: &'w World,
     rotation: &Mat3,
+    t: &Vec3,
+    target: &Vec3,
+    offset: &Vec3,
     held: &HeldPose,
+    start: &PinStart,
     wanted: ArmConfiguration,
-) -> Option<PinStart> {
-    let t = world.tool.styli[stylus].ball_center;
-    let pose = Pose::new(*rotation, world.scene.pin_tip - rotation * t);
-    let (q, reached) = world
-        .robot
-        .inverse_on_configuration(&pose, &held.joints, wanted)
-        .ok()?;
-    let local = LocalIk::at(&world.robot, &q).filter(|_| reached == wanted)?;
+) -> Option<(Joints, Vec3, LocalIk<'w>)> {
+    let robot = &world.robot;
+    let local = LocalIk::with_lu(robot, start.lu);
+    // Each joint a whole number of turns nearest the held one, as the closed form places
+    // them.
+    let q_pin = nearest_turns(&start.joints, &held.joints);
+    let error = true_tip(world, &q_pin, t) - world.scene.pin_tip;
+    let shift = target - offset - error - world.scene.pin_tip;
+    let q0 = q_pin + local.joint_motion(&shift);
+    let (q, p) = chord_align(world, &local, rotation, t, target, offset, &q0)?;
+    // Clear of the limits too: the jog grid moves a joint by ~1e-5 rad.
+    let chain = &robot.nominal;
+    let nearest = (0..6).all(|i| {
+        (q[i] - held.joints[i]).abs() < NEAREST_TURN
+            && q[i] >= chain.lower_rad[i] + LIMIT_CLEARANCE
+            && q[i] <= chain.upper_rad[i] - LIMIT_CLEARANCE
+    });
+    (nearest && robot.configuration(&q) == wanted).then_some((q, p, local))
+}
+
+/// The nominal start of an alignment of stylus `stylus` at orientation `rotation` from
+/// the pose `held` the arm holds ([`start_pin_alignment`]): the joints with the ball
+/// centre on the pin tip and the Jacobian there; `None` when that pose is not reachable
+/// on the held configuration or is singular.
+fn pin_start(world: &World, stylus: usize, rotation: &Mat3, held: &HeldPose) -> Option<PinStart> {
+    let mut at_pin = *held;
+    let changed = start_pin_alignment(world, stylus, rotation, &mut at_pin).ok()?;
+    let local = LocalIk::at(&world.robot, &at_pin.joints).filter(|_| !changed)?;
     Some(PinStart {
-        joints: q,
+        joints: at_pin.joints,
         lu: *local.lu(),
     })
+}
+
+/// The exact nominal joints at flange position `p` and orientation `rotation`, by chord
+/// steps on `local` from `q`.
+fn solve_at(
+    local: &LocalIk<'_>,
+    rotation: &Mat3,
+    p: &Vec3,
+    q: &Joints,
+) -> Result<Joints, TouchFault> {
+    local
+        .solve(&Pose::new(*rotation, *p), q)
+        .map_err(|e| TouchFault::Unreachable(e.to_string()))
 }
 
 /// The true position of the flange point `t` at joints `q`, with the joint compliance's
