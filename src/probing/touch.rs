@@ -283,6 +283,61 @@ pub(crate) struct ContactEstimate {
     /// applied), without the repeatability offset: the first step of every repeat's
     /// refinement.
     ball: Vec3,
+    /// The kinematic error at the ball near there, to second order in the path
+    /// distance (`None` when the joints cannot be reached).
+    error: Option<ErrorAlongMove>,
+}
+
+/// The kinematic error at the ball (true minus nominal forward kinematics at the same
+/// commanded joints, with the move's lost motion and the deflection) at the first-order
+/// joints `q₀ + q'·u`, `u` metres along the move from an estimate's exact joints `q₀`,
+/// to second order: `e₀ + e₁·u + e₂·u²`, from central differences at `u = ±h` with
+/// `h` = [`ANCHOR_STEP`]. Within `|u| ≤ h` it is the exact evaluation to ~1e-15 m: the
+/// error's third derivative along the move is about the kinematic errors' size times
+/// the joints' rate cubed (~1e-4 m × 10 rad³/m³), so the truncation is ~1e-18 m, and
+/// the differences' rounding (~1e-15 m over `h`) adds ~1e-15 m (test
+/// `the_error_model_is_the_exact_error_within_the_anchor_step`).
+#[derive(Debug, Clone, Copy)]
+struct ErrorAlongMove {
+    e0: Vec3,
+    e1: Vec3,
+    e2: Vec3,
+}
+
+impl ErrorAlongMove {
+    /// From the error at `u = 0` and the exact evaluation `at(u)`.
+    fn new(e0: Vec3, at: impl Fn(f64) -> Vec3) -> Self {
+        let h = ANCHOR_STEP;
+        let (plus, minus) = (at(h), at(-h));
+        ErrorAlongMove {
+            e0,
+            e1: (plus - minus) / (2.0 * h),
+            e2: (plus - e0 * 2.0 + minus) / (2.0 * h * h),
+        }
+    }
+
+    /// The error `u` metres along the move (`|u| ≤` [`ANCHOR_STEP`]).
+    #[inline]
+    fn at(&self, u: f64) -> Vec3 {
+        self.e0 + (self.e1 + self.e2 * u) * u
+    }
+}
+
+/// The kinematic error at the ball at commanded joints `q` ([`ErrorAlongMove`]), with
+/// the deflection there (`deflection` is updated to it when the robot is compliant).
+#[inline]
+fn kinematic_error(
+    robot: &crate::robot::Robot,
+    lost: &MoveLostMotion,
+    deflection: &mut Deflection,
+    q: &Joints,
+    t: &Vec3,
+) -> Vec3 {
+    let q_true = lost.true_joints(q);
+    if deflection.offsets.is_some() {
+        *deflection = robot.deflection_at(&q_true);
+    }
+    robot.true_point_with(deflection, &q_true, t) - robot.nominal.forward_point(q, t)
 }
 
 /// The nominal part of the touch of `path` from `q_start` ([`NominalMove`]).
@@ -571,14 +626,21 @@ fn estimate_contact(
     // first for the whole refinement it would be off by ~1e-9 rad at the contact (the
     // cast's estimate is micrometres away; `∂δq/∂q` is 1e-4 to 1e-3), ~1e-6 mm at the
     // ball (test `with_compliance_the_true_ball_of_a_simulated_touch_lies_on_the_sphere`).
-    let (deflection, ball) = match &joints {
+    let t = path.stylus.ball_center;
+    let (deflection, ball, error) = match &joints {
         Ok(q) => {
             let q_true = lost.true_joints(q);
             let deflection = robot.deflection_at(&q_true);
-            let ball = robot.true_point_with(&deflection, &q_true, &path.stylus.ball_center);
-            (deflection, ball)
+            let ball = robot.true_point_with(&deflection, &q_true, &t);
+            let e0 = ball - robot.nominal.forward_point(q, &t);
+            let error = ErrorAlongMove::new(e0, |u| {
+                // Its own copy: each evaluation computes the deflection at its joints.
+                let mut at_u = deflection;
+                kinematic_error(robot, lost, &mut at_u, &(q + motion * u), &t)
+            });
+            (deflection, ball, Some(error))
         }
-        Err(_) => (Deflection::default(), Vec3::zeros()),
+        Err(_) => (Deflection::default(), Vec3::zeros(), None),
     };
     ContactEstimate {
         distance: s,
@@ -587,6 +649,7 @@ fn estimate_contact(
         joints,
         deflection,
         ball,
+        error,
     }
 }
 
@@ -603,8 +666,11 @@ fn estimate_contact(
 /// kinematic errors, ~1e-4 m per radian), so it is evaluated at the first-order joints
 /// `q(s_a) + q'·(s − s_a)` from the last exact ones (`s_a`, the estimate's at first):
 /// their second-order error (~1e-9 rad over the tens of micrometres a repeatability offset
-/// moves the contact) move it by ~1e-13 m. Beyond [`ANCHOR_STEP`] from `s_a` the joints
-/// are solved exactly again. The fixed point on `s` contracts by the slope of the
+/// moves the contact) move it by ~1e-13 m. About the estimate's joints it comes from
+/// the estimate's second-order model of it ([`ErrorAlongMove`], exact there to ~1e-15
+/// m), so a repeat's refinement evaluates no kinematics unless its offset takes the
+/// contact beyond [`ANCHOR_STEP`]; there the joints are solved exactly again and the
+/// error is evaluated at every step. The fixed point on `s` contracts by the slope of the
 /// true-vs-nominal mismatch along the move (far below 0.01), so a step below
 /// [`FINAL_STEP`] leaves an error below [`CONTACT_TOLERANCE`].
 ///
@@ -639,6 +705,8 @@ fn refine_contact<'a>(
     // The first true ball: the estimate's, at its exact joints.
     let mut b = estimate.ball + offset;
     let mut deflection = estimate.deflection;
+    // The error's model about the estimate's joints, until the joints are solved again.
+    let mut model = estimate.error;
     for _ in 0..30 {
         let Some(step) = entry_distance(&b, &d, &c, rho_at(&b)) else {
             return Err(TouchFault::Miss("the true ball passes the sphere".into()));
@@ -658,13 +726,12 @@ fn refine_contact<'a>(
                 .solve(&Pose::new(r, p_start + d * s), &q)
                 .map_err(unreachable)?;
             (s_exact, q_exact) = (s, q);
+            model = None;
         }
-        let q_true = lost.true_joints(&q);
-        if deflection.offsets.is_some() {
-            deflection = robot.deflection_at(&q_true);
-        }
-        let error =
-            robot.true_point_with(&deflection, &q_true, &t) - robot.nominal.forward_point(&q, &t);
+        let error = match &model {
+            Some(m) => m.at(s - s_exact),
+            None => kinematic_error(robot, lost, &mut deflection, &q, &t),
+        };
         b = on_line(s) + error + offset;
     }
     Err(TouchFault::Miss(
@@ -724,12 +791,69 @@ mod tests {
     use crate::probing::streams::TrialStreams;
     use crate::scenario::Scenario;
 
+    /// The estimate's second-order model of the kinematic error ([`ErrorAlongMove`])
+    /// equals the exact evaluation at the first-order joints anywhere within
+    /// [`ANCHOR_STEP`]: 1.0e-15 m at worst, for errors up to 0.55 mm (UR10e with the
+    /// Table 2 kinematic errors, three robot draws, every touch of the procedure).
+    #[test]
+    fn the_error_model_is_the_exact_error_within_the_anchor_step() {
+        let path =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/paper_table2.toml");
+        let s = Scenario::load(&path).expect("the scenario");
+        let models = ProbingModels::from(&s);
+        let mut worst: f64 = 0.0;
+        let mut largest: f64 = 0.0;
+        for trial in 0..3 {
+            let world = s
+                .trial_world(&mut TrialStreams::new(11, trial).robot())
+                .expect("a world");
+            let robot = &world.robot;
+            let stylus = &world.tool.styli[s.styli[0]];
+            let axis = (stylus.ball_center - stylus.stem_from).normalize();
+            for group in 0..s.procedure.orientations.len() {
+                for target in s.procedure.group_targets(group, &axis) {
+                    let path = TouchPath::plan(&world, s.styli[0], &target, s.procedure.standoff);
+                    let q_start = robot
+                        .inverse_nominal(
+                            &Pose::new(path.rotation, path.start),
+                            &s.procedure.ik_seed,
+                        )
+                        .expect("the start");
+                    let nominal = prepare_nominal(&world, &models, &path, &q_start);
+                    let start = nominal.start.as_ref().expect("a regular start");
+                    let estimate =
+                        estimate_true_contact(&world, &path, s.styli[0], &q_start, start)
+                            .expect("a contact");
+                    let model = estimate.error.expect("a model");
+                    let q0 = estimate.joints.clone().expect("reachable");
+                    for i in -10..=10 {
+                        let u = ANCHOR_STEP * f64::from(i) / 10.0;
+                        let mut deflection = estimate.deflection;
+                        let exact = kinematic_error(
+                            robot,
+                            &start.lost,
+                            &mut deflection,
+                            &(q0 + estimate.motion * u),
+                            &stylus.ball_center,
+                        );
+                        worst = worst.max((model.at(u) - exact).norm());
+                        largest = largest.max(exact.norm());
+                    }
+                }
+            }
+        }
+        // The errors are real (tens of micrometres) and the model holds them to 1e-14 m.
+        assert!(largest > 1e-5, "the kinematic error is only {largest:e} m");
+        assert!(worst < 1e-14, "the model is {worst:e} m off");
+    }
+
     /// The refinement puts the true ball (the exact joints at the refined distance, their
     /// lost motion and deflection, plus the repeatability offset) on the true sphere to
-    /// [`CONTACT_TOLERANCE`] (4e-13 m at worst here; the refinement before, which solved
-    /// the joints exactly at its last steps, 1e-13 m), for offsets from none to 0.2 mm (beyond [`ANCHOR_STEP`],
-    /// where it solves again). UR10e with the Table 2 kinematic errors, every touch of
-    /// the procedure.
+    /// [`CONTACT_TOLERANCE`] (4e-13 m at worst here, with the error's model within
+    /// [`ANCHOR_STEP`] as with its exact evaluation there; the refinement that solved
+    /// the joints exactly at its last steps, 1e-13 m), for offsets from none to 0.2 mm
+    /// (beyond [`ANCHOR_STEP`], where it solves again and evaluates the error exactly).
+    /// UR10e with the Table 2 kinematic errors, every touch of the procedure.
     #[test]
     fn the_refined_true_ball_is_on_the_sphere_for_any_offset() {
         let path =
