@@ -45,6 +45,13 @@ pub struct ProbingModels {
     /// without it and without encoder noise the recorded pose is the commanded one,
     /// which is what the nominal kinematics of those joints give (default: false).
     pub record_joints: bool,
+    /// Whether each touch's contact is refined again, by later calibrations of the same
+    /// trial (a study with more than one repeat): each contact estimate then carries a
+    /// second-order model of the kinematic error along the move, which costs about two
+    /// refinements once and makes every refinement after it free of kinematics. The
+    /// touches are the same either way to far below the contact tolerance (1e-15 m
+    /// against 2e-12 m), not to the bit (default: false).
+    pub repeated_contacts: bool,
 }
 
 impl ProbingModels {
@@ -216,7 +223,9 @@ pub(crate) fn simulate_touch_replayed<R: Rng + ?Sized>(
             };
             Ok(prepare_nominal(world, models, &path, &q_start))
         },
-        |nominal, start| estimate_true_contact(world, &path, stylus, &nominal.q_start, start),
+        |nominal, start| {
+            estimate_true_contact(world, models, &path, stylus, &nominal.q_start, start)
+        },
     );
     let nominal = nominal.as_ref().map_err(Clone::clone)?;
     if solve_start {
@@ -239,7 +248,7 @@ fn touch_along<R: Rng + ?Sized>(
     let contact = nominal
         .start
         .as_ref()
-        .map(|start| estimate_true_contact(world, path, stylus, q_start, start));
+        .map(|start| estimate_true_contact(world, models, path, stylus, q_start, start));
     finish_move(world, models, path, stylus, &nominal, contact.as_ref(), rng)
 }
 
@@ -284,7 +293,8 @@ pub(crate) struct ContactEstimate {
     /// refinement.
     ball: Vec3,
     /// The kinematic error at the ball near there, to second order in the path
-    /// distance (`None` when the joints cannot be reached).
+    /// distance ([`error_model`]), when [`ProbingModels::repeated_contacts`] and the
+    /// joints are reachable.
     error: Option<ErrorAlongMove>,
 }
 
@@ -292,7 +302,11 @@ pub(crate) struct ContactEstimate {
 /// commanded joints, with the move's lost motion and the deflection) at the first-order
 /// joints `q₀ + q'·u`, `u` metres along the move from an estimate's exact joints `q₀`,
 /// to second order: `e₀ + e₁·u + e₂·u²`, from central differences at `u = ±h` with
-/// `h` = [`ANCHOR_STEP`]. Within `|u| ≤ h` it is the exact evaluation to ~1e-15 m: the
+/// `h` = [`ANCHOR_STEP`]. It costs three evaluations of the error, as much as about two
+/// refinements, so an estimate carries it only when its contact is refined again
+/// ([`ProbingModels::repeated_contacts`]); without it every refinement evaluates the
+/// error exactly.
+/// Within `|u| ≤ h` it is the exact evaluation to ~1e-15 m: the
 /// error's third derivative along the move is about the kinematic errors' size times
 /// the joints' rate cubed (~1e-4 m × 10 rad³/m³), so the truncation is ~1e-18 m, and
 /// the differences' rounding (~1e-15 m over `h`) adds ~1e-15 m (test
@@ -372,6 +386,7 @@ pub(crate) fn prepare_nominal(
 /// [`TouchFault::Miss`] or [`TouchFault::Collision`] from the cast.
 pub(crate) fn estimate_true_contact(
     world: &World,
+    models: &ProbingModels,
     path: &TouchPath,
     stylus: usize,
     q_start: &Joints,
@@ -382,9 +397,14 @@ pub(crate) fn estimate_true_contact(
     let (q_start_true, q_end_true) = (lost.true_joints(q_start), lost.true_joints(&q_end));
     let distance = first_ball_contact(world, stylus, &q_start_true, &q_end_true)?;
     let local = LocalIk::with_lu(&world.robot, start.lu);
-    Ok(estimate_contact(
-        world, path, &local, q_start, &start.dq, distance, lost,
-    ))
+    let mut estimate = estimate_contact(world, path, &local, q_start, &start.dq, distance, lost);
+    if models.repeated_contacts {
+        if let Ok(q0) = &estimate.joints {
+            let model = error_model(&world.robot, &estimate, q0, lost, &path.stylus.ball_center);
+            estimate.error = Some(model);
+        }
+    }
+    Ok(estimate)
 }
 
 /// Draws the touch's noise and finishes it from its nominal part and its contact
@@ -626,21 +646,14 @@ fn estimate_contact(
     // first for the whole refinement it would be off by ~1e-9 rad at the contact (the
     // cast's estimate is micrometres away; `∂δq/∂q` is 1e-4 to 1e-3), ~1e-6 mm at the
     // ball (test `with_compliance_the_true_ball_of_a_simulated_touch_lies_on_the_sphere`).
-    let t = path.stylus.ball_center;
-    let (deflection, ball, error) = match &joints {
+    let (deflection, ball) = match &joints {
         Ok(q) => {
             let q_true = lost.true_joints(q);
             let deflection = robot.deflection_at(&q_true);
-            let ball = robot.true_point_with(&deflection, &q_true, &t);
-            let e0 = ball - robot.nominal.forward_point(q, &t);
-            let error = ErrorAlongMove::new(e0, |u| {
-                // Its own copy: each evaluation computes the deflection at its joints.
-                let mut at_u = deflection;
-                kinematic_error(robot, lost, &mut at_u, &(q + motion * u), &t)
-            });
-            (deflection, ball, Some(error))
+            let ball = robot.true_point_with(&deflection, &q_true, &path.stylus.ball_center);
+            (deflection, ball)
         }
-        Err(_) => (Deflection::default(), Vec3::zeros(), None),
+        Err(_) => (Deflection::default(), Vec3::zeros()),
     };
     ContactEstimate {
         distance: s,
@@ -649,8 +662,25 @@ fn estimate_contact(
         joints,
         deflection,
         ball,
-        error,
+        error: None,
     }
+}
+
+/// The kinematic error's model about `estimate`'s exact joints `q0` ([`ErrorAlongMove`]),
+/// with the move's lost motion `lost`, at the ball centre `t` (flange frame).
+fn error_model(
+    robot: &crate::robot::Robot,
+    estimate: &ContactEstimate,
+    q0: &Joints,
+    lost: &MoveLostMotion,
+    t: &Vec3,
+) -> ErrorAlongMove {
+    let e0 = estimate.ball - robot.nominal.forward_point(q0, t);
+    ErrorAlongMove::new(e0, |u| {
+        // Its own copy: each evaluation computes the deflection at its joints.
+        let mut deflection = estimate.deflection;
+        kinematic_error(robot, lost, &mut deflection, &(q0 + estimate.motion * u), t)
+    })
 }
 
 /// Refines the contact from its noise-free estimate `estimate` through the exact
@@ -666,11 +696,11 @@ fn estimate_contact(
 /// kinematic errors, ~1e-4 m per radian), so it is evaluated at the first-order joints
 /// `q(s_a) + q'·(s − s_a)` from the last exact ones (`s_a`, the estimate's at first):
 /// their second-order error (~1e-9 rad over the tens of micrometres a repeatability offset
-/// moves the contact) move it by ~1e-13 m. About the estimate's joints it comes from
-/// the estimate's second-order model of it ([`ErrorAlongMove`], exact there to ~1e-15
-/// m), so a repeat's refinement evaluates no kinematics unless its offset takes the
-/// contact beyond [`ANCHOR_STEP`]; there the joints are solved exactly again and the
-/// error is evaluated at every step. The fixed point on `s` contracts by the slope of the
+/// moves the contact) move it by ~1e-13 m. When the estimate carries a second-order
+/// model of it ([`ErrorAlongMove`], exact there to ~1e-15 m; a study's repeated
+/// calibrations), the refinement takes it from the model and evaluates no kinematics
+/// unless the offset takes the contact beyond [`ANCHOR_STEP`], where the joints are
+/// solved exactly again and the error is evaluated at every step. The fixed point on `s` contracts by the slope of the
 /// true-vs-nominal mismatch along the move (far below 0.01), so a step below
 /// [`FINAL_STEP`] leaves an error below [`CONTACT_TOLERANCE`].
 ///
@@ -705,7 +735,8 @@ fn refine_contact<'a>(
     // The first true ball: the estimate's, at its exact joints.
     let mut b = estimate.ball + offset;
     let mut deflection = estimate.deflection;
-    // The error's model about the estimate's joints, until the joints are solved again.
+    // The error's model about the estimate's joints (when it has one), until the joints
+    // are solved again.
     let mut model = estimate.error;
     for _ in 0..30 {
         let Some(step) = entry_distance(&b, &d, &c, rho_at(&b)) else {
@@ -822,10 +853,11 @@ mod tests {
                     let nominal = prepare_nominal(&world, &models, &path, &q_start);
                     let start = nominal.start.as_ref().expect("a regular start");
                     let estimate =
-                        estimate_true_contact(&world, &path, s.styli[0], &q_start, start)
+                        estimate_true_contact(&world, &models, &path, s.styli[0], &q_start, start)
                             .expect("a contact");
-                    let model = estimate.error.expect("a model");
                     let q0 = estimate.joints.clone().expect("reachable");
+                    let model =
+                        error_model(robot, &estimate, &q0, &start.lost, &stylus.ball_center);
                     for i in -10..=10 {
                         let u = ANCHOR_STEP * f64::from(i) / 10.0;
                         let mut deflection = estimate.deflection;
@@ -849,8 +881,9 @@ mod tests {
 
     /// The refinement puts the true ball (the exact joints at the refined distance, their
     /// lost motion and deflection, plus the repeatability offset) on the true sphere to
-    /// [`CONTACT_TOLERANCE`] (4e-13 m at worst here, with the error's model within
-    /// [`ANCHOR_STEP`] as with its exact evaluation there; the refinement that solved
+    /// [`CONTACT_TOLERANCE`] (4e-13 m at worst here, both for an estimate without the
+    /// error's model, which evaluates the error exactly, and for one with it, which
+    /// takes it from the model within [`ANCHOR_STEP`]; the refinement that solved
     /// the joints exactly at its last steps, 1e-13 m), for offsets from none to 0.2 mm
     /// (beyond [`ANCHOR_STEP`], where it solves again and evaluates the error exactly).
     /// UR10e with the Table 2 kinematic errors, every touch of the procedure.
@@ -884,10 +917,21 @@ mod tests {
                     .expect("the start");
                 let nominal = prepare_nominal(&world, &models, &path, &q_start);
                 let start = nominal.start.as_ref().expect("a regular start");
-                let estimate = estimate_true_contact(&world, &path, s.styli[0], &q_start, start)
-                    .expect("a contact");
-                for offset in &offsets {
-                    let contact = refine_contact(&world, &path, &estimate, offset, &start.lost)
+                let estimate_with = |repeated_contacts| {
+                    let models = ProbingModels {
+                        repeated_contacts,
+                        ..models.clone()
+                    };
+                    estimate_true_contact(&world, &models, &path, s.styli[0], &q_start, start)
+                        .expect("a contact")
+                };
+                let (exact, modelled) = (estimate_with(false), estimate_with(true));
+                assert!(exact.error.is_none() && modelled.error.is_some());
+                for (estimate, offset) in [&exact, &modelled]
+                    .into_iter()
+                    .flat_map(|e| offsets.iter().map(move |o| (e, o)))
+                {
+                    let contact = refine_contact(&world, &path, estimate, offset, &start.lost)
                         .expect("refined");
                     let flange = Pose::new(
                         path.rotation,
@@ -908,7 +952,7 @@ mod tests {
                 }
             }
         }
-        assert!(checked >= 80, "{checked} contacts");
+        assert!(checked >= 160, "{checked} contacts");
         assert!(
             worst < CONTACT_TOLERANCE,
             "the true ball is {worst:e} m off the sphere"

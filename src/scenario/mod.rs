@@ -435,7 +435,9 @@ impl Scenario {
 }
 
 /// The scenario's probing error models, as a study runs them: the recorded joints are
-/// not solved without encoder noise (`record_joints: false`; set it to export a log).
+/// not solved without encoder noise (`record_joints: false`; set it to export a log),
+/// and the contacts carry the kinematic error's model when the study repeats each
+/// calibration (`repeated_contacts`).
 impl From<&Scenario> for ProbingModels {
     fn from(s: &Scenario) -> Self {
         ProbingModels {
@@ -445,6 +447,7 @@ impl From<&Scenario> for ProbingModels {
             noise: s.robot_noise,
             lost_motion: s.lost_motion,
             record_joints: false,
+            repeated_contacts: s.study.repeats > 1,
         }
     }
 }
