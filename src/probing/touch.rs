@@ -305,11 +305,10 @@ pub(crate) struct ContactEstimate {
 /// `h` = [`ANCHOR_STEP`]. It costs three evaluations of the error, as much as about two
 /// refinements, so an estimate carries it only when its contact is refined again
 /// ([`ProbingModels::repeated_contacts`]); without it every refinement evaluates the
-/// error exactly.
-/// Within `|u| ≤ h` it is the exact evaluation to ~1e-15 m: the
-/// error's third derivative along the move is about the kinematic errors' size times
-/// the joints' rate cubed (~1e-4 m × 10 rad³/m³), so the truncation is ~1e-18 m, and
-/// the differences' rounding (~1e-15 m over `h`) adds ~1e-15 m (test
+/// error exactly. Within `|u| ≤ h` it is the exact evaluation to ~1e-15 m: the error's
+/// third derivative along the move is about the kinematic errors' size times the
+/// joints' rate cubed (~1e-4 m × 10 rad³/m³), so the truncation is ~1e-18 m, and the
+/// differences' rounding (~1e-15 m over `h`) adds ~1e-15 m (test
 /// `the_error_model_is_the_exact_error_within_the_anchor_step`).
 #[derive(Debug, Clone, Copy)]
 struct ErrorAlongMove {
@@ -700,9 +699,9 @@ fn error_model(
 /// model of it ([`ErrorAlongMove`], exact there to ~1e-15 m; a study's repeated
 /// calibrations), the refinement takes it from the model and evaluates no kinematics
 /// unless the offset takes the contact beyond [`ANCHOR_STEP`], where the joints are
-/// solved exactly again and the error is evaluated at every step. The fixed point on `s` contracts by the slope of the
-/// true-vs-nominal mismatch along the move (far below 0.01), so a step below
-/// [`FINAL_STEP`] leaves an error below [`CONTACT_TOLERANCE`].
+/// solved exactly again and the error is evaluated at every step. The fixed point on `s`
+/// contracts by the slope of the true-vs-nominal mismatch along the move (far below
+/// 0.01), so a step below [`FINAL_STEP`] leaves an error below [`CONTACT_TOLERANCE`].
 ///
 /// # Errors
 /// [`TouchFault::Miss`] when the true ball passes the sphere or the refinement does not
@@ -824,16 +823,43 @@ mod tests {
 
     /// The estimate's second-order model of the kinematic error ([`ErrorAlongMove`])
     /// equals the exact evaluation at the first-order joints anywhere within
-    /// [`ANCHOR_STEP`]: 1.0e-15 m at worst, for errors up to 0.55 mm (UR10e with the
-    /// Table 2 kinematic errors, three robot draws, every touch of the procedure).
+    /// [`ANCHOR_STEP`], to 1e-14 m: UR10e with the Table 2 kinematic errors (errors up
+    /// to 0.55 mm), with the joint compliance under gravity (`identification_compliance`)
+    /// and with the joints' lost motion alone (`lost_motion`, 60 arcsec of backlash on
+    /// every joint); three robot draws each, every touch of the procedure.
     #[test]
     fn the_error_model_is_the_exact_error_within_the_anchor_step() {
-        let path =
-            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/paper_table2.toml");
+        for (file, backlash_arcsec, compliant) in [
+            ("scenarios/paper_table2.toml", 0.0, false),
+            (
+                "scenarios/studies/identification_compliance.toml",
+                0.0,
+                true,
+            ),
+            ("scenarios/studies/lost_motion.toml", 60.0, false),
+        ] {
+            let (worst, largest, deflected) = error_model_misfit(file, backlash_arcsec);
+            assert_eq!(deflected, compliant, "{file}: the arm's compliance");
+            // The errors are real and the model holds them.
+            assert!(largest > 1e-6, "{file}: the error is only {largest:e} m");
+            assert!(worst < 1e-14, "{file}: the model is {worst:e} m off");
+        }
+    }
+
+    /// The worst difference between the error's model and its exact evaluation, and the
+    /// largest error, over three trials of scenario `file` with `backlash_arcsec` of
+    /// backlash added on every joint (metres), and whether the arm deflected.
+    fn error_model_misfit(file: &str, backlash_arcsec: f64) -> (f64, f64, bool) {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(file);
         let s = Scenario::load(&path).expect("the scenario");
-        let models = ProbingModels::from(&s);
+        let mut models = ProbingModels::from(&s);
+        models
+            .lost_motion
+            .backlash
+            .add_scalar_mut((backlash_arcsec / 3600.0).to_radians());
         let mut worst: f64 = 0.0;
         let mut largest: f64 = 0.0;
+        let mut deflected = false;
         for trial in 0..3 {
             let world = s
                 .trial_world(&mut TrialStreams::new(11, trial).robot())
@@ -856,6 +882,7 @@ mod tests {
                         estimate_true_contact(&world, &models, &path, s.styli[0], &q_start, start)
                             .expect("a contact");
                     let q0 = estimate.joints.clone().expect("reachable");
+                    deflected |= estimate.deflection.offsets.is_some();
                     let model =
                         error_model(robot, &estimate, &q0, &start.lost, &stylus.ball_center);
                     for i in -10..=10 {
@@ -874,9 +901,7 @@ mod tests {
                 }
             }
         }
-        // The errors are real (tens of micrometres) and the model holds them to 1e-14 m.
-        assert!(largest > 1e-5, "the kinematic error is only {largest:e} m");
-        assert!(worst < 1e-14, "the model is {worst:e} m off");
+        (worst, largest, deflected)
     }
 
     /// The refinement puts the true ball (the exact joints at the refined distance, their
