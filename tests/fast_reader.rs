@@ -152,8 +152,7 @@ fn a_file_read_in_blocks_is_its_whole_texts_log() {
         ));
         i += 1;
     }
-    let dir = std::env::temp_dir().join(format!("tcpcal-blocks-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = crate::util::temp_dir("blocks");
     let path = dir.join("t.csv");
     let read_file = |doc: &str| {
         std::fs::write(&path, doc).unwrap();
