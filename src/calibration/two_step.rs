@@ -168,6 +168,9 @@ fn two_step_stylus(
     } else {
         (Vec::new(), Vec::new())
     };
+    // A touch's residual about its group's own sphere: the one formula of the reports and
+    // the RMS.
+    let residual = |f: &FittedGroup<'_>, i: usize| f.fit.sphere.residual(&log.positions[i]);
     for (gi, f) in fits.iter().enumerate().filter(|_| reports) {
         let closure = (f.group.rotation * tcp + f.fit.sphere.center - centers[at[gi]]).norm();
         groups.push(fitted_group_report(log, f, Some(closure)));
@@ -175,7 +178,7 @@ fn two_step_stylus(
             residuals.push(TouchResidual {
                 line: log.lines[i],
                 group: gi,
-                residual: f.fit.sphere.residual(&log.positions[i]),
+                residual: residual(f, i),
             });
         }
     }
@@ -210,9 +213,9 @@ fn two_step_stylus(
         rms_residual: if reports {
             rms(residuals.iter().map(|r| r.residual))
         } else {
-            rms(fits.iter().flat_map(|f| {
-                (f.group.start..f.group.end).map(|i| f.fit.sphere.residual(&log.positions[i]))
-            }))
+            rms(fits
+                .iter()
+                .flat_map(|f| (f.group.start..f.group.end).map(move |i| residual(f, i))))
         },
         reference_point: center,
         stations,

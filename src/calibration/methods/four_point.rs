@@ -56,6 +56,9 @@ fn four_point_stylus(
     let rotations: Vec<Mat3> = rows().map(|i| log.rotations[i]).collect();
     let m_inv =
         tcp_stacked::t_information_inverse(&rotations).ok_or_else(|| degenerate_design(&name))?;
+    // A touch's tip and its residual: the one formula of the reports and the RMS.
+    let tip_of = |i: usize| log.rotations[i] * tcp + log.positions[i];
+    let residual = |tip: &Vec3| (tip - point).norm();
     let mut residuals = Vec::new();
     let mut group_reports = Vec::new();
     let mut ssr = 0.0;
@@ -63,8 +66,8 @@ fn four_point_stylus(
         let mut sum = 0.0;
         let mut implied_point = Vec3::zeros();
         for i in g.start..g.end {
-            let tip = log.rotations[i] * tcp + log.positions[i];
-            let e = (tip - point).norm();
+            let tip = tip_of(i);
+            let e = residual(&tip);
             implied_point += tip;
             sum += e * e;
             if reports {
@@ -108,7 +111,7 @@ fn four_point_stylus(
         rms_residual: if reports {
             rms(residuals.iter().map(|r| r.residual))
         } else {
-            rms(rows().map(|i| (log.rotations[i] * tcp + log.positions[i] - point).norm()))
+            rms(rows().map(|i| residual(&tip_of(i))))
         },
         reference_point: point,
         stations: groups

@@ -364,15 +364,23 @@ fn stylus_result(
             .position(|&o| o == st)
             .expect("a touched station")
     };
+    // A group's sphere (its station's centre, the stylus's ρ there) and a touch's
+    // residual about it: the one formula of the reports and the RMS.
+    let sphere_of = |f: &crate::calibration::FittedGroup<'_>| {
+        let a = problem_station(f.group.station);
+        (state.centers[a], state.rho[k] + state.rho_offsets[a])
+    };
+    let residual = |i: usize, (center, rho): (Vec3, f64)| {
+        (log.rotations[i] * tcp + log.positions[i] - center).norm() - rho
+    };
     let mut groups = Vec::with_capacity(if reports { s.fits.len() } else { 0 });
     let mut residuals = Vec::new();
     for (gi, f) in s.fits.iter().enumerate().filter(|_| reports) {
         let g = f.group;
-        let a = problem_station(g.station);
-        let (center, rho) = (state.centers[a], state.rho[k] + state.rho_offsets[a]);
+        let (center, rho) = sphere_of(f);
         let mut sum = 0.0;
         for i in g.start..g.end {
-            let e = (log.rotations[i] * tcp + log.positions[i] - center).norm() - rho;
+            let e = residual(i, (center, rho));
             sum += e * e;
             residuals.push(TouchResidual {
                 line: log.lines[i],
@@ -404,10 +412,8 @@ fn stylus_result(
             rms(residuals.iter().map(|r| r.residual))
         } else {
             rms(s.fits.iter().flat_map(|f| {
-                let a = problem_station(f.group.station);
-                let (center, rho) = (state.centers[a], state.rho[k] + state.rho_offsets[a]);
-                (f.group.start..f.group.end)
-                    .map(move |i| (log.rotations[i] * tcp + log.positions[i] - center).norm() - rho)
+                let sphere = sphere_of(f);
+                (f.group.start..f.group.end).map(move |i| residual(i, sphere))
             }))
         },
         reference_point: s
