@@ -188,12 +188,12 @@ fn accumulate(n: &mut Normal, touches: &[JointTouch], s: &JointState) {
         let (e, dt, dc) = residual_and_gradient(touch, &s.tcp[k], &s.centers[st], rho);
         let jk = Vec4::new(dt.x, dt.y, dt.z, if s.rho_free[k] { -1.0 } else { 0.0 });
         let block = &mut n.blocks[k];
-        block.a += jk * jk.transpose();
-        block.g += jk * e;
-        n.cross[k * stations + st] += jk * dc.transpose();
-        n.c_blocks[st] += dc * dc.transpose();
-        n.g_c[st] += dc * e;
-        cost += e * e;
+        cost += add_touch(
+            (&mut block.a, &mut block.g),
+            &mut n.cross[k * stations + st],
+            (&mut n.c_blocks[st], &mut n.g_c[st]),
+            (jk, dc, e),
+        );
     }
     for (k, block) in n.blocks.iter_mut().enumerate() {
         if !s.rho_free[k] {
@@ -203,9 +203,28 @@ fn accumulate(n: &mut Normal, touches: &[JointTouch], s: &JointState) {
     n.cost = cost;
 }
 
+/// One touch's products added to the sums it enters: its stylus's `[t; ρ]` block and
+/// gradient, the stylus–station cross block, the station's centre block and gradient
+/// (`jk`: the touch's `[t; ρ]` row, `dc`: its centre row, `e`: its residual). Returns
+/// `e²`, the touch's share of the cost.
+#[inline(always)]
+fn add_touch(
+    (a, g): (&mut Mat4, &mut Vec4),
+    cross: &mut Mat4x3,
+    (c_block, g_c): (&mut Mat3, &mut Vec3),
+    (jk, dc, e): (Vec4, Vec3, f64),
+) -> f64 {
+    *a += jk * jk.transpose();
+    *g += jk * e;
+    *cross += jk * dc.transpose();
+    *c_block += dc * dc.transpose();
+    *g_c += dc * e;
+    e * e
+}
+
 /// [`accumulate`] for one stylus at one station (the usual log), its sums kept in locals
-/// instead of the blocks: the same operations in the same order, so the same normal
-/// equations bit for bit.
+/// instead of the blocks: the same operations in the same order ([`add_touch`]), so the
+/// same normal equations bit for bit.
 fn accumulate_one(n: &mut Normal, touches: &[JointTouch], s: &JointState) {
     let (tcp, center) = (s.tcp[0], s.centers[0]);
     let rho = s.rho[0] + s.rho_offsets[0];
@@ -217,12 +236,12 @@ fn accumulate_one(n: &mut Normal, touches: &[JointTouch], s: &JointState) {
     for touch in touches {
         let (e, dt, dc) = residual_and_gradient(touch, &tcp, &center, rho);
         let jk = Vec4::new(dt.x, dt.y, dt.z, rho_column);
-        a += jk * jk.transpose();
-        g += jk * e;
-        cross += jk * dc.transpose();
-        c_block += dc * dc.transpose();
-        g_c += dc * e;
-        cost += e * e;
+        cost += add_touch(
+            (&mut a, &mut g),
+            &mut cross,
+            (&mut c_block, &mut g_c),
+            (jk, dc, e),
+        );
     }
     if !s.rho_free[0] {
         a[(3, 3)] = 1.0;
