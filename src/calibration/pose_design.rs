@@ -93,38 +93,33 @@ impl PoseDesign {
     /// Analyses the orientations of the groups, in order. Linear in their number.
     ///
     /// A study analyses the same few commanded orientations in every calibration, so
-    /// each thread keeps its last few analyses of short lists (`KEPT_ANALYSES` of up to
-    /// `KEPT_ORIENTATIONS` orientations) and returns a kept one for the same list, bit
-    /// for bit.
+    /// each thread keeps its most recently used analyses of short lists (`KEPT_ANALYSES`
+    /// of up to `KEPT_ORIENTATIONS` orientations) and returns a kept one for the same
+    /// list, bit for bit. A list that recurs stays kept while lists that never recur (a
+    /// pin alignment's recorded, noisy orientations) pass through the other places.
     pub fn analyse(rotations: &[Mat3]) -> PoseDesign {
-        type Kept = Vec<(Vec<Mat3>, PoseDesign)>;
         thread_local! {
-            static KEPT: std::cell::RefCell<(Kept, usize)> =
-                const { std::cell::RefCell::new((Vec::new(), 0)) };
+            static KEPT: std::cell::RefCell<Vec<(Vec<Mat3>, PoseDesign)>> =
+                const { std::cell::RefCell::new(Vec::new()) };
         }
         if rotations.len() > KEPT_ORIENTATIONS {
             return Self::analyse_afresh(rotations);
         }
         let kept = KEPT.with(|k| {
-            k.borrow()
-                .0
-                .iter()
-                .find(|(r, _)| r.as_slice() == rotations)
-                .map(|(_, d)| d.clone())
+            let mut list = k.borrow_mut();
+            let i = list.iter().position(|(r, _)| r.as_slice() == rotations)?;
+            // The most recently used first.
+            list[..=i].rotate_right(1);
+            Some(list[0].1.clone())
         });
         if let Some(design) = kept {
             return design;
         }
         let design = Self::analyse_afresh(rotations);
         KEPT.with(|k| {
-            let (list, next) = &mut *k.borrow_mut();
-            let entry = (rotations.to_vec(), design.clone());
-            if list.len() < KEPT_ANALYSES {
-                list.push(entry);
-            } else {
-                list[*next] = entry;
-                *next = (*next + 1) % KEPT_ANALYSES;
-            }
+            let mut list = k.borrow_mut();
+            list.truncate(KEPT_ANALYSES - 1);
+            list.insert(0, (rotations.to_vec(), design.clone()));
         });
         design
     }
