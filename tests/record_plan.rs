@@ -493,3 +493,30 @@ fn a_run_of_another_scenario_is_refused_its_next_moves() {
         "{replies:?}"
     );
 }
+
+/// A `# next:` request before the connection's header (its rows are not known yet) is
+/// answered `(-1)`, so the program stops instead of waiting, and is not written to the
+/// log; the run then records as usual.
+#[test]
+fn a_next_request_before_the_header_is_refused_and_not_recorded() {
+    let dir = temp_dir("record-plan-early-next");
+    let (scenario, export) = setup(&dir);
+    let out = dir.join("recorded.csv");
+    let (address, recorder) = start(&out, context(&scenario, mm(2.0)));
+    let mut client = Client::connect(&address);
+    let msgs = planned_program(&export);
+    let (request, _) = msgs
+        .iter()
+        .find(|(line, wait)| *wait && line.starts_with("# next:"))
+        .expect("a next request");
+    client.send(&msgs[0].0, false);
+    assert_eq!(client.send(request, true).as_deref(), Some("(-1)"));
+    for (line, wait) in &msgs[1..] {
+        client.send(line, *wait);
+    }
+    drop(client);
+    let summary = recorder.join().unwrap().expect("the recording ends");
+    assert_eq!(summary.recorded, export.len());
+    let text = std::fs::read_to_string(&out).unwrap();
+    assert!(!text.contains("# next:"), "{text}");
+}

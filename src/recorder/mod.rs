@@ -216,11 +216,15 @@ fn serve(
         };
         let next = comment_body(&text)
             .and_then(|b| b.strip_prefix("next:"))
-            .filter(|_| conn.header_seen);
+            .filter(|_| conn.identified);
         let action = match next {
-            Some(request) => {
+            Some(request) if conn.header_seen => {
                 rec.line += 1;
                 rec.next(request, plan, last_seq, out)
+            }
+            Some(request) => {
+                rec.line += 1;
+                rec.next_before_header(request, out)
             }
             None => {
                 let action = rec.handle(&text, &mut conn, out)?;

@@ -35,6 +35,19 @@ impl Recording {
         Action::Reply(reply)
     }
 
+    /// Answers `# next:{request}` sent before the connection's header: its rows are not
+    /// known yet, so it is refused (the program stops rather than waits for an answer)
+    /// and not written to the log.
+    pub(super) fn next_before_header(&mut self, request: &str, out: &Output) -> Action {
+        self.rejected += 1;
+        let reply = NextAnswer::Refused(String::new()).reply(self.target());
+        out.warn(&format!(
+            "received line {}: `# next:{request}` before the header: not written, answered {reply}; a program sends its header first",
+            self.line
+        ));
+        Action::Reply(reply)
+    }
+
     fn next_answer(&self, request: &str, plan: Option<&PlanContext>, upto: u64) -> NextAnswer {
         let Some(plan) = plan else {
             return NextAnswer::Refused(
