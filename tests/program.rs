@@ -32,7 +32,7 @@ fn args(file: &Path, target: &str, transport: Option<&str>, locate: bool) -> Pro
         scenario: file.to_path_buf(),
         target: target.into(),
         out: None,
-        host: "127.0.0.1".into(),
+        host: Some("127.0.0.1".into()),
         port: 30002,
         locate,
         max_shift_mm: None,
@@ -746,4 +746,40 @@ fn simulate_places_the_sphere_and_reports_the_pattern_error_with_and_without_loc
         "same placement stream"
     );
     assert!((error_of(&message) - placement).abs() < 1e-3, "{message}");
+}
+
+/// Without `--host`, a socket program connects to 127.0.0.1, the controller itself on a
+/// real arm: `program` says so. With `--host` (or without a socket) it does not, and the
+/// program connects where it was told.
+#[test]
+fn a_socket_program_without_a_host_says_where_it_connects() {
+    let dir = temp_dir("program-host");
+    let file = scenario("paper_table2.toml");
+    let run = |extra: &[&str], out: &str| {
+        let out = dir.join(out);
+        let mut a = vec![
+            "program",
+            file.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ];
+        a.extend_from_slice(extra);
+        let o = tcpcal(&a);
+        assert!(o.status.success(), "{:?}", text(&o));
+        (
+            text(&o).0,
+            std::fs::read_to_string(&out).expect("the program"),
+        )
+    };
+    let (said, script) = run(&["--target", "urscript"], "default.script");
+    assert!(said.contains("127.0.0.1:30002 (no --host)"), "{said}");
+    assert!(script.contains("HOST = \"127.0.0.1\""));
+    let (said, script) = run(
+        &["--target", "urscript", "--host", "192.168.1.10"],
+        "given.script",
+    );
+    assert!(!said.contains("no --host"), "{said}");
+    assert!(script.contains("HOST = \"192.168.1.10\""));
+    let (said, _) = run(&["--target", "krl", "--transport", "datalist"], "probe.src");
+    assert!(!said.contains("no --host"), "{said}");
 }

@@ -27,9 +27,11 @@ pub struct ProgramArgs {
     /// folder; a KUKA program's `.dat` and EthernetKRL `.xml` go beside it).
     #[arg(long, value_name = "FILE")]
     pub out: Option<PathBuf>,
-    /// The recorder's host (the PC running `tcpcal record`).
-    #[arg(long, default_value = "127.0.0.1")]
-    pub host: String,
+    /// The recorder's host: the address of the PC running `tcpcal record` as the
+    /// controller reaches it (default: 127.0.0.1, which is the controller itself on a real
+    /// arm: right only for a simulator on this PC).
+    #[arg(long)]
+    pub host: Option<String>,
     /// The recorder's port.
     #[arg(long, default_value_t = DEFAULT_PORT)]
     pub port: u16,
@@ -51,6 +53,9 @@ pub struct ProgramArgs {
     #[arg(long)]
     pub plan: bool,
 }
+
+/// The recorder's host when `--host` is not given.
+pub const DEFAULT_HOST: &str = "127.0.0.1";
 
 /// A usage error of flag `flag`.
 fn usage(flag: &str, message: String) -> Error {
@@ -186,7 +191,7 @@ pub fn program_spec(args: &ProgramArgs) -> Result<ProgramSpec> {
             transport.name(),
             args.locate,
             if args.plan { " plan" } else { "" },
-            args.host,
+            host_of(args),
             args.port
         ))
     );
@@ -198,13 +203,18 @@ pub fn program_spec(args: &ProgramArgs) -> Result<ProgramSpec> {
         scenario_path: args.scenario.display().to_string(),
         scenario_hash,
         run_id,
-        host: args.host.clone(),
+        host: host_of(args).to_string(),
         port: args.port,
         styli,
         sphere_radius: scenario.scene.sphere_radius,
         max_shift,
         planned_max,
     })
+}
+
+/// The recorder's host `args` give, or [`DEFAULT_HOST`].
+fn host_of(args: &ProgramArgs) -> &str {
+    args.host.as_deref().unwrap_or(DEFAULT_HOST)
 }
 
 /// The files of the program: `(path, text)`.
@@ -256,6 +266,12 @@ pub fn program(args: &ProgramArgs) -> Result<String> {
     );
     for (path, _) in &files {
         msg.push_str(&format!("  wrote {}\n", path.display()));
+    }
+    if spec.transport == Transport::Socket && args.host.is_none() {
+        msg.push_str(&format!(
+            "note: it connects to the recorder at {DEFAULT_HOST}:{} (no --host): on a real controller that is the controller itself; for a cell pass --host with this PC's address as the controller reaches it, and `tcpcal record --listen 0.0.0.0:{}`\n",
+            spec.port, spec.port
+        ));
     }
     msg.push_str("generated and tested against a simulated client only: check the header's list on the pendant before running it\n");
     Ok(msg)
