@@ -783,3 +783,38 @@ fn a_socket_program_without_a_host_says_where_it_connects() {
     let (said, _) = run(&["--target", "krl", "--transport", "datalist"], "probe.src");
     assert!(!said.contains("no --host"), "{said}");
 }
+
+/// A scenario that locates (`[procedure] locate = true`, as `cell_example.toml` does and
+/// its simulation does) gives the locating program without `--locate`: the same program
+/// as with it. A transport without the recorder's answer is then refused (exit 2).
+#[test]
+fn a_locating_scenario_gives_a_locating_program() {
+    let dir = temp_dir("program-scenario-locates");
+    let file = scenario("cell_example.toml");
+    let run = |extra: &[&str], out: &str| {
+        let out = dir.join(out);
+        let mut a = vec![
+            "program",
+            file.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ];
+        a.extend_from_slice(extra);
+        let o = tcpcal(&a);
+        (o, out)
+    };
+    let (o, plain) = run(&["--target", "urscript"], "plain.script");
+    assert!(o.status.success(), "{:?}", text(&o));
+    let (o, flagged) = run(&["--target", "urscript", "--locate"], "flagged.script");
+    assert!(o.status.success(), "{:?}", text(&o));
+    let script = std::fs::read_to_string(&plain).unwrap();
+    assert_eq!(script, std::fs::read_to_string(&flagged).unwrap());
+    assert!(script.contains("# locate:"), "no locating request");
+    let (o, _) = run(&["--target", "krl"], "probe.src");
+    let (_, err) = text(&o);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("[procedure] locate = true") && err.contains("--transport socket"),
+        "{err}"
+    );
+}
