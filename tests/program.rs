@@ -756,15 +756,7 @@ fn a_socket_program_without_a_host_says_where_it_connects() {
     let dir = temp_dir("program-host");
     let file = scenario("paper_table2.toml");
     let run = |extra: &[&str], out: &str| {
-        let out = dir.join(out);
-        let mut a = vec![
-            "program",
-            file.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-        ];
-        a.extend_from_slice(extra);
-        let o = tcpcal(&a);
+        let (o, out) = program_cli(&file, extra, &dir.join(out));
         assert!(o.status.success(), "{:?}", text(&o));
         (
             text(&o).0,
@@ -791,18 +783,7 @@ fn a_socket_program_without_a_host_says_where_it_connects() {
 fn a_locating_scenario_gives_a_locating_program() {
     let dir = temp_dir("program-scenario-locates");
     let file = scenario("cell_example.toml");
-    let run = |extra: &[&str], out: &str| {
-        let out = dir.join(out);
-        let mut a = vec![
-            "program",
-            file.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-        ];
-        a.extend_from_slice(extra);
-        let o = tcpcal(&a);
-        (o, out)
-    };
+    let run = |extra: &[&str], out: &str| program_cli(&file, extra, &dir.join(out));
     let (o, plain) = run(&["--target", "urscript"], "plain.script");
     assert!(o.status.success(), "{:?}", text(&o));
     let (o, flagged) = run(&["--target", "urscript", "--locate"], "flagged.script");
@@ -817,4 +798,16 @@ fn a_locating_scenario_gives_a_locating_program() {
         err.contains("[procedure] locate = true") && err.contains("--transport socket"),
         "{err}"
     );
+}
+
+/// `tcpcal program FILE --out OUT EXTRA…`: its output and `out`.
+fn program_cli(file: &Path, extra: &[&str], out: &Path) -> (std::process::Output, PathBuf) {
+    let mut a = vec![
+        "program",
+        file.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    a.extend_from_slice(extra);
+    (tcpcal(&a), out.to_path_buf())
 }
