@@ -253,6 +253,10 @@ fn without_a_known_distance_the_scale_is_held_and_said_so() {
     assert_eq!(id.scale, ScaleStatus::HeldNominal);
     assert!(id.unidentifiable[0].starts_with("overall scale: unidentified"));
     assert!(id.warnings.iter().any(|w| w.contains("no known distance")));
+    // Nothing bounds the held scale, so the TCPs' and the centres' uncertainties are
+    // unknown, not a region without it (which covered the TCP about half the time).
+    assert!(id.tcp_covariance.iter().all(Option::is_none));
+    assert!(id.centre_covariance.iter().all(Option::is_none));
     assert!(
         id.unidentifiable[0].contains("`elbow_joint.origin_x`, the longest nominal link length")
     );
@@ -262,6 +266,7 @@ fn without_a_known_distance_the_scale_is_held_and_said_so() {
     let (id, gap) = exact_run(arm, truth, false, RadiusMode::Nominal);
     assert_eq!(id.scale, ScaleStatus::FromNominalRadius);
     assert!(id.warnings.iter().any(|w| w.contains("biases")));
+    assert!(id.tcp_covariance.iter().all(Option::is_some));
     assert!(gap < 1e-9);
 }
 

@@ -82,6 +82,8 @@ fn identify_reports_the_model_in_json_and_writes_a_urdf_that_robot_fk_reads() {
     assert_eq!(o.status.code(), Some(0), "{err}{out}");
     let v: serde_json::Value = serde_json::from_str(&out).expect("JSON");
     assert_eq!(v["scale"], "held_nominal");
+    // The held scale is in no stated uncertainty: the TCP's is unknown (null).
+    assert!(v["styli"][0]["std_mm"].is_null(), "{}", v["styli"][0]);
     assert!(v["rms_residual_mm"].as_f64().unwrap() < 1e-9);
     let params = v["parameters"].as_array().unwrap();
     assert_eq!(params.len(), 42);

@@ -269,10 +269,10 @@ pub fn identify(
         ScaleStatus::HeldNominal => warnings.push(
             "no known distance between stations: the overall scale is unidentified (a free \
              radius absorbs it) and held at nominal with one link length; lengths measured \
-             with this model carry the nominal model's scale error, and the stated \
-             uncertainties do not include it (in simulation the TCP's 95 % region then \
-             covers the truth about half the time). Add `# station_distance_mm.A.B=` to \
-             identify it"
+             with this model carry the nominal model's scale error, which nothing here \
+             bounds, so the TCPs' and the sphere centres' uncertainties are unknown (in \
+             simulation a 95 % region without the scale covered the TCP about half the \
+             time). Add `# station_distance_mm.A.B=` to identify it"
                 .into(),
         ),
         ScaleStatus::FromNominalRadius => warnings.push(
@@ -348,14 +348,17 @@ pub fn identify(
         tcp: (0..layout.styli)
             .map(|k| ResidualModel::vec3(&u, layout.tcp(k)))
             .collect(),
-        tcp_covariance: (0..layout.styli).map(|k| block(layout.tcp(k))).collect(),
+        // An unidentified scale (held at nominal) is in neither: unknown then.
+        tcp_covariance: (0..layout.styli)
+            .map(|k| block(layout.tcp(k)).filter(|_| scale != ScaleStatus::HeldNominal))
+            .collect(),
         nominal_model_tcp,
         nominal_model_rms,
         centres: (0..layout.stations)
             .map(|s| ResidualModel::vec3(&u, layout.centre(s)))
             .collect(),
         centre_covariance: (0..layout.stations)
-            .map(|s| block(layout.centre(s)))
+            .map(|s| block(layout.centre(s)).filter(|_| scale != ScaleStatus::HeldNominal))
             .collect(),
         rho: pairs
             .iter()
