@@ -20,8 +20,11 @@ fn benches(c: &mut Criterion) {
     let world = s.trial_world(&mut streams.robot()).expect("world");
     let calibration = streams.calibration(0);
     let mut rng = calibration.touch(0, 0, 0);
+    // Each touch is simulated afresh and refined once, so its contact carries no model
+    // of the kinematic error (a study's repeats would reuse it: `repeated_contacts`).
     let models = ProbingModels {
         record_joints: true,
+        repeated_contacts: false,
         ..ProbingModels::from(&s)
     };
     let stylus = &world.tool.styli[0];
