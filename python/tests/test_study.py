@@ -2,6 +2,7 @@
 
 import _thread
 import json
+import signal
 import threading
 import time
 
@@ -36,6 +37,10 @@ def test_a_study_can_write_the_cli_outputs(tmp_path):
 
 
 def test_keyboard_interrupt_stops_a_study_and_writes_nothing(tmp_path):
+    # Python's own SIGINT handler, whatever the test run inherited: a process started with
+    # SIGINT ignored (`nohup`, a background job) gets no KeyboardInterrupt from
+    # interrupt_main, and the study would run all its trials.
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
     timer = threading.Timer(1.0, _thread.interrupt_main)
     timer.start()
     start = time.monotonic()
@@ -44,6 +49,7 @@ def test_keyboard_interrupt_stops_a_study_and_writes_nothing(tmp_path):
             tcpcal.run_study(EXACT, trials=10_000_000, threads=2, out=tmp_path)
     finally:
         timer.cancel()
+        signal.signal(signal.SIGINT, previous)
     assert time.monotonic() - start < 30.0
     assert not (tmp_path / "summary.json").exists()
 
