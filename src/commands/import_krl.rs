@@ -37,7 +37,8 @@ pub fn import_krl_dat(args: &ImportKrlArgs) -> Result<String> {
         scenario,
         world: _,
         plan,
-    } = plan_scenario_file(&args.scenario, data.locate)?;
+        locate: _,
+    } = plan_scenario_file(&args.scenario, |_| data.locate)?;
     let mismatch = |message: String| Error::Table {
         file: args.dat.clone(),
         line: 1,

@@ -7,7 +7,7 @@ use crate::io::write_atomic;
 use crate::math::mm;
 use crate::probing::streams::name_key;
 use crate::program::locate::DEFAULT_MAX_SHIFT;
-use crate::program::targets::{PlannedScenario, plan_program, plan_scenario_file};
+use crate::program::targets::{PlannedScenario, plan_scenario_file};
 use crate::program::units::Target;
 use crate::program::{ProgramSpec, ProgramStylus, Transport, krl, rapid, urscript};
 use std::path::{Path, PathBuf};
@@ -151,15 +151,15 @@ pub fn program_spec(args: &ProgramArgs) -> Result<ProgramSpec> {
             ));
         }
     };
+    // The scenario's own procedure may locate (`[procedure] locate = true`, as its
+    // simulation does): the program then locates too.
     let PlannedScenario {
         text,
         scenario,
-        world,
+        world: _,
         plan,
-    } = plan_scenario_file(&args.scenario, args.locate)?;
-    // The scenario's own procedure may locate (`[procedure] locate = true`, as its
-    // simulation does): the program then locates too.
-    let locate = args.locate || scenario.procedure.locate;
+        locate,
+    } = plan_scenario_file(&args.scenario, |s| args.locate || s.procedure.locate)?;
     if locate && transport != Transport::Socket {
         return Err(usage(
             "--transport",
@@ -170,17 +170,6 @@ pub fn program_spec(args: &ProgramArgs) -> Result<ProgramSpec> {
             ),
         ));
     }
-    let plan = if locate && !args.locate {
-        plan_program(
-            &world,
-            &scenario.procedure,
-            &scenario.styli,
-            scenario.controller.approach_speed,
-            true,
-        )?
-    } else {
-        plan
-    };
     let planned_max = match (args.plan, scenario.procedure.adaptive) {
         (false, _) => None,
         (true, Some(a)) => Some(a.max_touches),

@@ -171,16 +171,22 @@ pub struct PlannedScenario {
     pub world: World,
     /// The moves, as [`plan_program`] gives them.
     pub plan: ProgramPlan,
+    /// Whether they begin each stylus with a locating stage.
+    pub locate: bool,
 }
 
 /// Reads the scenario at `path`, builds its cell and plans its moves (with a locating
-/// stage when `locate`).
+/// stage when `locate` says so of the scenario).
 ///
 /// # Errors
 /// The file cannot be read, the scenario's own errors, and [`plan_program`]'s.
-pub fn plan_scenario_file(path: &std::path::Path, locate: bool) -> Result<PlannedScenario> {
+pub fn plan_scenario_file(
+    path: &std::path::Path,
+    locate: impl FnOnce(&crate::scenario::Scenario) -> bool,
+) -> Result<PlannedScenario> {
     let text = crate::io::read_to_string(path, "cannot read scenario")?;
     let scenario = crate::scenario::Scenario::from_toml_str(&text, path)?;
+    let locate = locate(&scenario);
     let world = World::new(
         scenario.robot.clone(),
         scenario.tool.clone(),
@@ -198,6 +204,7 @@ pub fn plan_scenario_file(path: &std::path::Path, locate: bool) -> Result<Planne
         scenario,
         world,
         plan,
+        locate,
     })
 }
 
